@@ -70,7 +70,7 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from arc_pin import bench
+    from arc_pin import benchmarks as bench
 
     data = bench.run_all(quick=args.quick, progress=not args.no_progress)
     print(data["text"])

@@ -1,0 +1,31 @@
+"""Benchmarks behind ``arc-pin bench`` and ``benchmarks/run.py``.
+
+Each module here (``dynamics``, ``plant``, ``controllers``) has
+``run(quick=False, progress=True) -> list[dict]``: rows with at least ``name``, ``robot``,
+``us_p50``, ``us_p99`` and ``ratio`` (time over one ``pin.computeJointTorqueRegressor`` call on the
+same robot, timed in the same run). No timing is ever asserted in tests; the numbers go into the
+README.
+"""
+
+from __future__ import annotations
+
+import importlib
+import platform
+
+MODULES = ("dynamics", "plant", "controllers")
+
+
+def run_all(*, quick: bool = False, progress: bool = True) -> dict:
+    """Run every benchmark module and return ``{"rows": [...], "text": table, "machine": ...}``."""
+    rows: list[dict] = []
+    for name in MODULES:
+        mod = importlib.import_module(f"{__name__}.{name}")
+        rows.extend(mod.run(quick=quick, progress=progress))
+    head = f"{'benchmark':44s} {'robot':14s} {'p50 [us]':>10s} {'p99 [us]':>10s} {'ratio':>8s}  note"
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        lines.append(f"{r['name']:44s} {r['robot']:14s} {r['us_p50']:10.2f} {r['us_p99']:10.2f} "
+                     f"{r.get('ratio', float('nan')):8.2f}  {r.get('note', '')}")
+    machine = {"python": platform.python_version(), "machine": platform.machine(),
+               "processor": platform.processor()}
+    return {"rows": rows, "text": "\n".join(lines), "machine": machine}

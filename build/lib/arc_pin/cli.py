@@ -1,0 +1,134 @@
+"""The ``arc-pin`` console script: ``list``, ``reproduce``, ``run``, ``bench``.
+
+Every sub-command is a thin layer over the Python API (experiments, ``run_arm``, ``bench``), so
+the numbers printed here are the ones notebooks and tests get from the same functions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from arc_pin.errors import ArcPinError
+from arc_pin.io import write_json
+
+
+def _cmd_list(args) -> int:
+    from arc_pin import experiments
+    from arc_pin.control.presets import PRESET_NAMES
+    from arc_pin.robot import available_robots
+
+    data = {"robots": available_robots(), "controllers": list(PRESET_NAMES),
+            "experiments": {n: experiments.get(n).DESCRIPTION for n in experiments.names()}}
+    if args.json:
+        print(json.dumps(data, indent=2))
+        return 0
+    print("robots:      " + ", ".join(data["robots"]))
+    print("controllers: " + ", ".join(data["controllers"]))
+    print("experiments:")
+    for n, d in data["experiments"].items():
+        print(f"  {n:12s} {d}")
+    return 0
+
+
+def _finish(report, args) -> int:
+    print(report.text)
+    if getattr(args, "json", None):
+        write_json(args.json, report.data)
+        print(f"wrote {args.json}")
+    for f in report.figures:
+        print(f"wrote {f}")
+    if getattr(args, "view", False):
+        _serve(report)
+    return 0
+
+
+def _serve(report) -> None:
+    from arc_pin.viz import serve_results
+
+    serve_results(report.results)
+
+
+def _cmd_reproduce(args) -> int:
+    from arc_pin import experiments
+
+    mod = experiments.get(args.name)
+    out = Path(args.out) if args.out else None
+    report = mod.reproduce(out, quick=args.quick, progress=not args.no_progress)
+    return _finish(report, args)
+
+
+def _cmd_run(args) -> int:
+    from arc_pin.experiments import run_arm
+
+    report = run_arm.run(robot=args.robot, controller=args.controller, uncertain=args.uncertain,
+                         t_final=args.t_final, payload_mass=args.payload_mass,
+                         out_dir=Path(args.out) if args.out else None, progress=not args.no_progress)
+    return _finish(report, args)
+
+
+def _cmd_bench(args) -> int:
+    from arc_pin import benchmarks as bench
+
+    data = bench.run_all(quick=args.quick, progress=not args.no_progress)
+    print(data["text"])
+    if args.json:
+        write_json(args.json, data)
+        print(f"wrote {args.json}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``arc-pin`` (exposed for tests and docs)."""
+    p = argparse.ArgumentParser(prog="arc-pin", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+
+    s = sub.add_parser("list", help="robots, controllers and experiments")
+    s.add_argument("--json", action="store_true", help="machine-readable output")
+    s.set_defaults(func=_cmd_list)
+
+    s = sub.add_parser("reproduce", help="run a named reproduction (e.g. table-7.1)")
+    s.add_argument("name")
+    s.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    s.add_argument("--out", metavar="DIR", help="write figures (PNG) into DIR")
+    s.add_argument("--quick", action="store_true", help="short horizon (smoke test)")
+    s.add_argument("--view", action="store_true", help="serve a Meshcat playback until interrupted")
+    s.add_argument("--no-progress", action="store_true")
+    s.set_defaults(func=_cmd_reproduce)
+
+    s = sub.add_parser("run", help="one controller on any arm (bundled, example-robot-data or URDF path)")
+    s.add_argument("--robot", required=True)
+    s.add_argument("--controller", default="DCARC")
+    s.add_argument("--uncertain", default="payload")
+    s.add_argument("--payload-mass", type=float, default=2.0, help="true payload mass [kg]")
+    s.add_argument("--t-final", type=float, default=10.0, help="horizon [s]")
+    s.add_argument("--json", metavar="FILE")
+    s.add_argument("--out", metavar="DIR")
+    s.add_argument("--view", action="store_true")
+    s.add_argument("--no-progress", action="store_true")
+    s.set_defaults(func=_cmd_run)
+
+    s = sub.add_parser("bench", help="timings of regressors, plant steps and controller steps")
+    s.add_argument("--json", metavar="FILE")
+    s.add_argument("--quick", action="store_true")
+    s.add_argument("--no-progress", action="store_true")
+    s.set_defaults(func=_cmd_bench)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``arc-pin`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ArcPinError as e:
+        print(f"arc-pin: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
