@@ -1,0 +1,163 @@
+"""Trajectories: analytic derivatives vs finite differences, chapter-7 start, validation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from arc_pin.errors import ShapeError, TrajectoryError
+from arc_pin.trajectories import (
+    FunctionTrajectory,
+    MultiSine,
+    PointToPoint,
+    Sinusoid,
+    Trajectory,
+    as_trajectory,
+    chapter7_trajectory,
+    exciting_trajectory,
+)
+
+H = 1e-5
+
+
+def _fd_check(traj: Trajectory, times, rtol=1e-6, atol=1e-6):
+    """Central differences of q, dq, ddq against dq, ddq, jerk."""
+    for t in times:
+        qp, dqp, ddqp = traj(t + H)
+        qm, dqm, ddqm = traj(t - H)
+        _, dq, ddq = traj(t)
+        jerk = traj.jerk(t)
+        scale = 1.0 + np.abs(np.concatenate([dq, ddq, jerk])).max()
+        np.testing.assert_allclose((qp - qm) / (2 * H), dq, rtol=rtol, atol=atol * scale)
+        np.testing.assert_allclose((dqp - dqm) / (2 * H), ddq, rtol=rtol, atol=atol * scale)
+        np.testing.assert_allclose((ddqp - ddqm) / (2 * H), jerk, rtol=rtol, atol=atol * scale)
+
+
+def _examples():
+    rng = np.random.default_rng(3)
+    yield chapter7_trajectory()
+    yield Sinusoid([0.1, -0.2, 0.3], [0.5, 0.2, 0.1], [0.4, 1.1, 0.25], [0.3, 0.0, -1.0])
+    yield Sinusoid([0.1, -0.2], [0.5, 0.2], [0.4, 1.1], initial=([0.3, 0.1], [0.2, -0.4], [1.0, 0.5]))
+    yield PointToPoint([0.0, 1.0], [1.0, -0.5], 2.0, t0=0.5)
+    yield MultiSine([0.1, 0.2], rng.uniform(-1, 1, (2, 4)), rng.uniform(-1, 1, (2, 4)), 0.2)
+
+
+@pytest.mark.parametrize("traj", list(_examples()), ids=lambda t: type(t).__name__)
+def test_derivatives_match_finite_differences(traj):
+    _fd_check(traj, [0.05, 0.7, 1.3, 2.2, 3.9])
+
+
+def test_chapter7_trajectory_formula_and_start_at_rest_at_zero():
+    traj = chapter7_trajectory()
+    assert traj.nv == 2
+    for t in (0.0, 0.3, 4.0):
+        qd, _, _ = traj(t)
+        q1 = 1.5 * (1.181 - 0.3343 * math.exp(-5 * t) - math.cos(math.pi * t - 0.561))
+        q2 = 1.3045 - 0.538 * math.exp(-5 * t) - math.cos(4 * math.pi * t / 3 - 0.697)
+        np.testing.assert_allclose(qd, [q1, q2], rtol=0, atol=1e-14)
+    qd, dqd, ddqd = traj(0.0)
+    # the printed constants are rounded to 3-4 digits: |q(0)| < 3e-4 rad, |dq(0)| ~ 1e-3, |ddq(0)| ~ 4e-3
+    assert np.abs(qd).max() < 3e-4
+    assert np.abs(dqd).max() < 2e-3
+    assert np.abs(ddqd).max() < 5e-3
+    # the exactly-consistent member of the family starts exactly at rest at zero
+    exact = type(traj).from_frequencies([1.5, 1.0], [math.pi, 4 * math.pi / 3])
+    for x in exact(0.0):
+        np.testing.assert_allclose(x, 0.0, atol=1e-14)
+    np.testing.assert_allclose(exact.phase, [0.561, 0.697], atol=5e-4)
+    np.testing.assert_allclose(exact.b * exact.a, [1.5 * 0.3343, 0.538], rtol=2e-3)
+
+
+def test_sinusoid_smooth_start_hits_initial_state_and_decays():
+    init = (np.array([0.2, -0.1]), np.array([0.0, 0.3]), np.array([0.0, 0.0]))
+    s = Sinusoid([0.0, 0.5], [0.4, 0.2], [0.5, 1.0], [0.0, 1.0], initial=init, start_rate=8.0)
+    for got, want in zip(s(0.0), init, strict=True):
+        np.testing.assert_allclose(got, want, atol=1e-12)
+    plain = Sinusoid([0.0, 0.5], [0.4, 0.2], [0.5, 1.0], [0.0, 1.0])
+    for got, want in zip(s(6.0), plain(6.0), strict=True):
+        np.testing.assert_allclose(got, want, atol=1e-12 + 1e-14)
+    rest = Sinusoid([0.0, 0.5], [0.4, 0.2], [0.5, 1.0], initial=[0.1, 0.1])
+    q0, dq0, ddq0 = rest(0.0)
+    np.testing.assert_allclose(q0, [0.1, 0.1], atol=1e-12)
+    np.testing.assert_allclose(dq0, 0.0, atol=1e-12)
+    np.testing.assert_allclose(ddq0, 0.0, atol=1e-12)
+
+
+def test_point_to_point_rest_to_rest():
+    p = PointToPoint([0.0, 1.0], [1.0, -0.5], 2.0, t0=0.5)
+    q, dq, ddq = p(0.5)
+    np.testing.assert_allclose(q, [0.0, 1.0])
+    np.testing.assert_allclose(dq, 0.0, atol=1e-15)
+    q, dq, ddq = p(2.5)
+    np.testing.assert_allclose(q, [1.0, -0.5])
+    np.testing.assert_allclose(dq, 0.0, atol=1e-15)
+    np.testing.assert_allclose(ddq, 0.0, atol=1e-15)
+    q, dq, _ = p(1.5)  # midpoint, peak velocity 15/8 * Δq / T
+    np.testing.assert_allclose(q, [0.5, 0.25])
+    np.testing.assert_allclose(dq, np.array([1.0, -1.5]) * 15 / 8 / 2.0)
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_exciting_trajectory_within_limits(name):
+    example_robot_data = pytest.importorskip("example_robot_data")
+    model = example_robot_data.load(name).model
+    traj = exciting_trajectory(model, n_harmonics=5, base_freq_hz=0.1, seed=1)
+    t = np.linspace(0.0, 10.0, 2001)  # one full period
+    q, dq, _ = traj.sample(t)
+    assert np.all(q >= model.lowerPositionLimit) and np.all(q <= model.upperPositionLimit)
+    assert np.all(np.abs(dq) <= model.velocityLimit)
+    span, vbound = traj.bounds()
+    assert np.all(np.abs(q - traj.offset).max(axis=0) <= span + 1e-12)
+    assert np.all(np.abs(dq).max(axis=0) <= vbound + 1e-12)
+    # exciting: every joint moves a noticeable part of its range
+    rng = np.minimum(model.upperPositionLimit - model.lowerPositionLimit, 2.0)
+    assert np.all(np.ptp(q, axis=0) > 0.05 * rng)
+    # periodic, same seed same trajectory
+    for a, b in zip(traj(0.0), traj(10.0), strict=True):
+        np.testing.assert_allclose(a, b, atol=1e-10)
+    again = exciting_trajectory(model, n_harmonics=5, base_freq_hz=0.1, seed=1)
+    np.testing.assert_array_equal(again(1.0)[0], traj(1.0)[0])
+    assert pin.neutral(model).shape == q[0].shape
+
+
+def test_function_trajectory_wraps_and_checks():
+    good = FunctionTrajectory(lambda t: (np.array([t, 0.0]), np.array([1.0, 0.0]), np.zeros(2)))
+    assert good.nv == 2
+    np.testing.assert_allclose(good(2.0)[0], [2.0, 0.0])
+    with pytest.raises(TrajectoryError, match="jerk"):
+        good.jerk(0.0)
+    assert as_trajectory(good) is good
+    wrapped = as_trajectory(lambda t: (np.zeros(3), np.zeros(3), np.zeros(3)), nv=3)
+    assert wrapped.nv == 3
+    with pytest.raises(TrajectoryError, match="nv=3, expected nv=2"):
+        as_trajectory(wrapped, nv=2)
+
+
+@pytest.mark.parametrize("fn, match", [
+    (lambda t: (np.zeros(2), np.zeros(3), np.zeros(2)), r"dqd.*expected shape \(2,\)"),
+    (lambda t: (np.zeros(2), np.zeros(2), np.array([np.nan, 0.0])), "ddqd.*finite"),
+    (lambda t: (np.zeros(2), np.zeros(2)), "tuple"),
+    (lambda t: None, "tuple"),
+])
+def test_bad_trajectory_outputs_raise(fn, match):
+    traj = FunctionTrajectory(fn, nv=2)
+    with pytest.raises(TrajectoryError, match=match):
+        traj(0.5)
+
+
+def test_bad_trajectory_inputs_raise():
+    with pytest.raises(TrajectoryError):
+        chapter7_trajectory()(float("nan"))
+    with pytest.raises(TrajectoryError):
+        chapter7_trajectory()("soon")
+    with pytest.raises(TrajectoryError):
+        PointToPoint([0.0], [1.0], T=0.0)
+    with pytest.raises(ShapeError, match=r"expected shape \(3,\) or a scalar, got shape \(2,\)"):
+        Sinusoid([0.0, 0.0], [1.0, 1.0, 1.0], 1.0)
+    with pytest.raises(ShapeError):
+        MultiSine([0.0], np.ones((1, 3)), np.ones((1, 2)), 1.0)
+    with pytest.raises(TrajectoryError):
+        FunctionTrajectory("not callable", nv=2)
