@@ -1,0 +1,494 @@
+r"""The one composable chapter-7 law: ARC = robust baseline + projected parameter adaptation.
+
+All ten controllers of Table 7.1 are this law with parts switched on or off (``presets.py``). With
+the dynamic sliding mode of ``sliding.py`` (:math:`\sigma, \dot q_r, \ddot q_r, x_\sigma`) the law is
+
+.. math::
+    u = \underbrace{f_0(\cdot) + Y(\cdot)\,\hat\theta_\pi}_{\text{model compensation}}
+        + f_c
+        - K_\sigma\sigma - K_x x_\sigma - \gamma_5\lVert x_\sigma\rVert^2\sigma
+        + \bar h\!\left(-h_s\frac{\sigma}{\lVert\sigma\rVert}\right)
+
+where the parts are
+
+* **model compensation** (``compensation``):
+  ``"none"`` (NPID (7.48), PIDAC (7.53));
+  ``"actual"``: :math:`f_0(q,\dot q,\dot q_r,\ddot q_r) + Y(q,\dot q,\dot q_r,\ddot q_r)\hat\theta_\pi`
+  (ASMC (7.17), SLAC, Remark 22);
+  ``"desired"``: :math:`f_0(q_d,\dot q_d,\dot q_d,\ddot q_d) + Y(q_d,\dot q_d,\dot q_d,\ddot q_d)\hat\theta_\pi`
+  (DCARC (7.34), DCAL Remark 25, DCRC, ARCAG (7.65)); it depends on the trajectory only and is
+  cached on the control grid (:meth:`ARCController.precompute` fills the cache ahead of time);
+* **parameter adaptation** (``adaptation``): ``"off"`` (θ̂ ≡ θ̂(0), DCRC);
+  ``"projection"``: :math:`\dot{\hat\theta} = \mathrm{Proj}(-\Gamma\tau)` (7.28), so
+  :math:`\hat\theta_\pi = \hat\theta \in \bar\Omega_\theta`;
+  ``"smooth"``: :math:`\dot{\hat\theta} = -\Gamma\tau`, :math:`\hat\theta_\pi = \pi(\hat\theta)` (3.54);
+  ``"gradient"``: :math:`\dot{\hat\theta} = -\Gamma\tau` unprojected (SLAC, DCAL as published).
+  The adaptation function is :math:`\tau = Y^T(q,\dot q,\dot q_r,\ddot q_r)\sigma` (7.24) with
+  ``"actual"`` compensation and :math:`\tau = Y^T(q_d,\dot q_d,\dot q_d,\ddot q_d)\sigma` (7.36) with
+  ``"desired"``;
+* **robust term** :math:`\bar h` (``robust``): any object of ``robust.py`` (none, (7.19), (7.20),
+  (7.22)) called with :math:`h_s = h_f + h_\theta` (7.16)/(7.33), where
+  :math:`h_\theta \ge \lVert Y\tilde\theta_\pi\rVert` for every :math:`\hat\theta_\pi \in \hat\Omega_\theta`
+  (7.14)/(7.32). This module uses :math:`h_\theta = \lVert\,|Y|\,\theta_M\rVert` with
+  :math:`\theta_{M,j} = \theta_{j,max} - \theta_{j,min} + \varepsilon_{\theta j}` (elementwise absolute
+  value): a valid bound, never larger than :math:`\lVert Y\rVert_F\lVert\theta_M\rVert`, and equal to
+  (7.15) :math:`\lVert Y\rVert\theta_M` when :math:`p = 1` (the SCARA payload);
+* **linear feedback**: :math:`K_\sigma` s.p.d., :math:`K_x = B_\sigma^TP_\sigma` (7.11),
+  :math:`\gamma_5 \ge 0`; NPID's constant :math:`f_c` (7.48);
+* **gain adaptation** (``gain_adaptation``): :class:`~arc_pin.control.gains.GainAdaptation`
+  replaces the diagonal of :math:`K_\sigma`, :math:`\gamma_5` (and :math:`f_c`) by the estimates of
+  (7.55) (PIDAC) / (7.66) (ARCAG).
+
+Sampled-data realization (control period :math:`\Delta T`): at :math:`t_k` the law is evaluated
+with the measured :math:`q, \dot q` and the current states, then the states are advanced to
+:math:`t_{k+1}`: :math:`z` by the exact ZOH map of the compensator, :math:`\hat\theta` by a forward-Euler
+step followed by the clip onto :math:`\bar\Omega_\theta` (the discrete (7.28),
+:meth:`~arc_pin.control.projection.BoxProjection.step`), the gains by forward Euler. At
+:meth:`ARCController.reset` the compensator starts from (7.12), so :math:`\sigma(t_0) = 0`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from arc_pin.control.gains import GainAdaptation
+from arc_pin.control.projection import BoxProjection, SmoothProjection
+from arc_pin.control.robust import NoRobust
+from arc_pin.control.sliding import DynamicCompensator
+from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError, ShapeError, TrajectoryError
+
+#: A regressor callable ``(q, dq, dqr, ddqr) -> (f0 (n,), Y (n, p))`` with
+#: ``f0 + Y θ = M(q) q̈r + C(q, q̇) q̇r + G(q) (+ armature, friction at q̇)`` (7.2).
+Regressor = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+COMPENSATIONS = ("none", "actual", "desired")
+ADAPTATIONS = ("off", "projection", "smooth", "gradient")
+
+
+def as_gain_matrix(name: str, value, n: int, *, allow_zero: bool = False) -> np.ndarray:
+    """A symmetric positive (semi-)definite (n, n) gain from a scalar, a diagonal (n,) or a matrix.
+
+    Raises:
+        GainError: wrong shape, non-finite, not symmetric, or not positive definite (semi-definite
+            when ``allow_zero``).
+    """
+    a = np.asarray(value, dtype=float)
+    if a.ndim == 0:
+        a = float(a) * np.eye(n)
+    elif a.ndim == 1:
+        if a.shape != (n,):
+            raise GainError(f"{name} must be a scalar, a diagonal of length {n} or an ({n},{n}) matrix; "
+                            f"got shape {a.shape}")
+        a = np.diag(a)
+    if a.shape != (n, n):
+        raise GainError(f"{name} must be a scalar, a diagonal of length {n} or an ({n},{n}) matrix; "
+                        f"got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise GainError(f"{name} must be finite; got {a}")
+    if not np.allclose(a, a.T, rtol=1e-10, atol=1e-12):
+        raise GainError(f"{name} must be symmetric; got {a}")
+    lam = np.linalg.eigvalsh(0.5 * (a + a.T)).min()
+    if lam < 0 or (lam == 0 and not allow_zero) or (not allow_zero and lam <= 0):
+        kind = "positive semi-definite" if allow_zero else "positive definite"
+        raise GainError(f"{name} must be {kind}; smallest eigenvalue is {lam}")
+    return a
+
+
+class ARCController:
+    r"""The chapter-7 law built from parts (see the module docstring for the math).
+
+    Args:
+        nv: number of joints :math:`n` (q and q̇ have this size).
+        trajectory: callable ``t -> (qd, dqd, ddqd)`` [rad, rad/s, rad/s²].
+        compensator: the dynamic sliding mode (7.5)–(7.12).
+        K_sigma: :math:`K_\sigma` s.p.d. [N·m·s/rad]; scalar, diagonal (n,) or (n, n).
+            Ignored (replaced by :math:`\hat K_\sigma`) when ``gain_adaptation`` is given.
+        K_x: :math:`K_x`, shape (n, n_c + n) [N·m/rad·(…)]; ``None`` means 0. Use
+            :meth:`DynamicCompensator.kx_from_lyapunov` for :math:`B_\sigma^T P_\sigma`.
+        gamma5: :math:`\gamma_5 \ge 0` of :math:`\gamma_5\lVert x_\sigma\rVert^2\sigma`.
+        compensation: ``"none"``, ``"actual"`` or ``"desired"``.
+        regressor: (f0, Y) callable (7.2), required unless ``compensation == "none"``.
+        theta0: initial estimate :math:`\hat\theta(0)`, (p,).
+        lower, upper: :math:`\Omega_\theta` bounds, (p,) each, lower < upper.
+        adaptation: ``"off"``, ``"projection"`` (7.28), ``"smooth"`` (3.54) or ``"gradient"``.
+        Gamma: adaptation rate :math:`\Gamma` (diagonal, scalar or (p,)); > 0.
+        eps_theta: :math:`\varepsilon_\theta` (scalar or (p,)), projection margin used in
+            :math:`\theta_M` and by the smooth projection.
+        robust: robust term :math:`\bar h` (an object of ``robust.py``); ``None`` = none.
+        h_f: :math:`h_f \ge 0` [N·m], the bound (7.3) on the lumped disturbance/friction (constant).
+        f_c: NPID's constant feed-forward :math:`f_c` [N·m] (7.48), (n,); ``None`` = 0.
+        gain_adaptation: (7.55)/(7.66) laws, or ``None``.
+        control_dt: control period :math:`\Delta T` [s].
+        torque_limit: optional :math:`|u_i| \le u_{i,max}` [N·m] applied to the output (the plant
+            saturates anyway; this keeps the recorded torque physical).
+        name: label (the preset name).
+    """
+
+    def __init__(self, nv: int, trajectory, compensator: DynamicCompensator, K_sigma, *, K_x=None,
+                 gamma5: float = 0.0, compensation: str = "none", regressor: Regressor | None = None,
+                 theta0=None, lower=None, upper=None, adaptation: str = "off", Gamma=None,
+                 eps_theta=1e-5, robust=None, h_f: float = 0.0, f_c=None,
+                 gain_adaptation: GainAdaptation | None = None, control_dt: float = 1e-3,
+                 torque_limit=None, name: str = "ARC"):
+        n = self.nv = int(nv)
+        self.name = name
+        if not callable(trajectory):
+            raise TrajectoryError(f"trajectory must be a callable t -> (qd, dqd, ddqd); got {trajectory!r}")
+        self.trajectory = trajectory
+        if not isinstance(compensator, DynamicCompensator) or compensator.nv != n:
+            raise GainError(f"compensator must be a DynamicCompensator for {n} joints")
+        self.compensator = comp = compensator
+        if not (math.isfinite(control_dt) and control_dt > 0):
+            raise GainError(f"control_dt must be a finite period > 0 [s]; got {control_dt}")
+        self.control_dt = float(control_dt)
+        if compensation not in COMPENSATIONS:
+            raise GainError(f"compensation must be one of {COMPENSATIONS}; got {compensation!r}")
+        if adaptation not in ADAPTATIONS:
+            raise GainError(f"adaptation must be one of {ADAPTATIONS}; got {adaptation!r}")
+        self.compensation, self.adaptation = compensation, adaptation
+
+        # --- linear feedback ---------------------------------------------------------------------
+        self.gain_adaptation = gain_adaptation
+        if gain_adaptation is not None:
+            if gain_adaptation.nv != n:
+                raise GainError(f"gain_adaptation is for {gain_adaptation.nv} joints; expected {n}")
+            gain_adaptation.check_step(self.control_dt)
+            self.K_sigma = np.diag(gain_adaptation.K0)
+        else:
+            self.K_sigma = as_gain_matrix("K_sigma", K_sigma, n)
+        m = comp.nc + n
+        if K_x is None:
+            self.K_x = np.zeros((n, m))
+        else:
+            kx = np.asarray(K_x, dtype=float)
+            if kx.shape != (n, m):
+                raise GainError(f"K_x must have shape ({n}, {m}) = (n, n_c + n); got {kx.shape}")
+            if not np.all(np.isfinite(kx)):
+                raise GainError(f"K_x must be finite; got {kx}")
+            self.K_x = kx
+        if not (math.isfinite(gamma5) and gamma5 >= 0):
+            raise GainError(f"gamma5 must be finite and >= 0; got {gamma5}")
+        self.gamma5 = float(gamma5)
+        if f_c is None:
+            self.f_c = None
+        else:
+            fc = np.asarray(f_c, dtype=float)
+            if fc.shape != (n,) or not np.all(np.isfinite(fc)):
+                raise GainError(f"f_c must be a finite vector of shape ({n},); got {fc!r}")
+            self.f_c = fc
+        if not (math.isfinite(h_f) and h_f >= 0):
+            raise GainError(f"h_f must be finite and >= 0 [N·m]; got {h_f}")
+        self.h_f = float(h_f)
+        self.robust = NoRobust() if robust is None else robust
+        self._has_robust = not isinstance(self.robust, NoRobust)
+
+        # --- model and parameters ----------------------------------------------------------------
+        if compensation != "none" and regressor is None:
+            raise GainError(f"compensation={compensation!r} needs a regressor (q, dq, dqr, ddqr) -> (f0, Y)")
+        self.regressor = regressor
+        if compensation == "none":
+            if adaptation != "off":
+                raise GainError("parameter adaptation needs model compensation ('actual' or 'desired')")
+            self.p = 0
+            self.theta0 = np.zeros(0)
+            self.lower = self.upper = np.zeros(0)
+        else:
+            if theta0 is None or lower is None or upper is None:
+                raise BoundsError("model compensation needs theta0, lower and upper (the set Omega_theta)")
+            proj = BoxProjection(lower, upper)  # checks lower < upper (BoundsError)
+            self.lower, self.upper = proj.lower, proj.upper
+            self.p = self.lower.size
+            th0 = np.asarray(theta0, dtype=float).reshape(-1) if np.ndim(theta0) else np.array([theta0], float)
+            if th0.shape != (self.p,):
+                raise ShapeError(f"theta0 must have shape ({self.p},); got {th0.shape}")
+            if not np.all(np.isfinite(th0)):
+                raise NonFiniteError(f"theta0 must be finite; got {th0}")
+            if np.any(th0 < self.lower) or np.any(th0 > self.upper):
+                raise BoundsError(f"theta0 must lie in Omega_theta = [lower, upper]; got {th0} with "
+                                  f"lower={self.lower}, upper={self.upper}")
+            self.theta0 = th0
+            self._box = proj
+        eps = np.broadcast_to(np.asarray(eps_theta, dtype=float), (self.p,)).copy()
+        if np.any(eps <= 0) or not np.all(np.isfinite(eps)):
+            raise BoundsError(f"eps_theta must be finite and > 0; got {eps}")
+        self.eps_theta = eps
+        #: θ_M,j = θ_j,max − θ_j,min + ε_θj (7.15)
+        self.theta_M = (self.upper - self.lower) + eps
+        self._smooth = SmoothProjection(self.lower, self.upper, eps) if adaptation == "smooth" else None
+        if adaptation != "off":
+            g = np.asarray(Gamma if Gamma is not None else 1.0, dtype=float)
+            if g.ndim == 2:
+                if g.shape != (self.p, self.p) or np.count_nonzero(g - np.diag(np.diag(g))):
+                    raise GainError(f"Gamma must be diagonal ({self.p},{self.p}) (the box projection (7.28) "
+                                    f"is componentwise); got {g.shape}")
+                g = np.diag(g)
+            g = np.broadcast_to(g, (self.p,)).copy() if g.ndim == 0 or g.shape == (self.p,) else g
+            if g.shape != (self.p,):
+                raise GainError(f"Gamma must be a scalar, ({self.p},) or diagonal ({self.p},{self.p}); "
+                                f"got shape {g.shape}")
+            if not np.all(np.isfinite(g)) or np.any(g <= 0):
+                raise GainError(f"Gamma must be finite and > 0; got {g}")
+            self.Gamma = g
+        else:
+            self.Gamma = np.zeros(self.p)
+
+        if torque_limit is None:
+            self.torque_limit = None
+        else:
+            lim = np.broadcast_to(np.asarray(torque_limit, dtype=float), (n,)).copy()
+            if np.any(~(lim > 0)):
+                raise GainError(f"torque_limit must be > 0 (inf allowed) [N·m]; got {lim}")
+            self.torque_limit = None if np.all(np.isinf(lim)) else lim
+
+        # --- fused forms for the step -------------------------------------------------------------
+        nc = comp.nc
+        self._Kxz = np.ascontiguousarray(self.K_x[:, :nc])
+        self._Kxe = np.ascontiguousarray(self.K_x[:, nc:])
+        self._use_kx = bool(np.any(self.K_x))
+        self._Ad, self._Bd = comp.discretize(self.control_dt)
+        self._diag = comp._diag
+        if self._diag:
+            self._dz = np.diag(comp.Dz).copy()
+            self._cz = np.diag(comp.Cz).copy() if nc else None
+            self._az = np.diag(comp.Az).copy() if nc else None
+            self._bz = np.diag(comp.Bz).copy() if nc else None
+            self._ad = np.diag(self._Ad).copy() if nc else None
+            self._bd = np.diag(self._Bd).copy() if nc else None
+            self._czaz = self._cz * self._az if nc else None
+            self._czbz = self._cz * self._bz if nc else None
+        self._Ks_diag = np.diag(self.K_sigma).copy() if not np.count_nonzero(
+            self.K_sigma - np.diag(np.diag(self.K_sigma))) else None
+        self._cache: dict[int, tuple] = {}
+        self._t0: float | None = None
+        self._last: dict[str, np.ndarray] = {}
+
+    # --- trajectory and desired regressor ------------------------------------------------------------
+    def _eval_traj(self, t: float) -> tuple:
+        out = self.trajectory(t)
+        try:
+            qd, dqd, ddqd = out
+        except (TypeError, ValueError):
+            raise TrajectoryError(f"trajectory({t}) must return (qd, dqd, ddqd); got {type(out).__name__}") from None
+        qd = np.asarray(qd, dtype=float)
+        dqd = np.asarray(dqd, dtype=float)
+        ddqd = np.asarray(ddqd, dtype=float)
+        n = self.nv
+        if qd.shape != (n,) or dqd.shape != (n,) or ddqd.shape != (n,):
+            raise TrajectoryError(f"trajectory({t}) must return three arrays of shape ({n},); got "
+                                  f"{qd.shape}, {dqd.shape}, {ddqd.shape}")
+        if not (np.all(np.isfinite(qd)) and np.all(np.isfinite(dqd)) and np.all(np.isfinite(ddqd))):
+            raise TrajectoryError(f"trajectory({t}) returned non-finite values: qd={qd}, dqd={dqd}, ddqd={ddqd}")
+        if self.compensation == "desired":
+            f0, Y = self._call_regressor(qd, dqd, dqd, ddqd)
+            h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M)) if self._has_robust else 0.0
+            return qd, dqd, ddqd, f0, Y, h_th
+        return qd, dqd, ddqd, None, None, 0.0
+
+    def _call_regressor(self, q, dq, dqr, ddqr):
+        f0, Y = self.regressor(q, dq, dqr, ddqr)
+        return np.asarray(f0, dtype=float), np.asarray(Y, dtype=float)
+
+    def _at(self, t: float) -> tuple:
+        kf = (t - self._t0) / self.control_dt
+        k = int(round(kf))
+        if abs(kf - k) < 1e-6:
+            try:
+                return self._cache[k]
+            except KeyError:
+                val = self._eval_traj(self._t0 + k * self.control_dt)
+                self._cache[k] = val
+                return val
+        return self._eval_traj(t)
+
+    def precompute(self, t_final: float) -> None:
+        r"""Fill the cache of :math:`q_d, \dot q_d, \ddot q_d` (and, for ``"desired"`` compensation,
+        :math:`f_0, Y, h_\theta` at the desired trajectory) on the control grid up to ``t_final`` [s].
+
+        Needs :meth:`reset` first (the grid starts at :math:`t_0`). Without it the same values are
+        computed lazily, once per grid point.
+        """
+        if self._t0 is None:
+            raise NotResetError("precompute needs reset(t0, q, dq) first (the grid starts at t0)")
+        N = int(math.floor((t_final - self._t0) / self.control_dt + 1e-9))
+        for k in range(N + 1):
+            if k not in self._cache:
+                self._cache[k] = self._eval_traj(self._t0 + k * self.control_dt)
+
+    # --- public interface -------------------------------------------------------------------------
+    def reset(self, t0: float, q, dq) -> None:
+        r"""Start at time ``t0`` [s] from the measured state: :math:`\hat\theta = \hat\theta(0)`,
+        gains at their initial estimates, :math:`z(0)` from (7.12) so that :math:`\sigma(t_0) = 0`.
+        """
+        q, dq = self._check_state(q, dq)
+        if not math.isfinite(t0):
+            raise NonFiniteError(f"t0 must be finite; got {t0}")
+        if self._t0 is None or float(t0) != self._t0:
+            self._cache = {}
+        self._t0 = float(t0)
+        qd, dqd = self._at(self._t0)[:2]
+        e0, de0 = q - qd, dq - dqd
+        self.z = self.compensator.initial_state(e0, de0)
+        self._theta = self.theta0.copy()
+        if self.gain_adaptation is not None:
+            self.gain_adaptation.reset()
+        self._last = {}
+
+    def _check_state(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
+        q = np.asarray(q, dtype=float)
+        dq = np.asarray(dq, dtype=float)
+        n = self.nv
+        if q.shape != (n,) or dq.shape != (n,):
+            raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+            raise NonFiniteError(f"q and dq must be finite; got q={q}, dq={dq}")
+        return q, dq
+
+    @property
+    def theta_hat(self) -> np.ndarray:
+        r"""The estimate used by the law, :math:`\hat\theta_\pi` [units of θ], shape (p,) (a copy)."""
+        if self._t0 is None:
+            return self.theta0.copy()
+        if self._smooth is not None:
+            return self._smooth(self._theta)
+        return self._theta.copy()
+
+    @property
+    def gain_hat(self) -> dict[str, np.ndarray]:
+        r"""Current gain estimates of (7.55)/(7.66): ``K_hat`` (diagonal of :math:`\hat K_\sigma`),
+        ``gamma5_hat`` and ``fc_hat``; empty without gain adaptation.
+        """
+        ga = self.gain_adaptation
+        if ga is None:
+            return {}
+        out = {"K_hat": ga.K_hat.copy(), "gamma5_hat": np.array([ga.gamma5_hat])}
+        if ga.adapt_fc:
+            out["fc_hat"] = ga.fc_hat.copy()
+        return out
+
+    def state(self) -> dict[str, np.ndarray]:
+        r"""Internal states after the last step: ``z``, ``sigma``, ``h_s`` and the gain estimates."""
+        if self._t0 is None:
+            return {}
+        out = {"z": self.z.copy()}
+        for k in ("sigma", "h_s"):
+            if k in self._last:
+                out[k] = np.array(self._last[k], dtype=float, copy=True).reshape(-1)
+        out.update(self.gain_hat)
+        if self._smooth is not None:
+            out["theta_raw"] = self._theta.copy()
+        return out
+
+    def step(self, t: float, q, dq) -> np.ndarray:
+        r"""The torque :math:`u(t_k)` [N·m], shape (n,), from the measured :math:`q, \dot q`; then the
+        controller's states (:math:`z`, :math:`\hat\theta`, gains) advance by one control period.
+
+        Raises:
+            NotResetError: before :meth:`reset`.
+            ShapeError, NonFiniteError: for a q or q̇ of the wrong shape or with NaN/inf.
+            TrajectoryError: if the trajectory returns a wrong shape or non-finite values.
+        """
+        if self._t0 is None:
+            raise NotResetError(f"{self.name}: call reset(t0, q, dq) before step")
+        if type(q) is not np.ndarray or type(dq) is not np.ndarray or q.dtype != np.float64 \
+                or dq.dtype != np.float64:
+            q = np.asarray(q, dtype=float)
+            dq = np.asarray(dq, dtype=float)
+        n = self.nv
+        if q.shape != (n,) or dq.shape != (n,):
+            raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")
+        if not math.isfinite(q.sum() + dq.sum()):
+            raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
+        qd, dqd, ddqd, f0d, Yd, h_th = self._at(t)
+        e = q - qd
+        de = dq - dqd
+        z = self.z
+        nc = self.compensator.nc
+        comp = self.compensator
+        # sliding variable (7.6)
+        if self._diag:
+            yz = self._dz * e
+            if nc:
+                yz += self._cz * z
+        else:
+            yz = comp.Dz @ e
+            if nc:
+                yz += comp.Cz @ z
+        sigma = de + yz
+        xs2 = float(e @ e + (z @ z if nc else 0.0))
+
+        ga = self.gain_adaptation
+        if ga is not None:
+            u = -(ga.K_hat * sigma)
+            g5 = ga.gamma5_hat
+        else:
+            u = -(self._Ks_diag * sigma) if self._Ks_diag is not None else -(self.K_sigma @ sigma)
+            g5 = self.gamma5
+        if g5:
+            u -= (g5 * xs2) * sigma
+        if self._use_kx:
+            u -= self._Kxe @ e
+            if nc:
+                u -= self._Kxz @ z
+        if self.f_c is not None:
+            u += self.f_c
+        if ga is not None and ga.adapt_fc:
+            u += ga.fc_hat
+
+        # model compensation
+        comp_mode = self.compensation
+        Y = None
+        if comp_mode != "none":
+            th = self._smooth(self._theta) if self._smooth is not None else self._theta
+            if comp_mode == "desired":
+                Y = Yd
+                u += f0d
+            else:
+                dqr = dqd - yz
+                if self._diag:
+                    ddqr = ddqd - self._dz * de
+                    if nc:
+                        ddqr -= self._czaz * z + self._czbz * e
+                else:
+                    ddqr = ddqd - comp.Dz @ de
+                    if nc:
+                        ddqr -= comp.Cz @ (comp.Az @ z + comp.Bz @ e)
+                f0, Y = self._call_regressor(q, dq, dqr, ddqr)
+                if Y.shape != (n, self.p) or f0.shape != (n,):
+                    raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got "
+                                     f"{f0.shape}, {Y.shape}")
+                u += f0
+                if self._has_robust:
+                    h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M))
+            u += Y @ th
+        h_s = self.h_f + h_th
+        if self._has_robust:
+            u += self.robust(sigma, h_s)
+
+        if not math.isfinite(u.sum()):
+            raise NonFiniteError(f"{self.name}: the control law produced a non-finite torque at t={t} "
+                                 f"(sigma={sigma}, theta_hat={self._theta}); check gains and bounds")
+        if self.torque_limit is not None:
+            lim = self.torque_limit
+            np.minimum(u, lim, out=u)
+            np.maximum(u, -lim, out=u)
+
+        # --- advance the states to t + dt -----------------------------------------------------------
+        dt = self.control_dt
+        if nc:
+            if self._diag:
+                self.z = self._ad * z + self._bd * e
+            else:
+                self.z = self._Ad @ z + self._Bd @ e
+        if self.adaptation != "off":
+            rate = self.Gamma * (Y.T @ sigma)        # Gamma tau, tau = Y^T sigma (7.24)/(7.36)
+            if self.adaptation == "projection":
+                self._theta = self._box.step(self._theta, -rate, dt)   # discrete (7.28)
+            else:
+                self._theta = self._theta - dt * rate
+        if ga is not None:
+            ga.update(sigma, xs2, dt)
+        self._last = {"sigma": sigma, "h_s": h_s}
+        return u

@@ -1,0 +1,106 @@
+r"""Gain adaptation with :math:`\sigma`-modification: (7.55) (PIDAC) and (7.66) (ARCAG).
+
+The nonlinear PID adaptive controller (7.53) and the ARC with adjustable gains (7.65) replace the
+constant feedback gains by estimates. With a diagonal :math:`\hat K_\sigma = \mathrm{diag}(\hat\theta_K)`,
+:math:`Y_K(\sigma) = \mathrm{diag}(\sigma)` (7.54), and the laws are (7.55)
+
+.. math::
+    \dot{\hat f}_c &= \Gamma'_f\,[-\Gamma''_f(\hat f_c - f_{c0}) - \sigma] \\
+    \dot{\hat\theta}_K &= \Gamma'_{\theta K}\,[-\Gamma''_{\theta K}(\hat\theta_K - \theta_{K0})
+        + Y_K(\sigma)^T\sigma] \qquad (Y_K^T\sigma = \sigma\circ\sigma) \\
+    \dot{\hat\gamma}_5 &= \Gamma'_\gamma\,[-\Gamma''_\gamma(\hat\gamma_5 - \gamma_{50})
+        + \lVert x_\sigma\rVert^2\lVert\sigma\rVert^2]
+
+(7.66) is the same without the :math:`\hat f_c` law. The leakage :math:`\Gamma''` (the
+:math:`\sigma`-modification) keeps the estimates bounded under disturbances; with small
+:math:`\Gamma''` the gains keep growing while the error is not zero, which is why §7.4.3 (d) warns
+that final gains may become too large. All rates here are diagonal (vectors), as in §7.4.2.
+
+In sampled data the laws are integrated by forward Euler with the control period. The gain
+:math:`\hat\theta_K` cannot become negative: its rate is at least :math:`-\Gamma'\Gamma''\hat\theta_K
++ \Gamma'\Gamma''\theta_{K0}` with :math:`\theta_{K0} > 0`, and :math:`\Delta T\,\Gamma'\Gamma'' < 1` is
+checked at construction.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from arc_pin.errors import GainError
+
+
+def _vec(name: str, value, n: int, *, positive: bool = True) -> np.ndarray:
+    a = np.asarray(value, dtype=float)
+    if a.ndim == 0:
+        a = np.full(n, float(a))
+    if a.ndim == 2 and a.shape == (n, n):
+        if np.count_nonzero(a - np.diag(np.diag(a))):
+            raise GainError(f"{name} must be diagonal (gain adaptation uses diagonal rates); got {a}")
+        a = np.diag(a).copy()
+    if a.shape != (n,):
+        raise GainError(f"{name} must be a scalar, a vector of length {n} or a diagonal ({n},{n}) "
+                        f"matrix; got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise GainError(f"{name} must be finite; got {a}")
+    if positive and np.any(a <= 0):
+        raise GainError(f"{name} must be > 0 componentwise; got {a}")
+    return a
+
+
+class GainAdaptation:
+    r"""The :math:`\sigma`-modified gain laws (7.55) (with ``fc0``) or (7.66) (without).
+
+    Args:
+        nv: number of joints.
+        K0: :math:`\theta_{K0}`, initial diagonal of :math:`\hat K_\sigma` [N·m·s/rad], (n,).
+        rate_K: :math:`\Gamma'_{\theta K}` (diagonal, (n,)).
+        leak_K: :math:`\Gamma''_{\theta K}` (diagonal, (n,)).
+        gamma5_0: :math:`\gamma_{50} > 0`.
+        rate_gamma5: :math:`\Gamma'_\gamma > 0`.
+        leak_gamma5: :math:`\Gamma''_\gamma > 0`.
+        fc0: :math:`f_{c0}` [N·m], (n,), or ``None`` for (7.66) (no :math:`\hat f_c`).
+        rate_fc: :math:`\Gamma'_f` (diagonal, (n,)); required with ``fc0``.
+        leak_fc: :math:`\Gamma''_f` (diagonal, (n,)); required with ``fc0``.
+    """
+
+    def __init__(self, nv: int, K0, rate_K, leak_K, gamma5_0: float, rate_gamma5: float,
+                 leak_gamma5: float, fc0=None, rate_fc=None, leak_fc=None):
+        n = self.nv = int(nv)
+        self.K0 = _vec("theta_K0", K0, n)
+        self.rate_K = _vec("Gamma'_thetaK", rate_K, n)
+        self.leak_K = _vec("Gamma''_thetaK", leak_K, n)
+        self.gamma5_0 = float(_vec("gamma5_0", gamma5_0, 1)[0])
+        self.rate_gamma5 = float(_vec("Gamma'_gamma", rate_gamma5, 1)[0])
+        self.leak_gamma5 = float(_vec("Gamma''_gamma", leak_gamma5, 1)[0])
+        self.adapt_fc = fc0 is not None
+        if self.adapt_fc:
+            if rate_fc is None or leak_fc is None:
+                raise GainError("fc adaptation (7.55) needs rate_fc (Gamma'_f) and leak_fc (Gamma''_f)")
+            self.fc0 = _vec("f_c0", fc0, n, positive=False)
+            self.rate_fc = _vec("Gamma'_f", rate_fc, n)
+            self.leak_fc = _vec("Gamma''_f", leak_fc, n)
+        self.reset()
+
+    def check_step(self, dt: float) -> None:
+        """Refuse a control period for which the forward-Euler leakage overshoots (dt Γ'Γ'' ≥ 1)."""
+        worst = max(float(np.max(self.rate_K * self.leak_K)), self.rate_gamma5 * self.leak_gamma5,
+                    float(np.max(self.rate_fc * self.leak_fc)) if self.adapt_fc else 0.0)
+        if dt * worst >= 1.0:
+            raise GainError(f"gain adaptation too fast for control_dt={dt} s: max Gamma'*Gamma'' = {worst} "
+                            f"needs dt*Gamma'*Gamma'' < 1")
+
+    def reset(self) -> None:
+        """Start from the initial estimates :math:`\\theta_{K0}, \\gamma_{50}, f_{c0}`."""
+        self.K_hat = self.K0.copy()
+        self.gamma5_hat = self.gamma5_0
+        self.fc_hat = self.fc0.copy() if self.adapt_fc else None
+
+    def update(self, sigma: np.ndarray, xs2: float, dt: float) -> None:
+        r"""One forward-Euler step of (7.55)/(7.66); ``xs2`` is :math:`\lVert x_\sigma\rVert^2`."""
+        K = self.K_hat
+        K += dt * self.rate_K * (sigma * sigma - self.leak_K * (K - self.K0))
+        s2 = float(sigma @ sigma)
+        self.gamma5_hat += dt * self.rate_gamma5 * (xs2 * s2 - self.leak_gamma5 * (self.gamma5_hat - self.gamma5_0))
+        if self.adapt_fc:
+            f = self.fc_hat
+            f += dt * self.rate_fc * (-self.leak_fc * (f - self.fc0) - sigma)

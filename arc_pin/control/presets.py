@@ -1,0 +1,329 @@
+r"""The ten controllers of Table 7.1 as presets of the one law :class:`ARCController`.
+
+Each name switches the parts of :mod:`arc_pin.control.controller` on or off:
+
+=========  ==============  ===================  ===========  ===========  ===================
+name       model comp.     param. adaptation    sliding      robust term  gains
+=========  ==============  ===================  ===========  ===========  ===================
+ASMC       actual (7.17)   Proj (7.28), (7.24)  integrator   (7.22)       Kσ
+SLAC       actual          gradient (Rem. 22)   plain Dz e   none         Kσ
+DCARC      desired (7.34)  Proj (7.28), (7.36)  integrator   (7.22)       Kσ, Kx, γ5
+DCAL       desired         gradient (Rem. 25)   plain Dz e   none         Kσ, Kx, γ5
+DCRC(I)    desired         off                  integrator   (7.22)       Kσ, Kx, γ5
+DCRC(NI)   desired         off                  plain Dz e   (7.22)       Kσ, Kx, γ5
+NPID(I)    none, fc (7.48) off                  integrator   none         Kσ, Kx, γ5
+NPID(NI)   none, fc        off                  plain Dz e   none         Kσ, Kx, γ5
+PIDAC      none, f̂c (7.53) off                  integrator   none         K̂σ, γ̂5, f̂c (7.55)
+ARCAG      desired (7.65)  Proj (7.28), (7.36)  integrator   (7.22)       K̂σ, γ̂5 (7.66), Kx
+=========  ==============  ===================  ===========  ===========  ===================
+
+"integrator" is Remark 21's :math:`G_\sigma^{-1}(s) = s/(s^2 + k_p s + k_i)` with
+:math:`k_p = 2\omega_\sigma`, :math:`k_i = \omega_\sigma^2` (critically damped, corner
+:math:`\omega_\sigma = 20` rad/s as in §7.4.2); "plain" is :math:`\sigma = \dot e + D_z e` with
+:math:`D_z = \omega_\sigma I` (the same corner), :math:`x_\sigma = e`.
+
+**Default gains on any arm** (every one can be overridden per joint through ``**gains``). The
+§7.4.2 gains were tuned on the SCARA's joint 1, whose inertia is :math:`M_{11}(0) = 3.508`
+kg·m². The defaults keep the same closed-loop rates on any arm by scaling every torque-valued gain
+with the joint's inertia :math:`d_i = M_{ii}(q_d(0))` of the controller's nominal model
+(armature included), floored at 1 % of the largest :math:`d_i`:
+
+* :math:`K_\sigma = k_\sigma\,\mathrm{diag}(d)` with :math:`k_\sigma` [1/s] = 40/3.508 (ASMC),
+  180/3.508 (SLAC), 100/3.508 (DCARC, DCRC, ARCAG's mean), 170/3.508 (DCAL), 160/3.508 (NPID);
+* the robust term (7.22) with :math:`K_s = (60/3.508)\,\mathrm{diag}(d)`, :math:`\varepsilon_1 = 1`,
+  :math:`\varepsilon_2 = 0.5`, :math:`\Delta = (300\text{ or }200)/3.508\cdot\max_i d_i`;
+* :math:`K_x = B_\sigma^T P_\sigma` from (7.11) with :math:`Q_\sigma = (10^5/3.508)\,\mathrm{diag}(d)`
+  on both :math:`z_i` and :math:`e_i` (on the SCARA with :math:`Q_\sigma = \mathrm{diag}(10^5, 10^4)`
+  this gives :math:`K_x \approx` the printed [120, 1250; 12, 125]);
+  :math:`\gamma_5 = (1000/3.508)\max_i d_i`;
+* :math:`h_f = 9/3.508\cdot\max_i d_i` [N·m] (9 N·m on the SCARA);
+* adaptation rate :math:`\Gamma_j = \lambda_\theta\,\bar k_\sigma / R_{jj}`, with
+  :math:`R = \frac1N\sum_k Y_d^T(t_k)Y_d(t_k)` the mean regressor energy along the first 2 s of the
+  desired trajectory (floored at :math:`10^{-3}\max_j R_{jj}`), :math:`\bar k_\sigma` the mean
+  diagonal of :math:`K_\sigma` (+ :math:`K_s`), and :math:`\lambda_\theta = 0.5` 1/s (in the
+  quasi-static regime :math:`\sigma \approx K_\sigma^{-1}Y\tilde\theta`, so each
+  :math:`\tilde\theta_j` then decays at about :math:`\lambda_\theta`);
+* PIDAC/ARCAG: :math:`\theta_{K0}` = (10 or 20)/3.508·d, :math:`\gamma_{50}` = (1000 or 500)/3.508·max d,
+  the §7.4.2 joint-1 rates :math:`\Gamma'` scaled by :math:`d/3.508` and leakages :math:`\Gamma''` by
+  :math:`3.508/d`, so that the relative growth rate of the gains and :math:`\Gamma'\Gamma''` are
+  unchanged (§7.4.2 itself scales joint 2 this way, roughly: diag{1000, 10}, diag{0.0002, 0.02}).
+
+The controller's nominal model is ``robot`` itself (its :class:`~arc_pin.parameters.ParameterSpace`
+from ``uncertain``); friction and armature columns enter only if ``uncertain`` includes them.
+Use a friction-free nominal robot (``load_robot(..., viscous=0, coulomb=0)``) when the friction
+belongs to the lumped uncertainty :math:`\tilde f` (the chapter-7 assumption).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from arc_pin.control.controller import ARCController, as_gain_matrix
+from arc_pin.control.gains import GainAdaptation
+from arc_pin.control.robust import ModifiedBoundaryLayer
+from arc_pin.control.sliding import DynamicCompensator
+from arc_pin.errors import BoundsError, GainError, TrajectoryError, UnknownControllerError
+
+#: The ten controllers of Table 7.1, in the table's order.
+PRESET_NAMES = ("ASMC", "SLAC", "DCARC", "DCAL", "DCRC(I)", "DCRC(NI)", "NPID(I)", "NPID(NI)", "PIDAC", "ARCAG")
+
+#: Parts per preset (see the module docstring).
+PARTS = {
+    "ASMC": dict(compensation="actual", adaptation="projection", integrator=True, robust=True, kx=False),
+    "SLAC": dict(compensation="actual", adaptation="gradient", integrator=False, robust=False, kx=False),
+    "DCARC": dict(compensation="desired", adaptation="projection", integrator=True, robust=True, kx=True),
+    "DCAL": dict(compensation="desired", adaptation="gradient", integrator=False, robust=False, kx=True),
+    "DCRC(I)": dict(compensation="desired", adaptation="off", integrator=True, robust=True, kx=True),
+    "DCRC(NI)": dict(compensation="desired", adaptation="off", integrator=False, robust=True, kx=True),
+    "NPID(I)": dict(compensation="none", adaptation="off", integrator=True, robust=False, kx=True),
+    "NPID(NI)": dict(compensation="none", adaptation="off", integrator=False, robust=False, kx=True),
+    "PIDAC": dict(compensation="none", adaptation="off", integrator=True, robust=False, kx=True,
+                  gain_law="7.55"),
+    "ARCAG": dict(compensation="desired", adaptation="projection", integrator=True, robust=True, kx=True,
+                  gain_law="7.66"),
+}
+
+#: SCARA joint-1 inertia M11(0) [kg·m²] that the §7.4.2 gains were tuned for.
+SCARA_M11 = 3.508
+
+#: §7.4.2 values on the SCARA joint 1 (divided by SCARA_M11 to give per-unit-inertia defaults).
+_K_SIGMA = {"ASMC": 40.0, "SLAC": 180.0, "DCARC": 100.0, "DCAL": 170.0, "DCRC(I)": 100.0,
+            "DCRC(NI)": 100.0, "NPID(I)": 160.0, "NPID(NI)": 160.0}
+_DELTA = {"ASMC": 300.0}  # others 200
+
+#: keyword overrides accepted by :func:`make_controller`
+GAIN_KEYS = ("K_sigma", "K_x", "Q_sigma", "gamma5", "omega_sigma", "kp", "ki", "Dz", "compensator",
+             "Gamma", "lambda_theta", "theta0", "lower", "upper", "eps_theta", "adaptation", "robust",
+             "Ks", "delta", "eps1", "eps2", "h_f", "f_c", "K0", "rate_K", "leak_K", "gamma5_0",
+             "rate_gamma5", "leak_gamma5", "fc0", "rate_fc", "leak_fc", "torque_limit", "space")
+
+
+def _check_name(name: str) -> str:
+    if name not in PARTS:
+        raise UnknownControllerError(f"unknown controller {name!r}; expected one of: {', '.join(PRESET_NAMES)}")
+    return name
+
+
+def joint_inertia_scale(robot, q) -> np.ndarray:
+    r""":math:`d_i = M_{ii}(q)` of the nominal model (armature included) [kg·m²], floored at 1 % of
+    the largest, used to scale the default gains.
+    """
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    M = pin.crba(robot.model, data, np.asarray(q, dtype=float))
+    d = np.diag(M).copy()
+    return np.maximum(d, 0.01 * float(d.max()))
+
+
+def make_regressor(space, model):
+    """The (f0, Y) callable of ``space`` on ``model`` with its own ``pin.Data`` (7.2)."""
+    data = model.createData()
+
+    def regressor(q, dq, dqr, ddqr):
+        return space.regressor(model, data, q, dq, dqr, ddqr)
+
+    regressor.space = space
+    return regressor
+
+
+def default_gamma(regressor, trajectory, k_bar: float, lambda_theta: float = 0.5, *, t_span: float = 2.0,
+                  n_samples: int = 41) -> np.ndarray:
+    r"""Default adaptation rate :math:`\Gamma_j = \lambda_\theta\bar k_\sigma / R_{jj}` (see module doc)."""
+    R = None
+    for t in np.linspace(0.0, t_span, n_samples):
+        qd, dqd, ddqd = trajectory(float(t))
+        _, Y = regressor(np.asarray(qd, float), np.asarray(dqd, float), np.asarray(dqd, float),
+                         np.asarray(ddqd, float))
+        Y = np.asarray(Y, dtype=float)
+        r = np.einsum("ij,ij->j", Y, Y)
+        R = r if R is None else R + r
+    R = R / n_samples
+    R = np.maximum(R, 1e-3 * max(float(R.max()), 1e-12))
+    return lambda_theta * k_bar / R
+
+
+def _joint_gain(name, value, n):
+    return as_gain_matrix(name, value, n)
+
+
+def make_controller(name: str, robot, trajectory, uncertain="payload", *, control_dt: float = 1e-3,
+                    **gains) -> ARCController:
+    r"""Build preset ``name`` (one of :data:`PRESET_NAMES`) for ``robot`` tracking ``trajectory``.
+
+    Args:
+        name: ``"ASMC"``, ``"SLAC"``, ``"DCARC"``, ``"DCAL"``, ``"DCRC(I)"``, ``"DCRC(NI)"``,
+            ``"NPID(I)"``, ``"NPID(NI)"``, ``"PIDAC"`` or ``"ARCAG"``.
+        robot: the controller's *nominal* :class:`~arc_pin.robot.Robot` (from ``load_robot``).
+        trajectory: callable ``t -> (qd, dqd, ddqd)``.
+        uncertain: what θ is: a name for :func:`~arc_pin.parameters.make_parameter_space`
+            (``"payload"``, ``"links"``, ...) or a ready :class:`~arc_pin.parameters.ParameterSpace`.
+        control_dt: control period [s].
+        **gains: overrides, any of :data:`GAIN_KEYS`. Matrices accept a scalar, a per-joint
+            diagonal or a full matrix. ``K_sigma`` [N·m·s/rad], ``K_x`` (n, n_c + n) or ``Q_sigma``
+            (for (7.11)), ``gamma5``, ``omega_sigma`` [rad/s] (or ``kp``, ``ki``, ``Dz`` /
+            ``compensator``), ``Gamma`` or ``lambda_theta``, ``theta0``, ``lower``, ``upper``,
+            ``adaptation`` (``"projection"``/``"smooth"``/...), ``robust`` (an object) or ``Ks``,
+            ``delta``, ``eps1``, ``eps2``, ``h_f`` [N·m], ``f_c`` [N·m], gain-law values ``K0``,
+            ``rate_K``, ``leak_K``, ``gamma5_0``, ``rate_gamma5``, ``leak_gamma5``, ``fc0``,
+            ``rate_fc``, ``leak_fc``, and ``torque_limit`` [N·m] (default: the robot's effort limit).
+
+    Returns:
+        an :class:`ARCController` (call ``reset(t0, q, dq)`` then ``step(t, q, dq)``).
+
+    Raises:
+        UnknownControllerError: unknown ``name`` (the message lists the valid names).
+        GainError: a gain of the wrong shape, not positive definite, or an unknown keyword.
+        BoundsError: ``lower >= upper`` or ``theta0`` outside the bounds.
+        TrajectoryError: the trajectory returns the wrong shape or non-finite values.
+    """
+    parts = PARTS[_check_name(name)]
+    unknown = sorted(set(gains) - set(GAIN_KEYS))
+    if unknown:
+        raise GainError(f"unknown gain keyword(s) {unknown} for {name}; expected some of: {', '.join(GAIN_KEYS)}")
+    n = robot.nv
+    g = dict(gains)
+    traj0 = trajectory(0.0)
+    try:
+        q0 = np.asarray(traj0[0], dtype=float)
+    except (TypeError, IndexError):
+        raise TrajectoryError(f"trajectory(0) must return (qd, dqd, ddqd); got {traj0!r}") from None
+    if q0.shape != (n,) or not np.all(np.isfinite(q0)):
+        raise TrajectoryError(f"trajectory(0) must give a finite qd of shape ({n},); got {q0!r}")
+    d = joint_inertia_scale(robot, q0)
+    dmax = float(d.max())
+    s = 1.0 / SCARA_M11
+
+    # --- sliding variable ----------------------------------------------------------------------
+    if "compensator" in g:
+        comp = g.pop("compensator")
+        if not isinstance(comp, DynamicCompensator):
+            raise GainError("compensator must be a DynamicCompensator")
+    else:
+        w = float(g.pop("omega_sigma", 20.0))
+        if not (w > 0 and math.isfinite(w)):
+            raise GainError(f"omega_sigma must be > 0 [rad/s]; got {w}")
+        if parts["integrator"]:
+            comp = DynamicCompensator.integrator(n, g.pop("kp", 2.0 * w), g.pop("ki", w * w))
+        else:
+            comp = DynamicCompensator.plain(n, _joint_gain("Dz", g.pop("Dz", w), n))
+    for k in ("kp", "ki", "Dz"):
+        g.pop(k, None)
+
+    # --- linear feedback ---------------------------------------------------------------------
+    gl = parts.get("gain_law")
+    K_sigma = None
+    if gl is None:
+        K_sigma = _joint_gain("K_sigma", g.pop("K_sigma", _K_SIGMA[name] * s * d), n)
+    else:
+        g.pop("K_sigma", None)
+    K_x = None
+    gamma5 = 0.0
+    if parts["kx"]:
+        if "K_x" in g:
+            K_x = np.asarray(g.pop("K_x"), dtype=float)
+            g.pop("Q_sigma", None)
+        else:
+            Qd = np.concatenate([d if comp.nc == n else d[:0], d]) if comp.nc in (0, n) else None
+            Qs = g.pop("Q_sigma", None)
+            if Qs is None:
+                if Qd is None:
+                    raise GainError("give Q_sigma (or K_x) for a compensator with n_c != 0, n")
+                Qs = 1e5 * s * Qd
+            K_x = comp.kx_from_lyapunov(Qs)
+        gamma5 = float(g.pop("gamma5", 1000.0 * s * dmax))
+    else:
+        for k in ("K_x", "Q_sigma", "gamma5"):
+            if k in g:
+                raise GainError(f"{name} has no {k} term (it is not part of this preset)")
+    f_c = g.pop("f_c", np.zeros(n) if name.startswith("NPID") else None)
+
+    # --- gain adaptation ---------------------------------------------------------------------
+    gain_adaptation = None
+    if gl == "7.55":
+        gain_adaptation = GainAdaptation(
+            n, g.pop("K0", 10.0 * s * d), g.pop("rate_K", 1000.0 * s * d),
+            g.pop("leak_K", 0.0002 / (s * d)), g.pop("gamma5_0", 1000.0 * s * dmax),
+            g.pop("rate_gamma5", 1e4 * s * dmax), g.pop("leak_gamma5", 2e-5 / (s * dmax)),
+            fc0=g.pop("fc0", np.zeros(n)), rate_fc=g.pop("rate_fc", 10.0 * s * d),
+            leak_fc=g.pop("leak_fc", 0.1 * np.ones(n)))
+    elif gl == "7.66":
+        gain_adaptation = GainAdaptation(
+            n, g.pop("K0", 20.0 * s * d), g.pop("rate_K", 1000.0 * s * d),
+            g.pop("leak_K", 0.00003 / (s * d)), g.pop("gamma5_0", 500.0 * s * dmax),
+            g.pop("rate_gamma5", 1e4 * s * dmax), g.pop("leak_gamma5", 1e-4 / (s * dmax)))
+    for k in ("K0", "rate_K", "leak_K", "gamma5_0", "rate_gamma5", "leak_gamma5", "fc0", "rate_fc", "leak_fc"):
+        if k in g:
+            raise GainError(f"{name} has no gain adaptation; {k} is not used")
+
+    # --- robust term -------------------------------------------------------------------------
+    robust = None
+    h_f = 0.0
+    if parts["robust"]:
+        if "robust" in g:
+            robust = g.pop("robust")
+        else:
+            Ks = _joint_gain("Ks", g.pop("Ks", 60.0 * s * d), n)
+            delta = float(g.pop("delta", _DELTA.get(name, 200.0) * s * dmax))
+            try:
+                robust = ModifiedBoundaryLayer(Ks, delta, float(g.pop("eps1", 1.0)), float(g.pop("eps2", 0.5)))
+            except ValueError as exc:
+                raise GainError(str(exc)) from None
+        h_f = float(g.pop("h_f", 9.0 * s * dmax))
+    else:
+        for k in ("robust", "Ks", "delta", "eps1", "eps2", "h_f"):
+            if k in g:
+                raise GainError(f"{name} has no robust term; {k} is not used")
+
+    # --- model and parameters ----------------------------------------------------------------
+    regressor = None
+    theta0 = lower = upper = None
+    Gamma = None
+    adaptation = g.pop("adaptation", parts["adaptation"])
+    space = g.pop("space", None)
+    eps_theta = g.pop("eps_theta", 1e-5)
+    if parts["compensation"] != "none":
+        from arc_pin.parameters import make_parameter_space
+
+        if space is None:
+            space = uncertain if hasattr(uncertain, "regressor") else make_parameter_space(robot, uncertain)
+        regressor = make_regressor(space, robot.model)
+        lower = np.asarray(g.pop("lower", space.lower), dtype=float)
+        upper = np.asarray(g.pop("upper", space.upper), dtype=float)
+        if lower.shape != (space.p,) or upper.shape != (space.p,):
+            raise BoundsError(f"lower/upper must have shape ({space.p},); got {lower.shape}, {upper.shape}")
+        if np.any(lower >= upper):
+            raise BoundsError(f"expected theta_min < theta_max componentwise; got lower={lower}, upper={upper}")
+        theta0 = np.asarray(g.pop("theta0", np.clip(space.nominal, lower, upper)), dtype=float)
+        if adaptation != "off":
+            if "Gamma" in g:
+                Gamma = g.pop("Gamma")
+                g.pop("lambda_theta", None)
+            else:
+                kbar = float(np.mean(np.diag(K_sigma) if K_sigma is not None else gain_adaptation.K0))
+                if robust is not None and hasattr(robust, "Ks"):
+                    kbar += float(np.mean(np.diag(robust.Ks)))
+                Gamma = default_gamma(regressor, trajectory, kbar, float(g.pop("lambda_theta", 0.5)))
+        else:
+            g.pop("Gamma", None)
+            g.pop("lambda_theta", None)
+    else:
+        for k in ("Gamma", "lambda_theta", "theta0", "lower", "upper"):
+            if k in g:
+                raise GainError(f"{name} uses no model; {k} is not used")
+        if adaptation != "off":
+            raise GainError(f"{name} uses no model; it cannot adapt parameters")
+
+    lim = g.pop("torque_limit", None)
+    if lim is None:
+        el = np.asarray(robot.effort_limit, dtype=float)
+        lim = np.where((el > 0) & np.isfinite(el), el, np.inf)
+    if g:
+        raise GainError(f"gain keyword(s) {sorted(g)} are not used by {name}")
+    return ARCController(n, trajectory, comp, K_sigma if K_sigma is not None else 1.0, K_x=K_x, gamma5=gamma5,
+                         compensation=parts["compensation"], regressor=regressor, theta0=theta0, lower=lower,
+                         upper=upper, adaptation=adaptation, Gamma=Gamma, eps_theta=eps_theta, robust=robust,
+                         h_f=h_f, f_c=f_c, gain_adaptation=gain_adaptation, control_dt=control_dt,
+                         torque_limit=lim, name=name)
