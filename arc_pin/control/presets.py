@@ -285,10 +285,12 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
     space = g.pop("space", None)
     eps_theta = g.pop("eps_theta", 1e-5)
     if parts["compensation"] != "none":
-        from arc_pin.parameters import make_parameter_space
-
+        if space is None and hasattr(uncertain, "regressor"):
+            space = uncertain
         if space is None:
-            space = uncertain if hasattr(uncertain, "regressor") else make_parameter_space(robot, uncertain)
+            from arc_pin.parameters import make_parameter_space
+
+            space = make_parameter_space(robot, uncertain)
         regressor = make_regressor(space, robot.model)
         lower = np.asarray(g.pop("lower", space.lower), dtype=float)
         upper = np.asarray(g.pop("upper", space.upper), dtype=float)

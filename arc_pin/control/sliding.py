@@ -128,8 +128,9 @@ class DynamicCompensator:
         if np.any(ev.real >= 0):
             raise GainError(f"the dynamic sliding mode G_sigma^-1(s) must be stable: A_sigma has eigenvalues "
                             f"{np.round(ev, 6).tolist()} with non-negative real part (7.9)-(7.10)")
-        self._diag = all(np.count_nonzero(m - np.diag(np.diag(m))) == 0
-                         for m in (self.Az, self.Bz, self.Cz, self.Dz)) and nc in (0, n)
+        mats = (self.Dz,) if nc == 0 else (self.Az, self.Bz, self.Cz, self.Dz)
+        #: True when every matrix is square diagonal (the fused element-wise path of the controller)
+        self._diag = nc in (0, n) and all(np.count_nonzero(m - np.diag(np.diag(m))) == 0 for m in mats)
         self._dt = None
 
     # --- constructors ------------------------------------------------------------------------------
