@@ -1,0 +1,244 @@
+r"""Regressors of the robot dynamics: Slotine–Li form from Pinocchio's standard regressor.
+
+Pinocchio's dynamic parameters are 10 per moving body, in Pinocchio's order
+``(m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz)`` with the rotational inertia about
+the joint frame's origin (``pin.Inertia.toDynamicParameters``). Stacking them gives
+:math:`\pi \in \mathbb{R}^{10 n_b}`, and ``pin.computeJointTorqueRegressor`` returns
+:math:`Y(q, v, a)` with
+
+.. math::
+
+    Y(q, v, a)\,\pi = M(q) a + C(q, v) v + G(q)
+
+(armature not included, unlike ``pin.rnea``). Adaptive robust control (Yao 1996, (7.1)-(7.2),
+(7.23)) needs the regressor of :math:`M(q)\ddot q_r + C(q, \dot q)\dot q_r + G(q)` for a reference
+:math:`(\dot q_r, \ddot q_r)` different from :math:`(\dot q, \ddot q)`; :func:`slotine_li_regressor`
+builds it from two standard regressor calls.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+
+import numpy as np
+import pinocchio as pin
+
+from arc_pin.errors import NonFiniteError, ShapeError
+
+__all__ = [
+    "check_state",
+    "clear_cache",
+    "coriolis_matrix",
+    "dynamic_parameters",
+    "full_regressor",
+    "gravity",
+    "mass_matrix",
+    "n_phi",
+    "slotine_li_regressor",
+]
+
+_ZEROS: dict[int, np.ndarray] = {}
+
+
+def _zeros(nv: int) -> np.ndarray:
+    z = _ZEROS.get(nv)
+    if z is None:
+        z = np.zeros(nv)
+        z.setflags(write=False)
+        _ZEROS[nv] = z
+    return z
+
+
+def n_phi(model: pin.Model) -> int:
+    """Length of the full parameter vector φ: ``10 * nb + 3 * nv`` (links, armature, viscous, Coulomb)."""
+    return 10 * (model.njoints - 1) + 3 * model.nv
+
+
+def dynamic_parameters(model: pin.Model) -> np.ndarray:
+    r"""The full parameter vector φ of ``model`` (see ``docs/CONTRACTS.md``).
+
+    .. math::
+
+        \phi = [\pi_1, \dots, \pi_{n_b}, J_a, F_v, F_c]
+
+    with :math:`\pi_i` Pinocchio's 10 dynamic parameters of body ``i`` [kg, kg·m, kg·m²],
+    armature :math:`J_a` [kg·m²], viscous :math:`F_v` [N·m·s/rad] and Coulomb :math:`F_c` [N·m].
+    """
+    nb = model.njoints - 1
+    parts = [np.asarray(model.inertias[i].toDynamicParameters()).ravel() for i in range(1, nb + 1)]
+    parts += [np.asarray(model.armature, float), np.asarray(model.damping, float),
+              np.asarray(model.friction, float)]
+    return np.concatenate(parts)
+
+
+def check_state(model: pin.Model, q, dq, dqr, ddqr) -> tuple[np.ndarray, ...]:
+    """Validate shapes and finiteness of a state/reference tuple; return float arrays.
+
+    Raises:
+        ShapeError: a vector does not have shape (nq,) or (nv,).
+        NonFiniteError: a vector contains NaN or infinity.
+    """
+    out = []
+    for name, x, n in (("q", q, model.nq), ("dq", dq, model.nv), ("dqr", dqr, model.nv),
+                       ("ddqr", ddqr, model.nv)):
+        a = np.asarray(x, dtype=float)
+        if a.shape != (n,):
+            raise ShapeError(f"{name} must have shape ({n},), got {a.shape}")
+        out.append(a)
+    c = np.concatenate(out)
+    if not math.isfinite(c.dot(c)):  # cheap test; the exact one only when it fails (overflow or non-finite)
+        for name, a in zip(("q", "dq", "dqr", "ddqr"), out, strict=True):
+            if not np.isfinite(a).all():
+                raise NonFiniteError(f"{name} must be finite, got {a}")
+    return tuple(out)
+
+
+class _GravityFree:
+    """LRU cache of gravity-free copies of models (kinematics only matter for a regressor)."""
+
+    def __init__(self, size: int = 32):
+        self.size = size
+        self.entries: OrderedDict[int, tuple] = OrderedDict()
+
+    def get(self, model: pin.Model) -> tuple[pin.Model, pin.Data]:
+        key = id(model)
+        entry = self.entries.get(key)
+        if entry is None or entry[0] is not model:
+            m0 = model.copy()
+            m0.gravity = pin.Motion.Zero()
+            entry = (model, m0, m0.createData())
+            self.entries[key] = entry
+            if len(self.entries) > self.size:
+                self.entries.popitem(last=False)
+        return entry[1], entry[2]
+
+    def clear(self) -> None:
+        self.entries.clear()
+
+
+_GRAVITY_FREE = _GravityFree()
+
+
+def clear_cache() -> None:
+    """Forget the cached gravity-free model copies (call after editing a model's kinematics in place)."""
+    _GRAVITY_FREE.clear()
+
+
+def slotine_li_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *,
+                         check: bool = True) -> np.ndarray:
+    r"""Slotine–Li regressor :math:`Y(q, \dot q, \dot q_r, \ddot q_r)`, shape ``(nv, 10 nb)``.
+
+    .. math::
+
+        Y(q, \dot q, \dot q_r, \ddot q_r)\,\pi
+            = M(q)\ddot q_r + C(q, \dot q)\dot q_r + G(q)
+
+    with :math:`C` the matrix of ``pin.computeCoriolisMatrix`` (:math:`\dot M - 2C` skew-symmetric),
+    the form used by the ARC laws of Yao (1996), (7.23) and (7.80), armature excluded (see
+    :func:`full_regressor`).
+
+    Derivation (two standard regressor calls). Write Pinocchio's regressor as
+    :math:`Y(q, v, a) = Y_a(q)\,a + Y_c(q, v) + Y_g(q)` where :math:`Y_c(q, v)\pi = C(q, v) v` is a
+    quadratic form in :math:`v`. Pinocchio's :math:`C` is the Christoffel-consistent one: its
+    bilinear map is symmetric, :math:`C(q, v) w = C(q, w) v` (checked in ``tests/test_dynamics.py``;
+    it holds for chains of 1-DoF joints, the arms arc_pin targets). A symmetric bilinear form is
+    recovered from its quadratic form by polarization:
+
+    .. math::
+
+        C(q, \dot q)\dot q_r = \tfrac14\big[c(\dot q + \dot q_r) - c(\dot q - \dot q_r)\big]
+            = c(u) - c(w),\quad u = \tfrac12(\dot q + \dot q_r),\; w = \tfrac12(\dot q - \dot q_r),
+
+    using :math:`c(2u) = 4 c(u)`. Hence, with :math:`Y^0` the regressor of the same model with
+    gravity switched off,
+
+    .. math::
+
+        Y(q, \dot q, \dot q_r, \ddot q_r) = Y(q, u, \ddot q_r) - Y^0(q, w, 0).
+
+    For :math:`\dot q_r = \dot q` this is :math:`Y(q, \dot q, \ddot q_r)` exactly (w = 0).
+    The gravity-free model :math:`Y^0` uses is a copy of ``model`` cached per model object (a
+    regressor depends on the kinematics only); after editing a model's joint placements in place
+    call :func:`clear_cache`. Not thread-safe for one model shared between threads.
+
+    Args:
+        model: the Pinocchio model (only its kinematics and gravity are used).
+        data: a ``pin.Data`` of ``model`` (overwritten).
+        q: configuration (nq,) [rad].
+        dq: joint velocity (nv,) [rad/s] (the argument of :math:`C`).
+        dqr: reference velocity (nv,) [rad/s].
+        ddqr: reference acceleration (nv,) [rad/s²].
+        check: validate shapes and finiteness (``False`` skips it in hot loops).
+
+    Returns:
+        ``(nv, 10 * nb)`` array in Pinocchio's column order.
+    """
+    if check:
+        q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
+    m0, d0 = _GRAVITY_FREE.get(model)
+    u = dq + dqr
+    u *= 0.5
+    w = u - dqr
+    Y = pin.computeJointTorqueRegressor(model, data, q, u, ddqr)
+    Y -= pin.computeJointTorqueRegressor(m0, d0, q, w, _zeros(model.nv))
+    return Y
+
+
+def full_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, out: np.ndarray | None = None, *,
+                   check: bool = True) -> np.ndarray:
+    r"""Full regressor :math:`W`, shape ``(nv, 10 nb + 3 nv)``, with armature and friction columns.
+
+    .. math::
+
+        W\,\phi = M(q)\ddot q_r + C(q, \dot q)\dot q_r + G(q)
+            + J_a \odot \ddot q_r + F_v \odot \dot q + F_c \odot \operatorname{sign}(\dot q),
+        \quad W = [Y_{SL},\ \operatorname{diag}(\ddot q_r),\ \operatorname{diag}(\dot q),\
+                   \operatorname{diag}(\operatorname{sign}\dot q)]
+
+    for :math:`\phi` of :func:`dynamic_parameters`. ``pin.rnea`` adds the armature term
+    :math:`J_a \odot \ddot q` (and ``pin.crba`` adds :math:`J_a` to the diagonal of :math:`M`), so
+    :math:`W(q, \dot q, \dot q, \ddot q)\phi` equals ``rnea(q, dq, ddq)`` plus friction. Friction
+    is evaluated at the *actual* velocity argument ``dq`` with the exact sign (sign(0) = 0).
+
+    Args:
+        model: the Pinocchio model.
+        data: a ``pin.Data`` of ``model`` (overwritten).
+        q: configuration (nq,) [rad].
+        dq: joint velocity (nv,) [rad/s] (argument of C and of the friction).
+        dqr: reference velocity (nv,) [rad/s].
+        ddqr: reference acceleration (nv,) [rad/s²].
+        out: optional ``(nv, 10 nb + 3 nv)`` buffer, filled in place and returned (its friction
+            and armature blocks must be zero off the diagonal, as a buffer returned before is).
+        check: validate shapes and finiteness.
+    """
+    if check:
+        q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
+    nv = model.nv
+    k = 10 * (model.njoints - 1)
+    if out is None:
+        out = np.zeros((nv, k + 3 * nv))
+    elif out.shape != (nv, k + 3 * nv):
+        raise ShapeError(f"out must have shape ({nv}, {k + 3 * nv}), got {out.shape}")
+    out[:, :k] = slotine_li_regressor(model, data, q, dq, dqr, ddqr, check=False)
+    idx = np.arange(nv)
+    out[idx, k + idx] = ddqr
+    out[idx, k + nv + idx] = dq
+    out[idx, k + 2 * nv + idx] = np.sign(dq)
+    return out
+
+
+def mass_matrix(model: pin.Model, data: pin.Data, q) -> np.ndarray:
+    """Joint-space inertia matrix :math:`M(q)` (nv, nv) [kg·m²], armature included, symmetric."""
+    M = pin.crba(model, data, np.asarray(q, float))
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def coriolis_matrix(model: pin.Model, data: pin.Data, q, dq) -> np.ndarray:
+    r"""Coriolis matrix :math:`C(q, \dot q)` (nv, nv) of ``pin.computeCoriolisMatrix`` (Ṁ − 2C skew)."""
+    return np.array(pin.computeCoriolisMatrix(model, data, np.asarray(q, float), np.asarray(dq, float)))
+
+
+def gravity(model: pin.Model, data: pin.Data, q) -> np.ndarray:
+    """Generalized gravity :math:`G(q)` (nv,) [N·m]."""
+    return np.array(pin.computeGeneralizedGravity(model, data, np.asarray(q, float)))
