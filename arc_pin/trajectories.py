@@ -110,6 +110,10 @@ class Trajectory:
 
     @staticmethod
     def _checked(x: Any, n: int, name: str, t: float) -> np.ndarray:
+        # fast path (the common case, a few hundred ns): a float vector of the right shape whose
+        # sum is finite (NaN/inf propagate into the sum; an overflowing sum falls to the full check)
+        if type(x) is np.ndarray and x.shape == (n,) and x.dtype == np.float64 and math.isfinite(x.sum()):
+            return x
         a = np.asarray(x, dtype=float)
         if a.shape != (n,):
             if a.size == n and a.ndim <= 2:
@@ -154,6 +158,13 @@ class ExpSmoothedCosine(Trajectory):
         self.rate = float(rate)
         if not math.isfinite(self.rate) or self.rate <= 0:
             raise TrajectoryError(f"rate must be a positive finite number [1/s], got {rate!r}")
+        # rows: q, dq, ddq, jerk = K0 + Ke e^{-λt} + Kc cos(ωt − φ) + Ks sin(ωt − φ)
+        lam, w, a, b = self.rate, self.omega, self.a, self.b
+        z = np.zeros(n)
+        self._K0 = np.stack([a * self.c, z, z, z])
+        self._Ke = np.stack([-a * b, lam * a * b, -lam ** 2 * a * b, lam ** 3 * a * b])
+        self._Kc = np.stack([-a, z, a * w ** 2, z])
+        self._Ks = np.stack([z, a * w, z, -a * w ** 3])
 
     @classmethod
     def from_frequencies(cls, amplitude, omega, rate: float = 5.0) -> ExpSmoothedCosine:
@@ -164,15 +175,9 @@ class ExpSmoothedCosine(Trajectory):
         return cls(amplitude, b + np.cos(phi), b, w, phi, rate)
 
     def _evaluate(self, t: float):
-        lam, w, a, b = self.rate, self.omega, self.a, self.b
-        ex = math.exp(-lam * t)
-        arg = w * t - self.phase
-        c, s = np.cos(arg), np.sin(arg)
-        q = a * (self.c - b * ex - c)
-        dq = a * (lam * b * ex + w * s)
-        ddq = a * (-lam * lam * b * ex + w * w * c)
-        jerk = a * (lam ** 3 * b * ex - w ** 3 * s)
-        return q, dq, ddq, jerk
+        arg = self.omega * t - self.phase
+        out = self._K0 + self._Ke * math.exp(-self.rate * t) + self._Kc * np.cos(arg) + self._Ks * np.sin(arg)
+        return out[0], out[1], out[2], out[3]
 
 
 def chapter7_trajectory(amplitude2: float = 1.0) -> ExpSmoothedCosine:

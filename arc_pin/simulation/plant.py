@@ -100,6 +100,7 @@ class Plant:
         self.saturate_enabled = bool(saturate)
         ok = np.isfinite(lim) & (lim > 0)
         self.effort_limit = np.where(ok, lim, np.inf)
+        self._neg_limit = -self.effort_limit
         self._clip = self.saturate_enabled and bool(np.any(ok))
         self.vector_space = _is_vector_space(self.model)
         steps = {"rk4": self._rk4, "semi_implicit": self._semi_implicit, "euler": self._euler}
@@ -110,7 +111,7 @@ class Plant:
         """Torque actually applied: ``clip(u, -effort_limit, effort_limit)`` [N·m] (or ``u`` if disabled)."""
         if not self._clip:
             return u
-        return np.clip(u, -self.effort_limit, self.effort_limit)
+        return np.minimum(np.maximum(u, self._neg_limit), self.effort_limit)
 
     def friction_torque(self, dq: np.ndarray) -> np.ndarray:
         r"""Joint friction torque :math:`F_v \dot q + F_c\,\mathrm{sgn}(\dot q)` [N·m] (opposes motion)."""
@@ -137,8 +138,13 @@ class Plant:
 
         Friction and the disturbance are added here; the armature is inside ``pin.aba``.
         """
-        if self._has_viscous or self._has_coulomb:
-            tau = tau - self.friction_torque(dq)
+        if self._has_coulomb:
+            if self.coulomb_smoothing is None:
+                tau = tau - self.viscous * dq - self.coulomb * np.sign(dq)
+            else:
+                tau = tau - self.viscous * dq - self.coulomb * np.tanh(dq / self.coulomb_smoothing)
+        elif self._has_viscous:
+            tau = tau - self.viscous * dq
         if self.disturbance is not None:
             tau = tau + self._disturb(t, q, dq)
         return pin.aba(self.model, self.data, q, dq, tau)
@@ -156,6 +162,8 @@ class Plant:
         return self._add(q, dt * v1), v1
 
     def _rk4(self, t, q, v, tau, dt):
+        # Classical RK4 on (q, v) with q' = v, v' = a(q, v). Because q' = v, the position update
+        # s (v1 + 2 v2 + 2 v3 + v4), s = dt/6, simplifies exactly to dt v + dt²/6 (a1 + a2 + a3).
         h = 0.5 * dt
         acc = self.acceleration
         a1 = acc(t, q, v, tau)
@@ -165,8 +173,9 @@ class Plant:
         a3 = acc(t + h, self._add(q, h * v2), v3, tau)
         v4 = v + dt * a3
         a4 = acc(t + dt, self._add(q, dt * v3), v4, tau)
-        s = dt / 6.0
-        return self._add(q, s * (v + 2.0 * (v2 + v3) + v4)), v + s * (a1 + 2.0 * (a2 + a3) + a4)
+        a23 = a2 + a3
+        return (self._add(q, dt * v + (dt * dt / 6.0) * (a1 + a23)),
+                v + (dt / 6.0) * (a1 + a4 + 2.0 * a23))
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray, dt: float
              ) -> tuple[np.ndarray, np.ndarray]:

@@ -122,12 +122,13 @@ class Sensor:
             raise ShapeError(f"differencing positions needs nq == nv, got nq={self.nq}, nv={self.nv}; "
                              "use differentiate=False for robots with non-Euclidean joints")
         if self.counts_per_rev is None:
-            self._res = None
+            self._res = self._inv_res = None
         else:
             c = _per_joint(self.counts_per_rev, self.nq, "counts_per_rev")
             if not np.all(np.isfinite(c)) or np.any(c <= 0):
                 raise SimulationError(f"counts_per_rev must be positive [counts/rev], got {c}")
             self._res = 2.0 * math.pi / c
+            self._inv_res = c / (2.0 * math.pi)
         self._sq = _per_joint(self.position_noise_std, self.nq, "position_noise_std")
         self._sv = _per_joint(self.velocity_noise_std, self.nv, "velocity_noise_std")
         for nm, s in (("position_noise_std", self._sq), ("velocity_noise_std", self._sv)):
@@ -144,7 +145,7 @@ class Sensor:
         """Round ``q`` [rad] to the encoder grid ``2π/counts_per_rev`` (identity without an encoder)."""
         if self._res is None:
             return np.array(q, dtype=float)
-        return np.round(q / self._res) * self._res
+        return np.rint(q * self._inv_res) * self._res
 
     def _position(self, q: np.ndarray) -> np.ndarray:
         if self._sq is not None:
@@ -162,12 +163,13 @@ class Sensor:
             raise SimulationError("Sensor.measure called before Sensor.reset")
         if self._ideal:
             return q.copy(), dq.copy()
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+        if not (math.isfinite(q.sum()) and math.isfinite(dq.sum())) and not (
+                np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
             raise NonFiniteError("sensor input (true q, dq) is not finite")
         qm = self._position(q)
         if self.differentiate:
-            w = (qm - self._q_prev) / self.dt
-            self._v = self._v + self.alpha * (w - self._v)
+            # v <- v + α (w − v), w = (q_m[k] − q_m[k−1]) / ΔT
+            self._v = self._v + (qm - self._q_prev) * (self.alpha / self.dt) - self.alpha * self._v
             v = self._v
         else:
             v = dq

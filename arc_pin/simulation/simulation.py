@@ -26,6 +26,7 @@ __all__ = ["simulate", "DIVERGENCE_LIMIT", "substeps"]
 
 #: Any |state| above this bound is treated as a divergence (DivergenceError).
 DIVERGENCE_LIMIT = 1e10
+_LIMIT2 = DIVERGENCE_LIMIT ** 2
 _REL_TOL = 1e-9
 
 
@@ -62,13 +63,17 @@ def _vector(x, n: int, name: str) -> np.ndarray:
     return a
 
 
-def _guard(x: np.ndarray, t: float, name: str) -> None:
-    # one reduction: NaN fails both comparisons, so test "not (max <= limit)"
-    m = np.max(np.abs(x)) if x.size else 0.0
-    if not (m <= DIVERGENCE_LIMIT):
-        what = "non-finite" if not np.isfinite(m) else f"|{name}| = {m:.3g} > {DIVERGENCE_LIMIT:.0e}"
-        raise DivergenceError(f"simulation diverged at t = {t:.6g} s: signal {name!r} is {what}",
-                              t=float(t), signal=name)
+def _guard(q: np.ndarray, v: np.ndarray, t: float) -> None:
+    """DivergenceError if q or v has a non-finite entry or an entry with |x| > DIVERGENCE_LIMIT."""
+    # cheap test first: q·q + v·v <= L² implies every |x_i| <= L; NaN/inf fail the comparison
+    if float(q @ q) + float(v @ v) <= _LIMIT2:
+        return
+    for name, x in (("q", q), ("dq", v)):
+        m = float(np.abs(x).max(initial=0.0))
+        if not (m <= DIVERGENCE_LIMIT):
+            what = "non-finite" if not np.isfinite(m) else f"|{name}| = {m:.3g} > {DIVERGENCE_LIMIT:.0e}"
+            raise DivergenceError(f"simulation diverged at t = {t:.6g} s: signal {name!r} is {what}",
+                                  t=float(t), signal=name)
 
 
 def simulate(plant_robot, controller, t_final: float, *, control_dt: float = 1e-3,
@@ -179,7 +184,7 @@ def simulate(plant_robot, controller, t_final: float, *, control_dt: float = 1e-
                 u_cmd = u_cmd.reshape(-1)
                 if u_cmd.shape != (nv,):
                     raise ShapeError(f"controller.step must return shape ({nv},) [N·m], got {u_cmd.shape}")
-            if not np.all(np.isfinite(u_cmd)):
+            if not math.isfinite(u_cmd.sum()) and not np.all(np.isfinite(u_cmd)):
                 raise DivergenceError(f"simulation diverged at t = {t:.6g} s: controller torque 'u' is "
                                       f"non-finite ({u_cmd})", t=float(t), signal="u")
             u = sat(u_cmd)
@@ -209,8 +214,7 @@ def simulate(plant_robot, controller, t_final: float, *, control_dt: float = 1e-
                 q, v = plant_step(tk, q, v, u, h)
                 tk += h
             t1 = T[k + 1]
-            _guard(q, t1, "q")
-            _guard(v, t1, "dq")
+            _guard(q, v, t1)
             if bar is not None and (k & 255) == 255:
                 bar.update(256)
     finally:

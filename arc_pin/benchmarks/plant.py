@@ -1,0 +1,131 @@
+"""Plant-step benchmark: µs per plant step and real-time factor, vs one standard regressor call.
+
+For each robot (the bundled SCARA, the UR5, the 7-DoF Panda) this times, in the same run:
+
+* one ``pin.computeJointTorqueRegressor`` call (the reference, ``ratio`` = 1);
+* one :meth:`~arc_pin.simulation.plant.Plant.step` of 1 ms with RK4 (4 ABA calls) and with
+  semi-implicit Euler (1 ABA call), friction on;
+* one control period of :func:`~arc_pin.simulate` with a zero-torque controller and an encoder
+  sensor (the loop overhead every experiment pays on top of its controller).
+
+The real-time factor is ``1 ms / (time of one 1 ms step)``. Goal (issue 2): Panda RK4 1 ms plant
+step ≥ 40× faster than real time. Nothing here is asserted in tests.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pinocchio as pin
+
+ROBOTS = ("ucb_nsk_scara", "ur5", "panda")
+RTF_GOAL = 40.0
+
+
+def _time_per_call(fn, *, batch: int, repeats: int) -> np.ndarray:
+    """µs per call of ``fn()`` for each of ``repeats`` batches of ``batch`` calls."""
+    for _ in range(min(batch, 50)):  # warm up
+        fn()
+    out = np.empty(repeats)
+    for r in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(batch):
+            fn()
+        out[r] = (time.perf_counter() - t0) / batch * 1e6
+    return out
+
+
+def _load(name: str):
+    try:
+        from arc_pin.robot import load_robot
+    except ImportError:  # robot.py not there yet: fall back to example-robot-data
+        load_robot = None
+    if load_robot is not None:
+        return load_robot(name)
+    if name == "ucb_nsk_scara":
+        raise RuntimeError("arc_pin.robot is not available: SCARA skipped")
+    import example_robot_data
+
+    return example_robot_data.load(name)
+
+
+class _ZeroController:
+    def __init__(self, nv, traj):
+        self.nv, self.trajectory, self.control_dt = nv, traj, 1e-3
+        self._u = np.zeros(nv)
+
+    def reset(self, t0, q, dq):
+        pass
+
+    def step(self, t, q, dq):
+        return self._u
+
+
+def run(quick: bool = False, progress: bool = True) -> list[dict]:
+    """Benchmark rows (``name, robot, us_p50, us_p99, ratio`` + ``rtf``, ``goal``, ``note``)."""
+    from arc_pin.simulation import Plant, Sensor, simulate
+    from arc_pin.trajectories import Sinusoid
+
+    batch, repeats = (200, 15) if quick else (1000, 40)
+    rows: list[dict] = []
+    names = ROBOTS
+    it = names
+    if progress:
+        from tqdm.auto import tqdm
+        it = tqdm(names, desc="bench plant", leave=False)
+    for name in it:
+        try:
+            robot = _load(name)
+        except Exception as exc:  # a missing robot is reported, not fatal
+            rows.append({"name": "plant step rk4 dt=1ms", "robot": name, "us_p50": float("nan"),
+                         "us_p99": float("nan"), "ratio": float("nan"), "note": f"skipped: {exc}"})
+            continue
+        model = robot.model
+        data = model.createData()
+        rng = np.random.default_rng(0)
+        q = pin.randomConfiguration(model)
+        v = rng.normal(size=model.nv) * 0.5
+        a = rng.normal(size=model.nv)
+        def regressor(model=model, data=data, q=q, v=v, a=a):
+            return pin.computeJointTorqueRegressor(model, data, q, v, a)
+
+        ref = _time_per_call(regressor, batch=batch, repeats=repeats)
+        ref50 = float(np.median(ref))
+        rname = getattr(robot, "name", name)
+        rows.append({"name": "pin.computeJointTorqueRegressor (reference)", "robot": rname,
+                     "us_p50": ref50, "us_p99": float(np.percentile(ref, 99)), "ratio": 1.0,
+                     "note": f"nv={model.nv}"})
+        tau = pin.computeGeneralizedGravity(model, data, q).copy()
+        for integ in ("rk4", "semi_implicit"):
+            plant = Plant(robot, integrator=integ)
+            def plant_step(p=plant, q=q, v=v, tau=tau):
+                return p.step(0.0, q, v, tau, 1e-3)
+
+            times = _time_per_call(plant_step, batch=batch, repeats=repeats)
+            p50 = float(np.median(times))
+            rtf = 1e3 / p50
+            row = {"name": f"plant step {integ} dt=1ms", "robot": rname, "us_p50": p50,
+                   "us_p99": float(np.percentile(times, 99)), "ratio": p50 / ref50, "rtf": rtf,
+                   "note": f"{rtf:.0f}x real time"}
+            if integ == "rk4":
+                row["goal"] = f">= {RTF_GOAL:.0f}x real time"
+                row["goal_met"] = bool(rtf >= RTF_GOAL)
+                row["note"] += f" (goal >= {RTF_GOAL:.0f}x: {'met' if rtf >= RTF_GOAL else 'NOT met'})"
+            rows.append(row)
+        # full loop overhead: simulate() with a zero-torque controller and an encoder sensor
+        if model.nq == model.nv:
+            q0 = pin.neutral(model)
+            traj = Sinusoid(q0, 0.1, 0.5)
+            t_final = 0.2 if quick else 1.0
+            per = []
+            for _ in range(3):
+                res = simulate(robot, _ZeroController(model.nv, traj), t_final, sensor=Sensor(153_600),
+                               q0=q0, dq0=np.zeros(model.nv))
+                per.append(res.meta["wall_time_s"] / (res.n_samples - 1) * 1e6)
+            per = np.array(per)
+            p50 = float(np.median(per))
+            rows.append({"name": "simulate() per 1 ms period, zero ctrl, rk4", "robot": rname,
+                         "us_p50": p50, "us_p99": float(per.max()), "ratio": p50 / ref50,
+                         "rtf": 1e3 / p50, "note": f"{1e3 / p50:.0f}x real time, loop + sensor + records"})
+    return rows
