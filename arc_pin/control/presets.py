@@ -118,12 +118,21 @@ def joint_inertia_scale(robot, q) -> np.ndarray:
     return np.maximum(d, 0.01 * float(d.max()))
 
 
+def pin_neutral(model) -> np.ndarray:
+    """Pinocchio's neutral configuration of ``model``."""
+    import pinocchio as pin
+
+    return pin.neutral(model)
+
+
 def make_regressor(space, model):
     """The (f0, Y) callable of ``space`` on ``model`` with its own ``pin.Data`` (7.2)."""
     data = model.createData()
+    z = np.zeros(model.nv)
+    space.regressor(model, data, pin_neutral(model), z, z, z, check=True)   # validate the pairing once
 
     def regressor(q, dq, dqr, ddqr):
-        return space.regressor(model, data, q, dq, dqr, ddqr)
+        return space.regressor(model, data, q, dq, dqr, ddqr, check=False)
 
     regressor.space = space
     return regressor

@@ -145,7 +145,7 @@ def parameter_space(robot=None):
     from arc_pin.parameters import make_parameter_space
 
     robot = nominal_robot() if robot is None else robot
-    space = make_parameter_space(robot, "payload")
+    space = make_parameter_space(robot, "payload", include_friction=False)
     return space.with_bounds(lower=[BOUNDS[0]], upper=[BOUNDS[1]], nominal=[THETA0])
 
 
