@@ -175,3 +175,25 @@ def test_disturbance_and_free_flyer_manifold(two_link, pd_controller):
     for k in range(1000):
         q, v = plant.step(k * 1e-3, q, v, np.zeros(6), 1e-3)
     assert abs(np.linalg.norm(q[3:7]) - 1.0) < 1e-12
+
+
+def test_progress_bar_does_not_change_results(two_link, pd_controller, capsys):
+    model = two_link()
+    a = simulate(model, pd_controller(model, chapter7_trajectory()), 0.6, progress=True)
+    b = simulate(model, pd_controller(model, chapter7_trajectory()), 0.6, progress=False)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.u, b.u)
+
+
+def test_bundled_scara_with_its_encoder(pd_controller):
+    import arc_pin
+
+    try:
+        robot = arc_pin.load_robot("ucb_nsk_scara", payload_mass=1.0)
+    except Exception as exc:  # pragma: no cover - robot.py belongs to another part
+        pytest.skip(f"bundled SCARA unavailable: {exc}")
+    sensor = Sensor.from_robot(robot)
+    res = simulate(robot, pd_controller(robot.model, chapter7_trajectory()), 0.3, sensor=sensor)
+    quantum = 2 * np.pi / 153_600
+    assert np.abs(res.q_meas - res.q).max() <= quantum / 2 + 1e-12
+    assert np.abs(res.e).max() < 0.01
