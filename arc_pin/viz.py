@@ -707,7 +707,7 @@ class Viewer:
         node["head"].set_transform(_translation(0.0, length - head / 2, 0.0))
 
     def play(self, result, speed: float = 1.0, *, fps: float = 30.0, ghost: bool = True, paths: bool = True,
-             repetitions: int | float = 1, max_frames: int = 6000) -> float:
+             repetitions: int | float = 1, max_frames: int = 6000, payload_mass=None) -> float:
         r"""Animate ``result`` (q, and q_d as a ghost) at its real time base divided by ``speed``.
 
         Frame i of the Meshcat animation (at ``fps`` frames per second) shows the sample nearest to
@@ -722,6 +722,9 @@ class Viewer:
             paths: draw the actual (red) and desired (blue) end-effector paths.
             repetitions: times the animation runs (``math.inf`` loops).
             max_frames: upper bound of the frame count (fps is lowered for long results).
+            payload_mass: optional (N,) estimated payload mass [kg] (e.g. ``result.theta_hat[:, 0]``):
+                the payload sphere's radius then follows :math:`(\hat m_p / m_p)^{1/3}` of the
+                robot's payload :math:`m_p`, so the estimate converging is seen in 3D.
 
         Returns:
             The duration of one run of the animation [s] (wall-clock).
@@ -752,6 +755,17 @@ class Viewer:
         if qd is not None and (qd.shape != q.shape or not np.all(np.isfinite(qd))):
             qd = None
         show_ghost = ghost and qd is not None and self._want_ghost
+        scale = None
+        if payload_mass is not None:
+            pm = np.asarray(payload_mass, dtype=float).reshape(-1)
+            pl = getattr(self.robot, "payload", None)
+            if pm.shape != t.shape:
+                raise ShapeError(f"payload_mass must have shape {t.shape} (one value per sample), "
+                                 f"got {pm.shape}")
+            if pl is None or not self.visual_model.existGeometryName("payload"):
+                raise ViewerError(f"robot {self.name!r} has no payload body to scale; load it with a payload "
+                                  f"(load_robot(..., payload_mass=...))")
+            scale = np.clip(np.nan_to_num(pm / pl.mass, nan=0.0), 1e-3, None) ** (1.0 / 3.0)
         duration = float(t[-1] - t[0]) / speed
         n_frames = int(math.floor(duration * fps)) + 1
         if n_frames > max_frames:
@@ -778,6 +792,10 @@ class Viewer:
                     with anim.at_frame(self._vis, i) as frame:
                         self._viz.viewer = frame
                         self._viz.display(q[k])
+                        if scale is not None:
+                            s = float(scale[k])
+                            frame[f"{_ROOT}/robot/visuals/payload/<object>"].set_property(
+                                "scale", "vector3", [s, s, s])
                         if show_ghost:
                             self._ghost.viewer = frame
                             self._ghost.display(qd[k])

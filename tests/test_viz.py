@@ -236,6 +236,10 @@ def _fake_result(nq: int, n: int = 50, dt: float = 0.02, meta=None):
 def test_play_at_real_time_base_and_overlays(robot):
     with Viewer(robot) as v:
         res = _fake_result(robot.model.nq)
+        if getattr(robot, "payload", None) is not None:  # the estimate drives the payload's size
+            v.play(res, payload_mass=np.linspace(0.0, robot.payload.mass, len(res.t)))
+            with pytest.raises(ShapeError):
+                v.play(res, payload_mass=np.ones(3))
         duration = v.play(res, speed=2.0)
         assert math.isclose(duration, (res.t[-1] - res.t[0]) / 2.0)
         np.testing.assert_allclose(v.q, res.q[-1])
