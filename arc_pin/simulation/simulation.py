@@ -27,7 +27,20 @@ __all__ = ["simulate", "DIVERGENCE_LIMIT", "substeps"]
 #: Any |state| above this bound is treated as a divergence (DivergenceError).
 DIVERGENCE_LIMIT = 1e10
 _LIMIT2 = DIVERGENCE_LIMIT ** 2
-_REL_TOL = 1e-9
+#: Relative tolerance on "integer" ratios (control_dt/physics_dt, t_final/control_dt); the loop then
+#: uses exactly control_dt / n, so a ratio off by rounding does not change the step.
+_REL_TOL = 1e-6
+
+
+def _seconds(x) -> float | None:
+    """``float(x)`` if x is a finite real number, else None."""
+    if isinstance(x, (bool, np.bool_)):
+        return None
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
 
 
 def substeps(control_dt: float, physics_dt: float | None) -> int:
@@ -40,13 +53,15 @@ def substeps(control_dt: float, physics_dt: float | None) -> int:
     Returns:
         The integer ratio control_dt / physics_dt (within a relative tolerance of 1e-9).
     """
-    if not (isinstance(control_dt, (int, float)) and math.isfinite(control_dt) and control_dt > 0):
+    cdt = _seconds(control_dt)
+    if cdt is None or cdt <= 0:
         raise TimingError(f"control_dt must be a positive finite time [s], got {control_dt!r}")
     if physics_dt is None:
         return 1
-    if not (isinstance(physics_dt, (int, float)) and math.isfinite(physics_dt) and physics_dt > 0):
+    pdt = _seconds(physics_dt)
+    if pdt is None or pdt <= 0:
         raise TimingError(f"physics_dt must be a positive finite time [s], got {physics_dt!r}")
-    ratio = control_dt / physics_dt
+    ratio = cdt / pdt
     n = round(ratio)
     if n < 1 or abs(ratio - n) > _REL_TOL * max(ratio, 1.0):
         raise TimingError(f"physics_dt={physics_dt!r} s must divide control_dt={control_dt!r} s exactly "
@@ -118,9 +133,12 @@ def simulate(plant_robot, controller, t_final: float, *, control_dt: float = 1e-
     """
     wall0 = time.perf_counter()
     n_sub = substeps(control_dt, physics_dt)
+    control_dt = float(control_dt)
     h = control_dt / n_sub
-    if not (isinstance(t_final, (int, float)) and math.isfinite(t_final) and t_final >= 0):
+    tf = _seconds(t_final)
+    if tf is None or tf < 0:
         raise TimingError(f"t_final must be a finite time >= 0 [s], got {t_final!r}")
+    t_final = tf
     n_steps = round(t_final / control_dt)
     if abs(n_steps * control_dt - t_final) > _REL_TOL * max(t_final, control_dt) + 1e-12:
         raise TimingError(f"t_final={t_final!r} s must be a multiple of control_dt={control_dt!r} s")
