@@ -19,7 +19,6 @@ builds it from two standard regressor calls.
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
 
 import numpy as np
 import pinocchio as pin
@@ -37,18 +36,6 @@ __all__ = [
     "n_phi",
     "slotine_li_regressor",
 ]
-
-_ZEROS: dict[int, np.ndarray] = {}
-
-
-def _zeros(nv: int) -> np.ndarray:
-    z = _ZEROS.get(nv)
-    if z is None:
-        z = np.zeros(nv)
-        z.setflags(write=False)
-        _ZEROS[nv] = z
-    return z
-
 
 def n_phi(model: pin.Model) -> int:
     """Length of the full parameter vector φ: ``10 * nb + 3 * nv`` (links, armature, viscous, Coulomb)."""
@@ -94,35 +81,33 @@ def check_state(model: pin.Model, q, dq, dqr, ddqr) -> tuple[np.ndarray, ...]:
     return tuple(out)
 
 
-class _GravityFree:
-    """LRU cache of gravity-free copies of models (kinematics only matter for a regressor)."""
-
-    def __init__(self, size: int = 32):
-        self.size = size
-        self.entries: OrderedDict[int, tuple] = OrderedDict()
-
-    def get(self, model: pin.Model) -> tuple[pin.Model, pin.Data]:
-        key = id(model)
-        entry = self.entries.get(key)
-        if entry is None or entry[0] is not model:
-            m0 = model.copy()
-            m0.gravity = pin.Motion.Zero()
-            entry = (model, m0, m0.createData())
-            self.entries[key] = entry
-            if len(self.entries) > self.size:
-                self.entries.popitem(last=False)
-        return entry[1], entry[2]
-
-    def clear(self) -> None:
-        self.entries.clear()
+_CACHE_ATTR = "_arc_pin_gravity_free"
+_torque_regressor = pin.computeJointTorqueRegressor
 
 
-_GRAVITY_FREE = _GravityFree()
+def _gravity_free(model: pin.Model) -> tuple[pin.Model, pin.Data, np.ndarray]:
+    """A gravity-free copy of ``model`` with its Data and a zero (nv,) vector, cached on the model object.
+
+    A torque regressor depends on the kinematics only (not on the inertias), so the copy stays valid
+    while the joint placements and joint types of ``model`` are not edited in place.
+    """
+    try:
+        return getattr(model, _CACHE_ATTR)
+    except AttributeError:
+        pass
+    m0 = model.copy()
+    m0.gravity = pin.Motion.Zero()
+    zeros = np.zeros(model.nv)
+    zeros.setflags(write=False)
+    entry = (m0, m0.createData(), zeros)
+    setattr(model, _CACHE_ATTR, entry)
+    return entry
 
 
-def clear_cache() -> None:
-    """Forget the cached gravity-free model copies (call after editing a model's kinematics in place)."""
-    _GRAVITY_FREE.clear()
+def clear_cache(model: pin.Model) -> None:
+    """Forget the cached gravity-free copy of ``model`` (call after editing its kinematics in place)."""
+    if hasattr(model, _CACHE_ATTR):
+        delattr(model, _CACHE_ATTR)
 
 
 def slotine_li_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *,
@@ -158,7 +143,7 @@ def slotine_li_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *,
         Y(q, \dot q, \dot q_r, \ddot q_r) = Y(q, u, \ddot q_r) - Y^0(q, w, 0).
 
     For :math:`\dot q_r = \dot q` this is :math:`Y(q, \dot q, \ddot q_r)` exactly (w = 0).
-    The gravity-free model :math:`Y^0` uses is a copy of ``model`` cached per model object (a
+    The gravity-free model :math:`Y^0` uses is a copy of ``model`` cached on the model object (a
     regressor depends on the kinematics only); after editing a model's joint placements in place
     call :func:`clear_cache`. Not thread-safe for one model shared between threads.
 
@@ -176,12 +161,15 @@ def slotine_li_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *,
     """
     if check:
         q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
-    m0, d0 = _GRAVITY_FREE.get(model)
+    try:
+        m0, d0, zeros = getattr(model, _CACHE_ATTR)
+    except AttributeError:
+        m0, d0, zeros = _gravity_free(model)
     u = dq + dqr
     u *= 0.5
-    w = u - dqr
-    Y = pin.computeJointTorqueRegressor(model, data, q, u, ddqr)
-    Y -= pin.computeJointTorqueRegressor(m0, d0, q, w, _zeros(model.nv))
+    Y = _torque_regressor(model, data, q, u, ddqr)
+    u -= dqr  # now w = (dq - dqr) / 2
+    Y -= _torque_regressor(m0, d0, q, u, zeros)
     return Y
 
 

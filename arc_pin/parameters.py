@@ -117,20 +117,27 @@ class ParameterSpace:
         k = 10 * self.nb
         nv = self.nv
         rows = np.nonzero(np.any(self.P != 0.0, axis=1))[0]
-        self._rr = rows[rows < k]                      # rigid-body rows of P
-        self._P_rr = np.ascontiguousarray(self.P[self._rr])
+        rr = rows[rows < k]                            # rigid-body rows of P
+        if rr.size and rr[-1] - rr[0] + 1 == rr.size:  # contiguous: a view, no copy per call
+            self._rr = slice(int(rr[0]), int(rr[-1]) + 1)
+        else:
+            self._rr = rr
+        self._n_rr = rr.size
+        self._P_rr = np.ascontiguousarray(self.P[rr])
         tail = rows[rows >= k]
+        self._n_tail = tail.size
         self._tail_joint = (tail - k) % nv
         self._tail_kind = (tail - k) // nv             # 0 armature, 1 viscous, 2 Coulomb
         self._P_tail = np.ascontiguousarray(self.P[tail])
         self._E = np.zeros((nv, tail.size))
         self._E[self._tail_joint, np.arange(tail.size)] = 1.0
         self._phi0_rb = np.ascontiguousarray(self.phi0[:k])
-        self._need_rb = bool(self._rr.size) or bool(np.any(self._phi0_rb != 0.0))
-        self._arm0 = self.phi0[k:k + nv].copy()
-        self._visc0 = self.phi0[k + nv:k + 2 * nv].copy()
-        self._coul0 = self.phi0[k + 2 * nv:].copy()
-        self._has_tail0 = bool(np.any(self.phi0[k:] != 0.0))
+        self._need_rb = bool(rr.size) or bool(np.any(self._phi0_rb != 0.0))
+        arm0, visc0, coul0 = (self.phi0[k + i * nv:k + (i + 1) * nv].copy() for i in range(3))
+        self._arm0 = arm0 if np.any(arm0 != 0.0) else None
+        self._visc0 = visc0 if np.any(visc0 != 0.0) else None
+        self._coul0 = coul0 if np.any(coul0 != 0.0) else None
+        self._need_sign = self._coul0 is not None or bool(np.any(self._tail_kind == 2))
 
     # --- value-object API -------------------------------------------------------------------
     @property
@@ -202,21 +209,23 @@ class ParameterSpace:
                 raise ShapeError(f"model has nv={model.nv}, nb={model.njoints - 1}; this parameter space "
                                  f"expects nv={self.nv}, nb={self.nb}")
             q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
-        nv = self.nv
         if self._need_rb:
             Ysl = slotine_li_regressor(model, data, q, dq, dqr, ddqr, check=False)
             f0 = Ysl @ self._phi0_rb
-            Y = Ysl[:, self._rr] @ self._P_rr if self._rr.size else np.zeros((nv, self.p))
+            Y = Ysl[:, self._rr] @ self._P_rr if self._n_rr else np.zeros((self.nv, self.p))
         else:
-            f0 = np.zeros(nv)
-            Y = np.zeros((nv, self.p))
-        if self._has_tail0 or self._P_tail.shape[0]:
-            sgn = np.sign(dq)
-            if self._has_tail0:
-                f0 += self._arm0 * ddqr + self._visc0 * dq + self._coul0 * sgn
-            if self._P_tail.shape[0]:
-                s = np.stack((ddqr, dq, sgn))[self._tail_kind, self._tail_joint]
-                Y += (self._E * s) @ self._P_tail
+            f0 = np.zeros(self.nv)
+            Y = np.zeros((self.nv, self.p))
+        sgn = np.sign(dq) if self._need_sign else None
+        if self._arm0 is not None:
+            f0 += self._arm0 * ddqr
+        if self._visc0 is not None:
+            f0 += self._visc0 * dq
+        if self._coul0 is not None:
+            f0 += self._coul0 * sgn
+        if self._n_tail:
+            s = np.stack((ddqr, dq, sgn if sgn is not None else dq))[self._tail_kind, self._tail_joint]
+            Y += (self._E * s) @ self._P_tail
         return f0, Y
 
 
