@@ -127,7 +127,13 @@ def test_divergence_guard_names_time_and_signal(two_link):
     with pytest.raises(DivergenceError) as exc:
         simulate(model, _Exploding(2, traj), 1.0, saturate=False)
     assert exc.value.signal in ("q", "dq") and 0.004 < exc.value.t < 1.0
-    assert exc.value.signal in str(exc.value)
+    assert exc.value.signal in str(exc.value) and "> 1e+10" in str(exc.value)
+    # a singular mass matrix (massless last link, no rotor inertia) makes ABA non-finite at once
+    broken = two_link()
+    broken.inertias[2] = pin.Inertia.Zero()
+    with pytest.raises(DivergenceError, match="non-finite") as exc:
+        simulate(broken, _Exploding(2, traj, nan_at=10.0), 0.1)
+    assert exc.value.t == pytest.approx(1e-3) and exc.value.signal in ("q", "dq")
 
 
 def test_bad_inputs(two_link, pd_controller):
