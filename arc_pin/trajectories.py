@@ -371,6 +371,10 @@ class MultiSine(Trajectory):
         amp = np.abs(self.a) + np.abs(self.b)
         return amp.sum(axis=1), (amp * self._w).sum(axis=1)
 
+    def acceleration_bound(self) -> np.ndarray:
+        r"""Guaranteed bound (n,) on |ddqd| [rad/s²]: :math:`\sum_l (l\omega_f)^2 (|a_{il}| + |b_{il}|)`."""
+        return ((np.abs(self.a) + np.abs(self.b)) * self._w ** 2).sum(axis=1)
+
     def _evaluate(self, t: float):
         w = self._w
         s, c = np.sin(w * t), np.cos(w * t)
@@ -384,7 +388,7 @@ class MultiSine(Trajectory):
 
 def exciting_trajectory(robot_or_model, *, n_harmonics: int = 5, base_freq_hz: float = 0.1,
                         position_fraction: float = 0.8, velocity_fraction: float = 0.5,
-                        default_range: float = 1.0, seed: int = 0) -> MultiSine:
+                        acceleration_limit=None, default_range: float = 1.0, seed: int = 0) -> MultiSine:
     """A seeded random multi-sine that provably stays within the joint limits of any arm.
 
     The offset is the middle of each joint's position range; random Fourier coefficients are
@@ -399,6 +403,8 @@ def exciting_trajectory(robot_or_model, *, n_harmonics: int = 5, base_freq_hz: f
         base_freq_hz: fundamental frequency f0 [Hz] (period 1/f0).
         position_fraction: fraction of the half position range used, in (0, 1].
         velocity_fraction: fraction of the velocity limit used, in (0, 1].
+        acceleration_limit: optional bound on |ddqd| [rad/s²] (scalar or (nv,)), guaranteed by
+            :meth:`MultiSine.acceleration_bound`.
         default_range: half-range [rad] for unlimited joints.
         seed: seed of :func:`numpy.random.default_rng`.
 
@@ -433,6 +439,11 @@ def exciting_trajectory(robot_or_model, *, n_harmonics: int = 5, base_freq_hz: f
     vok = np.isfinite(vmax) & (vmax > 0)
     vbound = (amp * w).sum(axis=1)
     scale = np.where(vok, np.minimum(scale, velocity_fraction * np.where(vok, vmax, 1.0) / vbound), scale)
+    if acceleration_limit is not None:
+        amax = _vec(acceleration_limit, n, "acceleration_limit")
+        if np.any(amax <= 0):
+            raise TrajectoryError(f"acceleration_limit must be > 0 [rad/s²], got {amax}")
+        scale = np.minimum(scale, amax / (amp * w ** 2).sum(axis=1))
     return MultiSine(center, a * scale[:, None], b * scale[:, None], base_freq_hz)
 
 

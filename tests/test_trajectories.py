@@ -118,6 +118,9 @@ def test_exciting_trajectory_within_limits(name):
     # periodic, same seed same trajectory
     for a, b in zip(traj(0.0), traj(10.0), strict=True):
         np.testing.assert_allclose(a, b, atol=1e-10)
+    slow = exciting_trajectory(model, n_harmonics=5, base_freq_hz=0.1, seed=1, acceleration_limit=0.2)
+    _, _, ddq = slow.sample(t)
+    assert np.all(np.abs(ddq) <= 0.2 + 1e-12) and np.all(slow.acceleration_bound() <= 0.2 + 1e-12)
     again = exciting_trajectory(model, n_harmonics=5, base_freq_hz=0.1, seed=1)
     np.testing.assert_array_equal(again(1.0)[0], traj(1.0)[0])
     assert pin.neutral(model).shape == q[0].shape
