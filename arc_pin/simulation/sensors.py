@@ -139,7 +139,7 @@ class Sensor:
         qm = self._position(q0)
         self._q_prev = qm
         self._v = dq0.copy()
-        return qm, self._velocity_out(dq0.copy())
+        return qm.copy(), self._velocity_out(dq0.copy())
 
     def quantize(self, q: np.ndarray) -> np.ndarray:
         """Round ``q`` [rad] to the encoder grid ``2π/counts_per_rev`` (identity without an encoder)."""
@@ -174,4 +174,4 @@ class Sensor:
         else:
             v = dq
         self._q_prev = qm
-        return qm, self._velocity_out(np.array(v))
+        return qm.copy(), self._velocity_out(np.array(v))  # copies: the caller may modify them
