@@ -156,7 +156,7 @@ class ARCController:
             if gain_adaptation.nv != n:
                 raise GainError(f"gain_adaptation is for {gain_adaptation.nv} joints; expected {n}")
             gain_adaptation.check_step(self.control_dt)
-            self.K_sigma = np.diag(gain_adaptation.K0)
+            self.K_sigma = gain_adaptation.K_matrix()
         else:
             self.K_sigma = as_gain_matrix("K_sigma", K_sigma, n)
         m = comp.nc + n
@@ -363,7 +363,10 @@ class ARCController:
         ga = self.gain_adaptation
         if ga is None:
             return {}
-        out = {"K_hat": ga.K_hat.copy(), "gamma5_hat": np.array([ga.gamma5_hat])}
+        out = {"K_hat": ga.K_hat.copy() if ga.T is None else np.diag(ga.K_matrix()).copy(),
+               "gamma5_hat": np.array([ga.gamma5_hat])}
+        if ga.T is not None:
+            out["theta_K"] = ga.K_hat.copy()
         if ga.adapt_fc:
             out["fc_hat"] = ga.fc_hat.copy()
         return out
@@ -421,7 +424,7 @@ class ARCController:
 
         ga = self.gain_adaptation
         if ga is not None:
-            u = -(ga.K_hat * sigma)
+            u = -ga.feedback(sigma)
             g5 = ga.gamma5_hat
         else:
             u = -(self._Ks_diag * sigma) if self._Ks_diag is not None else -(self.K_sigma @ sigma)

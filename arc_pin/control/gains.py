@@ -16,6 +16,14 @@ constant feedback gains by estimates. With a diagonal :math:`\hat K_\sigma = \ma
 :math:`\Gamma''` the gains keep growing while the error is not zero, which is why §7.4.3 (d) warns
 that final gains may become too large. All rates here are diagonal (vectors), as in §7.4.2.
 
+**Shaped gains.** (7.54) only asks for :math:`\hat K_\sigma\sigma = Y_K(\sigma)\hat\theta_K` linear in
+:math:`\hat\theta_K`. With an s.p.d. *shape* :math:`S` (e.g. the mean inertia :math:`\bar M`) and
+:math:`T = S^{1/2}`, ``shape=S`` uses :math:`\hat K_\sigma = T\,\mathrm{diag}(\hat\theta_K)\,T`, i.e.
+:math:`Y_K(\sigma) = T\,\mathrm{diag}(T\sigma)` and :math:`Y_K^T\sigma = (T\sigma)\circ(T\sigma)`: the same
+law in inertia-weighted coordinates, where :math:`\hat\theta_K` are rates [1/s]. Without ``shape``
+(the dissertation's choice) :math:`T = I`. Diagonal gains are a poor fit for arms with strongly
+coupled inertia (see :func:`arc_pin.control.presets.inertia_scale`).
+
 In sampled data the laws are integrated by forward Euler with the control period. The gain
 :math:`\hat\theta_K` cannot become negative: its rate is at least :math:`-\Gamma'\Gamma''\hat\theta_K
 + \Gamma'\Gamma''\theta_{K0}` with :math:`\theta_{K0} > 0`, and :math:`\Delta T\,\Gamma'\Gamma'' < 1` is
@@ -61,11 +69,23 @@ class GainAdaptation:
         fc0: :math:`f_{c0}` [N·m], (n,), or ``None`` for (7.66) (no :math:`\hat f_c`).
         rate_fc: :math:`\Gamma'_f` (diagonal, (n,)); required with ``fc0``.
         leak_fc: :math:`\Gamma''_f` (diagonal, (n,)); required with ``fc0``.
+        shape: optional s.p.d. (n, n) :math:`S`; then :math:`\hat K_\sigma = S^{1/2}\mathrm{diag}
+            (\hat\theta_K)S^{1/2}` (see the module docstring).
     """
 
     def __init__(self, nv: int, K0, rate_K, leak_K, gamma5_0: float, rate_gamma5: float,
-                 leak_gamma5: float, fc0=None, rate_fc=None, leak_fc=None):
+                 leak_gamma5: float, fc0=None, rate_fc=None, leak_fc=None, shape=None):
         n = self.nv = int(nv)
+        if shape is None:
+            self.T = None
+        else:
+            S = np.asarray(shape, dtype=float)
+            if S.shape != (n, n) or not np.all(np.isfinite(S)) or not np.allclose(S, S.T):
+                raise GainError(f"shape must be a finite symmetric ({n},{n}) matrix; got {S.shape}")
+            w, V = np.linalg.eigh(0.5 * (S + S.T))
+            if w.min() <= 0:
+                raise GainError(f"shape must be positive definite; smallest eigenvalue {w.min()}")
+            self.T = (V * np.sqrt(w)) @ V.T
         self.K0 = _vec("theta_K0", K0, n)
         self.rate_K = _vec("Gamma'_thetaK", rate_K, n)
         self.leak_K = _vec("Gamma''_thetaK", leak_K, n)
@@ -95,10 +115,23 @@ class GainAdaptation:
         self.gamma5_hat = self.gamma5_0
         self.fc_hat = self.fc0.copy() if self.adapt_fc else None
 
+    def feedback(self, sigma: np.ndarray) -> np.ndarray:
+        r""":math:`\hat K_\sigma\sigma = Y_K(\sigma)\hat\theta_K` (7.54)."""
+        if self.T is None:
+            return self.K_hat * sigma
+        return self.T @ (self.K_hat * (self.T @ sigma))
+
+    def K_matrix(self) -> np.ndarray:
+        r"""The current :math:`\hat K_\sigma` (n, n)."""
+        if self.T is None:
+            return np.diag(self.K_hat)
+        return self.T @ np.diag(self.K_hat) @ self.T
+
     def update(self, sigma: np.ndarray, xs2: float, dt: float) -> None:
         r"""One forward-Euler step of (7.55)/(7.66); ``xs2`` is :math:`\lVert x_\sigma\rVert^2`."""
         K = self.K_hat
-        K += dt * self.rate_K * (sigma * sigma - self.leak_K * (K - self.K0))
+        ts = sigma if self.T is None else self.T @ sigma
+        K += dt * self.rate_K * (ts * ts - self.leak_K * (K - self.K0))
         s2 = float(sigma @ sigma)
         self.gamma5_hat += dt * self.rate_gamma5 * (xs2 * s2 - self.leak_gamma5 * (self.gamma5_hat - self.gamma5_0))
         if self.adapt_fc:

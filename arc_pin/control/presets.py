@@ -26,7 +26,7 @@ ARCAG      desired (7.65)  Proj (7.28), (7.36)  integrator   (7.22)       K̂σ,
 §7.4.2 gains were tuned on the SCARA's joint 1, whose inertia is :math:`M_{11}(0) = 3.508`
 kg·m². The defaults keep the same closed-loop rates on any arm by scaling every torque-valued gain
 with the joint's inertia :math:`d_i = M_{ii}(q_d(0))` of the controller's nominal model
-(armature included), floored at 1 % of the largest :math:`d_i`:
+(armature included), floored at 0.1 % of the largest :math:`d_i`:
 
 * :math:`K_\sigma = k_\sigma\,\mathrm{diag}(d)` with :math:`k_\sigma` [1/s] = 40/3.508 (ASMC),
   180/3.508 (SLAC), 100/3.508 (DCARC, DCRC, ARCAG's mean), 170/3.508 (DCAL), 160/3.508 (NPID);
@@ -91,13 +91,14 @@ SCARA_M11 = 3.508
 #: §7.4.2 values on the SCARA joint 1 (divided by SCARA_M11 to give per-unit-inertia defaults).
 _K_SIGMA = {"ASMC": 40.0, "SLAC": 180.0, "DCARC": 100.0, "DCAL": 170.0, "DCRC(I)": 100.0,
             "DCRC(NI)": 100.0, "NPID(I)": 160.0, "NPID(NI)": 160.0}
-_DELTA = {"ASMC": 300.0}  # others 200
+#: sigma-bar [rad/s]: the default Delta of (7.22) keeps ||sigma|| <= sigma-bar in the linear part
+_SIGMA_BAR = {"ASMC": 7.5}  # others 5.0 (section 7.4.2: Delta = 300 and 200 on the SCARA)
 
 #: keyword overrides accepted by :func:`make_controller`
 GAIN_KEYS = ("K_sigma", "K_x", "Q_sigma", "gamma5", "omega_sigma", "kp", "ki", "Dz", "compensator",
              "Gamma", "lambda_theta", "theta0", "lower", "upper", "eps_theta", "adaptation", "robust",
              "Ks", "delta", "eps1", "eps2", "h_f", "f_c", "K0", "rate_K", "leak_K", "gamma5_0",
-             "rate_gamma5", "leak_gamma5", "fc0", "rate_fc", "leak_fc", "torque_limit", "space")
+             "rate_gamma5", "leak_gamma5", "fc0", "rate_fc", "leak_fc", "shape", "torque_limit", "space")
 
 
 def _check_name(name: str) -> str:
@@ -106,16 +107,25 @@ def _check_name(name: str) -> str:
     return name
 
 
-def joint_inertia_scale(robot, q) -> np.ndarray:
-    r""":math:`d_i = M_{ii}(q)` of the nominal model (armature included) [kg·m²], floored at 1 % of
-    the largest, used to scale the default gains.
+def inertia_scale(robot, trajectory, *, t_span: float = 10.0, n_samples: int = 41) -> np.ndarray:
+    r""":math:`\bar M = \frac1N\sum_k M(q_d(t_k))` [kg·m²], the mean joint-space inertia of the nominal
+    model (armature included) along the first ``t_span`` [s] of the desired trajectory; s.p.d.
+
+    The default gain *matrices* are :math:`k\,\bar M`: then :math:`M\dot\sigma = -K_\sigma\sigma` has
+    the same rate :math:`k` in every direction near the trajectory. Gains proportional to the diagonal
+    of :math:`M` alone are not enough on arms with nearly aligned axes (Panda joints 1 and 3 at
+    :math:`q_2 \approx 0`): :math:`\lambda_{max}(M^{-1}\mathrm{diag}(M)) \approx 70` there, which puts a
+    closed-loop pole beyond what a 1 kHz loop can hold.
     """
     import pinocchio as pin
 
     data = robot.model.createData()
-    M = pin.crba(robot.model, data, np.asarray(q, dtype=float))
-    d = np.diag(M).copy()
-    return np.maximum(d, 0.01 * float(d.max()))
+    acc = np.zeros((robot.nv, robot.nv))
+    for t in np.linspace(0.0, t_span, n_samples):
+        M = pin.crba(robot.model, data, np.asarray(trajectory(float(t))[0], dtype=float))
+        acc += np.triu(M) + np.triu(M, 1).T
+    Mbar = acc / n_samples
+    return 0.5 * (Mbar + Mbar.T)
 
 
 def pin_neutral(model) -> np.ndarray:
@@ -138,10 +148,13 @@ def make_regressor(space, model):
     return regressor
 
 
-def default_gamma(regressor, trajectory, k_bar: float, lambda_theta: float = 0.5, *, t_span: float = 2.0,
-                  n_samples: int = 41) -> np.ndarray:
-    r"""Default adaptation rate :math:`\Gamma_j = \lambda_\theta\bar k_\sigma / R_{jj}` (see module doc)."""
+def regressor_statistics(regressor, trajectory, theta_M, *, t_span: float = 2.0,
+                         n_samples: int = 41) -> tuple[np.ndarray, float]:
+    r"""Along the first ``t_span`` [s] of the desired trajectory: the mean regressor energy
+    :math:`R_{jj} = \frac1N\sum_k \lVert Y_{:,j}(q_d,\dot q_d,\dot q_d,\ddot q_d)(t_k)\rVert^2` (p,)
+    and :math:`\max_k h_\theta(t_k)` [N·m] with :math:`h_\theta = \lVert |Y|\theta_M\rVert` (7.32)."""
     R = None
+    hmax = 0.0
     for t in np.linspace(0.0, t_span, n_samples):
         qd, dqd, ddqd = trajectory(float(t))
         _, Y = regressor(np.asarray(qd, float), np.asarray(dqd, float), np.asarray(dqd, float),
@@ -149,9 +162,8 @@ def default_gamma(regressor, trajectory, k_bar: float, lambda_theta: float = 0.5
         Y = np.asarray(Y, dtype=float)
         r = np.einsum("ij,ij->j", Y, Y)
         R = r if R is None else R + r
-    R = R / n_samples
-    R = np.maximum(R, 1e-3 * max(float(R.max()), 1e-12))
-    return lambda_theta * k_bar / R
+        hmax = max(hmax, float(np.linalg.norm(np.abs(Y) @ theta_M)))
+    return R / n_samples, hmax
 
 
 def _joint_gain(name, value, n):
@@ -201,8 +213,10 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
         raise TrajectoryError(f"trajectory(0) must return (qd, dqd, ddqd); got {traj0!r}") from None
     if q0.shape != (n,) or not np.all(np.isfinite(q0)):
         raise TrajectoryError(f"trajectory(0) must give a finite qd of shape ({n},); got {q0!r}")
-    d = joint_inertia_scale(robot, q0)
-    dmax = float(d.max())
+    Mbar = inertia_scale(robot, trajectory)
+    d = np.diag(Mbar).copy()
+    ev = np.linalg.eigvalsh(Mbar)
+    dmax, dmin = float(ev[-1]), float(ev[0])
     s = 1.0 / SCARA_M11
 
     # --- sliding variable ----------------------------------------------------------------------
@@ -225,7 +239,7 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
     gl = parts.get("gain_law")
     K_sigma = None
     if gl is None:
-        K_sigma = _joint_gain("K_sigma", g.pop("K_sigma", _K_SIGMA[name] * s * d), n)
+        K_sigma = _joint_gain("K_sigma", g.pop("K_sigma", _K_SIGMA[name] * s * Mbar), n)
     else:
         g.pop("K_sigma", None)
     K_x = None
@@ -235,14 +249,13 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
             K_x = np.asarray(g.pop("K_x"), dtype=float)
             g.pop("Q_sigma", None)
         else:
-            Qd = np.concatenate([d if comp.nc == n else d[:0], d]) if comp.nc in (0, n) else None
             Qs = g.pop("Q_sigma", None)
             if Qs is None:
-                if Qd is None:
-                    raise GainError("give Q_sigma (or K_x) for a compensator with n_c != 0, n")
-                Qs = 1e5 * s * Qd
+                if comp.nc not in (0, n):
+                    raise GainError("give Q_sigma (or K_x) for a compensator with n_c not in (0, n)")
+                Qs = 1e5 * s * np.kron(np.eye(1 + comp.nc // n), Mbar)
             K_x = comp.kx_from_lyapunov(Qs)
-        gamma5 = float(g.pop("gamma5", 1000.0 * s * dmax))
+        gamma5 = float(g.pop("gamma5", 1000.0 * s * dmin))
     else:
         for k in ("K_x", "Q_sigma", "gamma5"):
             if k in g:
@@ -251,40 +264,28 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
 
     # --- gain adaptation ---------------------------------------------------------------------
     gain_adaptation = None
+    # default: shaped gains K_hat = Mbar^(1/2) diag(theta_K) Mbar^(1/2), theta_K in [1/s]; an explicit
+    # shape=None (or any per-joint K0 with shape=None) gives the dissertation's diagonal gains
+    shape = g.pop("shape", Mbar) if gl is not None else g.pop("shape", None)
+    if shape is not None:     # theta_K are rates [1/s]: K0 = k s, Gamma' = r s^2, Gamma'' = l / s^2
+        k_sc, r_sc, l_sc = s * np.ones(n), s * s * np.ones(n), np.ones(n) / (s * s)
+    else:                     # diagonal gains [N·m·s/rad] scaled with the joint inertias d
+        k_sc, r_sc, l_sc = s * d, s * d, 1.0 / (s * d)
     if gl == "7.55":
         gain_adaptation = GainAdaptation(
-            n, g.pop("K0", 10.0 * s * d), g.pop("rate_K", 1000.0 * s * d),
-            g.pop("leak_K", 0.0002 / (s * d)), g.pop("gamma5_0", 1000.0 * s * dmax),
-            g.pop("rate_gamma5", 1e4 * s * dmax), g.pop("leak_gamma5", 2e-5 / (s * dmax)),
+            n, g.pop("K0", 80.0 * k_sc), g.pop("rate_K", 1000.0 * r_sc),
+            g.pop("leak_K", 0.0002 * l_sc), g.pop("gamma5_0", 1000.0 * s * dmin),
+            g.pop("rate_gamma5", 1e4 * s * dmin), g.pop("leak_gamma5", 2e-5 / (s * dmin)),
             fc0=g.pop("fc0", np.zeros(n)), rate_fc=g.pop("rate_fc", 10.0 * s * d),
-            leak_fc=g.pop("leak_fc", 0.1 * np.ones(n)))
+            leak_fc=g.pop("leak_fc", 0.1 * np.ones(n)), shape=shape)
     elif gl == "7.66":
         gain_adaptation = GainAdaptation(
-            n, g.pop("K0", 20.0 * s * d), g.pop("rate_K", 1000.0 * s * d),
-            g.pop("leak_K", 0.00003 / (s * d)), g.pop("gamma5_0", 500.0 * s * dmax),
-            g.pop("rate_gamma5", 1e4 * s * dmax), g.pop("leak_gamma5", 1e-4 / (s * dmax)))
+            n, g.pop("K0", 50.0 * k_sc), g.pop("rate_K", 1000.0 * r_sc),
+            g.pop("leak_K", 0.00003 * l_sc), g.pop("gamma5_0", 500.0 * s * dmin),
+            g.pop("rate_gamma5", 1e4 * s * dmin), g.pop("leak_gamma5", 1e-4 / (s * dmin)), shape=shape)
     for k in ("K0", "rate_K", "leak_K", "gamma5_0", "rate_gamma5", "leak_gamma5", "fc0", "rate_fc", "leak_fc"):
         if k in g:
             raise GainError(f"{name} has no gain adaptation; {k} is not used")
-
-    # --- robust term -------------------------------------------------------------------------
-    robust = None
-    h_f = 0.0
-    if parts["robust"]:
-        if "robust" in g:
-            robust = g.pop("robust")
-        else:
-            Ks = _joint_gain("Ks", g.pop("Ks", 60.0 * s * d), n)
-            delta = float(g.pop("delta", _DELTA.get(name, 200.0) * s * dmax))
-            try:
-                robust = ModifiedBoundaryLayer(Ks, delta, float(g.pop("eps1", 1.0)), float(g.pop("eps2", 0.5)))
-            except ValueError as exc:
-                raise GainError(str(exc)) from None
-        h_f = float(g.pop("h_f", 9.0 * s * dmax))
-    else:
-        for k in ("robust", "Ks", "delta", "eps1", "eps2", "h_f"):
-            if k in g:
-                raise GainError(f"{name} has no robust term; {k} is not used")
 
     # --- model and parameters ----------------------------------------------------------------
     regressor = None
@@ -293,6 +294,7 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
     adaptation = g.pop("adaptation", parts["adaptation"])
     space = g.pop("space", None)
     eps_theta = g.pop("eps_theta", 1e-5)
+    R = h_th_max = None
     if parts["compensation"] != "none":
         if space is None and hasattr(uncertain, "regressor"):
             space = uncertain
@@ -308,6 +310,38 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
         if np.any(lower >= upper):
             raise BoundsError(f"expected theta_min < theta_max componentwise; got lower={lower}, upper={upper}")
         theta0 = np.asarray(g.pop("theta0", np.clip(space.nominal, lower, upper)), dtype=float)
+        theta_M = upper - lower + np.broadcast_to(np.asarray(eps_theta, dtype=float), lower.shape)
+        R, h_th_max = regressor_statistics(regressor, trajectory, theta_M)
+    else:
+        for k in ("Gamma", "lambda_theta", "theta0", "lower", "upper"):
+            if k in g:
+                raise GainError(f"{name} uses no model; {k} is not used")
+        if adaptation != "off":
+            raise GainError(f"{name} uses no model; it cannot adapt parameters")
+
+    # --- robust term -------------------------------------------------------------------------
+    robust = None
+    h_f = 0.0
+    if parts["robust"]:
+        h_f = float(g.pop("h_f", 9.0 * s * dmax))
+        if "robust" in g:
+            robust = g.pop("robust")
+        else:
+            Ks = _joint_gain("Ks", g.pop("Ks", 60.0 * s * Mbar), n)
+            eps1 = float(g.pop("eps1", 1.0))
+            sigma_bar = _SIGMA_BAR.get(name, 5.0)
+            delta = float(g.pop("delta", sigma_bar * (h_f + (h_th_max or 0.0) + eps1)))
+            try:
+                robust = ModifiedBoundaryLayer(Ks, delta, eps1, float(g.pop("eps2", 0.5)))
+            except ValueError as exc:
+                raise GainError(str(exc)) from None
+    else:
+        for k in ("robust", "Ks", "delta", "eps1", "eps2", "h_f"):
+            if k in g:
+                raise GainError(f"{name} has no robust term; {k} is not used")
+
+    # --- adaptation rate ---------------------------------------------------------------------
+    if parts["compensation"] != "none":
         if adaptation != "off":
             if "Gamma" in g:
                 Gamma = g.pop("Gamma")
@@ -316,16 +350,11 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
                 kbar = float(np.mean(np.diag(K_sigma) if K_sigma is not None else gain_adaptation.K0))
                 if robust is not None and hasattr(robust, "Ks"):
                     kbar += float(np.mean(np.diag(robust.Ks)))
-                Gamma = default_gamma(regressor, trajectory, kbar, float(g.pop("lambda_theta", 0.5)))
+                lam = float(g.pop("lambda_theta", 0.5))
+                Gamma = lam * kbar / np.maximum(R, 1e-3 * max(float(R.max()), 1e-12))
         else:
             g.pop("Gamma", None)
             g.pop("lambda_theta", None)
-    else:
-        for k in ("Gamma", "lambda_theta", "theta0", "lower", "upper"):
-            if k in g:
-                raise GainError(f"{name} uses no model; {k} is not used")
-        if adaptation != "off":
-            raise GainError(f"{name} uses no model; it cannot adapt parameters")
 
     lim = g.pop("torque_limit", None)
     if lim is None:

@@ -103,10 +103,10 @@ GAINS: dict[str, dict] = {
     "NPID(NI)": dict(compensator="NI", K_x=KX_PLAIN, K_sigma=[160.0, 12.0], gamma5=1000.0, f_c=[0.0, 0.0]),
     "PIDAC": dict(compensator="I", K_x=KX_INTEGRATOR, K0=[10.0, 1.0], gamma5_0=1000.0, fc0=[0.0, 0.0],
                   rate_fc=[10.0, 2.0], leak_fc=[0.1, 0.1], rate_K=[1000.0, 10.0], leak_K=[0.0002, 0.02],
-                  rate_gamma5=1e4, leak_gamma5=2e-5),
+                  rate_gamma5=1e4, leak_gamma5=2e-5, shape=None),
     "ARCAG": dict(compensator="I", K_x=KX_INTEGRATOR, Ks=_KS, eps1=1.0, eps2=0.5, delta=200.0, h_f=H_F,
                   Gamma=10.0, K0=[20.0, 3.0], gamma5_0=500.0, rate_K=[1000.0, 10.0], leak_K=[0.00003, 0.003],
-                  rate_gamma5=1e4, leak_gamma5=1e-4),
+                  rate_gamma5=1e4, leak_gamma5=1e-4, shape=None),
 }
 #: the fixed gains the adaptive-gain laws are compared with in §7.4.3 (d)
 FIXED_GAINS = {"PIDAC": ("NPID(I)", np.array([160.0, 12.0])), "ARCAG": ("DCARC", np.array([100.0, 8.0]))}

@@ -1,0 +1,114 @@
+r"""One chapter-7 controller on any arm: an unknown payload carried along an exciting trajectory.
+
+``arc-pin run --robot panda --controller DCARC --uncertain payload`` calls :func:`run`:
+
+* the **plant** is ``load_robot(robot, payload_mass=payload_mass)`` (true payload, 2 kg by default,
+  on the robot's payload law at its tip frame), with the friction of its model;
+* the **controller** is :func:`~arc_pin.control.presets.make_controller` on the robot *without*
+  payload, with θ from ``uncertain`` (``"payload"``: θ = m_p, estimate starting at 0 kg;
+  ``"links"``: the standard inertial parameters, estimate starting at the payload-free values),
+  the default gains (scaled with the arm's inertia, see :mod:`arc_pin.control.presets`) and the
+  model's friction compensated as known (``include_friction=True``);
+* the **trajectory** is :func:`~arc_pin.trajectories.exciting_trajectory` (a seeded multi-sine
+  inside the joint position and velocity limits; persistently exciting for the payload), starting
+  from zero tracking error;
+* ideal sensing (no quantization) at 1 ms, torques saturated at the effort limits.
+
+Gravity acts on these arms (unlike the horizontal SCARA), so the payload enters :math:`G(q)` and
+the estimate is driven mostly by the gravity torque it has to hold.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from arc_pin.experiments.report import Report
+
+NAME = "run-arm"
+DESCRIPTION = "one controller on any arm with an unknown payload along an exciting trajectory"
+
+
+def arm_trajectory(robot, seed: int = 0):
+    """The exciting multi-sine used by :func:`run` (0.2 Hz fundamental, 4 harmonics, within limits)."""
+    from arc_pin.trajectories import exciting_trajectory
+
+    return exciting_trajectory(robot, n_harmonics=4, base_freq_hz=0.2, position_fraction=0.5,
+                               velocity_fraction=0.4, seed=seed)
+
+
+def run(robot="panda", controller: str = "DCARC", uncertain: str = "payload", t_final: float = 10.0,
+        payload_mass: float = 2.0, out_dir: Path | None = None, progress: bool = True, *,
+        control_dt: float = 1e-3, seed: int = 0, **gains) -> Report:
+    """Simulate ``controller`` on ``robot`` carrying an unknown ``payload_mass`` [kg].
+
+    Args:
+        robot: a bundled / example-robot-data name, a URDF path, or a :class:`~arc_pin.robot.Robot`
+            (then taken as the payload-free nominal model).
+        controller: preset name (:data:`~arc_pin.control.presets.PRESET_NAMES`).
+        uncertain: ``"payload"`` or ``"links"`` (or any :func:`~arc_pin.parameters.make_parameter_space` name).
+        t_final: horizon [s].
+        payload_mass: true payload [kg] of the plant.
+        out_dir: if given, the tracking-error and torque figures are written there.
+        progress: print a progress line.
+        control_dt: control period [s].
+        seed: seed of the exciting trajectory.
+        **gains: gain overrides passed to ``make_controller``.
+
+    Returns:
+        a :class:`~arc_pin.experiments.report.Report` with the indexes, ``payload_final`` and the
+        Result under ``results[controller]``.
+    """
+    from arc_pin.control.presets import PARTS, _check_name, make_controller
+    from arc_pin.metrics import tracking_indexes
+    from arc_pin.parameters import make_parameter_space
+    from arc_pin.robot import Robot, load_robot
+    from arc_pin.simulation.simulation import simulate
+
+    wall = time.perf_counter()
+    nominal = robot if isinstance(robot, Robot) else load_robot(robot)
+    plant = nominal.with_payload_mass(payload_mass) if payload_mass else nominal
+    traj = arm_trajectory(nominal, seed=seed)
+    space = make_parameter_space(nominal, uncertain)
+    if uncertain == "payload" and "theta0" not in gains and PARTS[_check_name(controller)]["compensation"] != "none":
+        gains["theta0"] = np.zeros(1)
+    ctrl = make_controller(controller, nominal, traj, space, control_dt=control_dt, **gains)
+    if progress:
+        print(f"run: {controller} on {nominal.name} (nv={nominal.nv}), uncertain={uncertain} (p={ctrl.p}), "
+              f"true payload {payload_mass} kg, {t_final} s ...", flush=True)
+    res = simulate(plant, ctrl, t_final, control_dt=control_dt)
+    ix = tracking_indexes(res, t_final_window=min(3.0, 0.3 * t_final))
+    data = {"robot": nominal.name, "controller": controller, "uncertain": uncertain, "t_final": t_final,
+            "payload_true": payload_mass}
+    for k in ("eM", "eF", "Lef", "L2e", "cu"):
+        data[k] = float(ix[k])
+    data["Lu"] = [float(x) for x in np.atleast_1d(ix["Lu"])]
+    e = res.q - res.qd
+    data["e_max_per_joint"] = np.abs(e).max(axis=0).tolist()
+    lines = [f"{controller} on {nominal.name} ({nominal.nv} joints), uncertain = {uncertain}, "
+             f"true payload {payload_mass} kg, Tf = {t_final} s",
+             f"  eM = {ix['eM']:.5f} rad, eF = {ix['eF']:.5f} rad, L[ef] = {ix['Lef']:.5f} rad, "
+             f"L2[e] = {ix['L2e']:.5f} rad, cu = {ix['cu']:.3f}",
+             "  L[u] = " + ", ".join(f"{x:.2f}" for x in data["Lu"]) + " N·m"]
+    if ctrl.p:
+        th = res.theta_hat[-1]
+        if uncertain == "payload":
+            data["payload_final"] = float(th[0])
+            lines.append(f"  payload estimate: {res.theta_hat[0, 0]:.3f} kg -> {th[0]:.3f} kg at Tf "
+                         f"(true {payload_mass} kg)")
+        else:
+            total = float(np.sum(th[[i for i, n in enumerate(space.names) if n.endswith(".m")]]))
+            data["mass_sum_final"] = total
+            lines.append(f"  sum of estimated link masses at Tf: {total:.3f} kg")
+        data["theta_final"] = th.tolist()
+    data["wall_s"] = time.perf_counter() - wall
+    figures = []
+    if out_dir is not None:
+        from arc_pin.plots.chapter7 import errors_and_torques
+
+        out_dir = Path(out_dir)
+        figures = errors_and_torques(res, out_dir / f"{controller}_{nominal.name}_errors.png",
+                                     out_dir / f"{controller}_{nominal.name}_torques.png", name=controller)
+    return Report(name=NAME, text="\n".join(lines), data=data, figures=figures, results={controller: res})
