@@ -24,6 +24,8 @@ _LAZY = {
     "simulate": "arc_pin.simulation.simulation",
     "Result": "arc_pin.simulation.result",
     "Sensor": "arc_pin.simulation.sensors",
+    "Plant": "arc_pin.simulation.plant",
+    "exciting_trajectory": "arc_pin.trajectories",
     "tracking_indexes": "arc_pin.metrics",
     "chapter7_trajectory": "arc_pin.trajectories",
     "dynamics": "arc_pin.dynamics",
