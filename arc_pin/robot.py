@@ -314,7 +314,7 @@ def _default_tip_frame(model: pin.Model) -> str:
 # --------------------------------------------------------------------------------------------
 # Validation
 # --------------------------------------------------------------------------------------------
-def pseudo_inertia_min_eigenvalue(inertia: pin.Inertia) -> float:
+def pseudo_inertia_min_eigenvalue(inertia: pin.Inertia | tuple) -> float:
     r"""Smallest eigenvalue of the 4×4 pseudo-inertia matrix [kg·m²]; > 0 means physically consistent.
 
     .. math::
@@ -322,10 +322,24 @@ def pseudo_inertia_min_eigenvalue(inertia: pin.Inertia) -> float:
         J = \begin{bmatrix} \Sigma & m c \\ m c^T & m \end{bmatrix},\quad
         \Sigma = \tfrac12 \operatorname{tr}(\bar I)\,1 - \bar I
 
-    (Wensing et al. 2017); :math:`J \succ 0` iff the mass is positive and the rotational inertia
-    is positive definite and satisfies the triangle inequalities.
+    with :math:`\bar I` the rotational inertia about the frame origin (Wensing et al. 2017, the
+    matrix of ``pin.PseudoInertia``); :math:`J \succ 0` iff the mass is positive and the rotational
+    inertia is positive definite and satisfies the triangle inequalities.
+
+    Args:
+        inertia: a ``pin.Inertia`` or a tuple ``(mass [kg], com (3,) [m], inertia about com (3, 3))``
+            (the tuple form accepts inertias ``pin.Inertia`` refuses to build).
     """
-    return float(np.linalg.eigvalsh(pin.PseudoInertia.FromInertia(inertia).toMatrix()).min())
+    if isinstance(inertia, pin.Inertia):
+        return float(np.linalg.eigvalsh(pin.PseudoInertia.FromInertia(inertia).toMatrix()).min())
+    mass, com, Ic = inertia
+    com = np.asarray(com, float)
+    Io = np.asarray(Ic, float) + mass * (com @ com * np.eye(3) - np.outer(com, com))
+    J = np.empty((4, 4))
+    J[:3, :3] = 0.5 * np.trace(Io) * np.eye(3) - Io
+    J[:3, 3] = J[3, :3] = mass * com
+    J[3, 3] = mass
+    return float(np.linalg.eigvalsh(J).min())
 
 
 def _report(problems: list[str], strict: bool, what: str) -> None:
@@ -400,7 +414,7 @@ def validate_urdf(path: str | os.PathLike, *, strict: bool = True) -> ET.Element
         if mass == 0.0:
             problems.append(f"link {lname!r}: mass 0 kg with non-zero inertia")
             continue
-        ev = pseudo_inertia_min_eigenvalue(pin.Inertia(mass, np.zeros(3), inertia))
+        ev = pseudo_inertia_min_eigenvalue((mass, np.zeros(3), inertia))
         if not ev > _INERTIA_TOL * max(1.0, mass):
             off = [vals["ixy"], vals["ixz"], vals["iyz"]]
             problems.append(f"link {lname!r}: mass {mass} kg, inertia diag {np.diag(inertia).tolist()} "

@@ -33,10 +33,36 @@ def _batch_us(fn, states, batch: int) -> float:
     return (time.perf_counter() - t0) / batch * 1e6
 
 
-def run(quick: bool = False, progress: bool = True) -> list[dict]:
-    """Benchmark rows (``name, robot, us_p50, us_p99, ratio`` + ``goal``, ``note``)."""
+def _candidates(robot) -> dict:
     from arc_pin.dynamics import full_regressor, slotine_li_regressor
     from arc_pin.parameters import make_parameter_space
+
+    model = robot.model
+    data = model.createData()
+    payload = make_parameter_space(robot, "payload")
+    links = make_parameter_space(robot, "links")
+    out = np.zeros((model.nv, 10 * (model.njoints - 1) + 3 * model.nv))
+
+    def std(q, dq, dqr, ddqr):
+        return pin.computeJointTorqueRegressor(model, data, q, dq, ddqr)
+
+    return {
+        "pin.computeJointTorqueRegressor": std,
+        "slotine_li_regressor": lambda q, dq, dqr, ddqr: slotine_li_regressor(
+            model, data, q, dq, dqr, ddqr, check=False),
+        "slotine_li_regressor (checked)": lambda q, dq, dqr, ddqr: slotine_li_regressor(
+            model, data, q, dq, dqr, ddqr),
+        "full_regressor": lambda q, dq, dqr, ddqr: full_regressor(
+            model, data, q, dq, dqr, ddqr, out=out, check=False),
+        "ParameterSpace.regressor payload": lambda q, dq, dqr, ddqr: payload.regressor(
+            model, data, q, dq, dqr, ddqr, check=False),
+        f"ParameterSpace.regressor links (p={links.p})": lambda q, dq, dqr, ddqr: links.regressor(
+            model, data, q, dq, dqr, ddqr, check=False),
+    }
+
+
+def run(quick: bool = False, progress: bool = True) -> list[dict]:
+    """Benchmark rows (``name, robot, us_p50, us_p99, ratio`` + ``goal``, ``note``)."""
     from arc_pin.robot import load_robot
 
     batch, repeats = (100, 30) if quick else (500, 100)
@@ -53,29 +79,10 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
                          "us_p99": float("nan"), "ratio": float("nan"), "note": f"skipped: {exc}"})
             continue
         model = robot.model
-        data = model.createData()
         rng = np.random.default_rng(0)
         states = [(pin.randomConfiguration(model), *rng.standard_normal((3, model.nv))) for _ in range(16)]
-        payload = make_parameter_space(robot, "payload")
-        links = make_parameter_space(robot, "links")
-        out = np.zeros((model.nv, 10 * (model.njoints - 1) + 3 * model.nv))
-
-        def std(q, dq, dqr, ddqr):
-            return pin.computeJointTorqueRegressor(model, data, q, dq, ddqr)
-
-        cands = {
-            "pin.computeJointTorqueRegressor": std,
-            "slotine_li_regressor": lambda q, dq, dqr, ddqr: slotine_li_regressor(
-                model, data, q, dq, dqr, ddqr, check=False),
-            "slotine_li_regressor (checked)": lambda q, dq, dqr, ddqr: slotine_li_regressor(
-                model, data, q, dq, dqr, ddqr),
-            "full_regressor": lambda q, dq, dqr, ddqr: full_regressor(
-                model, data, q, dq, dqr, ddqr, out=out, check=False),
-            "ParameterSpace.regressor payload": lambda q, dq, dqr, ddqr: payload.regressor(
-                model, data, q, dq, dqr, ddqr, check=False),
-            f"ParameterSpace.regressor links (p={links.p})": lambda q, dq, dqr, ddqr: links.regressor(
-                model, data, q, dq, dqr, ddqr, check=False),
-        }
+        cands = _candidates(robot)
+        std = cands["pin.computeJointTorqueRegressor"]
         times = {k: np.empty(repeats) for k in cands}
         ratios = {k: np.empty(repeats) for k in cands}
         for fn in cands.values():  # warm up
