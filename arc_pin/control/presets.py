@@ -22,31 +22,50 @@ ARCAG      desired (7.65)  Proj (7.28), (7.36)  integrator   (7.22)       K̂σ,
 :math:`\omega_\sigma = 20` rad/s as in §7.4.2); "plain" is :math:`\sigma = \dot e + D_z e` with
 :math:`D_z = \omega_\sigma I` (the same corner), :math:`x_\sigma = e`.
 
-**Default gains on any arm** (every one can be overridden per joint through ``**gains``). The
-§7.4.2 gains were tuned on the SCARA's joint 1, whose inertia is :math:`M_{11}(0) = 3.508`
-kg·m². The defaults keep the same closed-loop rates on any arm by scaling every torque-valued gain
-with the joint's inertia :math:`d_i = M_{ii}(q_d(0))` of the controller's nominal model
-(armature included), floored at 0.1 % of the largest :math:`d_i`:
+**Default gains on any arm** (every one can be overridden, per joint or as a matrix, through
+``**gains``). The §7.4.2 gains were tuned on the SCARA's joint 1, whose inertia is
+:math:`M_{11}(0) = 3.508` kg·m². The defaults keep the same closed-loop *rates* on any arm by
+shaping every torque-valued gain matrix with the mean joint-space inertia
+:math:`\bar M = \frac1N\sum_k M(q_d(t_k))` of the nominal model along the first 10 s of the desired
+trajectory (:func:`inertia_scale`; armature included), and scalar gains with its extreme eigenvalues
+:math:`\underline m = \lambda_{min}(\bar M)`, :math:`\overline m = \lambda_{max}(\bar M)`:
 
-* :math:`K_\sigma = k_\sigma\,\mathrm{diag}(d)` with :math:`k_\sigma` [1/s] = 40/3.508 (ASMC),
-  180/3.508 (SLAC), 100/3.508 (DCARC, DCRC, ARCAG's mean), 170/3.508 (DCAL), 160/3.508 (NPID);
-* the robust term (7.22) with :math:`K_s = (60/3.508)\,\mathrm{diag}(d)`, :math:`\varepsilon_1 = 1`,
-  :math:`\varepsilon_2 = 0.5`, :math:`\Delta = (300\text{ or }200)/3.508\cdot\max_i d_i`;
-* :math:`K_x = B_\sigma^T P_\sigma` from (7.11) with :math:`Q_\sigma = (10^5/3.508)\,\mathrm{diag}(d)`
-  on both :math:`z_i` and :math:`e_i` (on the SCARA with :math:`Q_\sigma = \mathrm{diag}(10^5, 10^4)`
-  this gives :math:`K_x \approx` the printed [120, 1250; 12, 125]);
-  :math:`\gamma_5 = (1000/3.508)\max_i d_i`;
-* :math:`h_f = 9/3.508\cdot\max_i d_i` [N·m] (9 N·m on the SCARA);
-* adaptation rate :math:`\Gamma_j = \lambda_\theta\,\bar k_\sigma / R_{jj}`, with
-  :math:`R = \frac1N\sum_k Y_d^T(t_k)Y_d(t_k)` the mean regressor energy along the first 2 s of the
-  desired trajectory (floored at :math:`10^{-3}\max_j R_{jj}`), :math:`\bar k_\sigma` the mean
-  diagonal of :math:`K_\sigma` (+ :math:`K_s`), and :math:`\lambda_\theta = 0.5` 1/s (in the
-  quasi-static regime :math:`\sigma \approx K_\sigma^{-1}Y\tilde\theta`, so each
-  :math:`\tilde\theta_j` then decays at about :math:`\lambda_\theta`);
-* PIDAC/ARCAG: :math:`\theta_{K0}` = (10 or 20)/3.508·d, :math:`\gamma_{50}` = (1000 or 500)/3.508·max d,
-  the §7.4.2 joint-1 rates :math:`\Gamma'` scaled by :math:`d/3.508` and leakages :math:`\Gamma''` by
-  :math:`3.508/d`, so that the relative growth rate of the gains and :math:`\Gamma'\Gamma''` are
-  unchanged (§7.4.2 itself scales joint 2 this way, roughly: diag{1000, 10}, diag{0.0002, 0.02}).
+* :math:`K_\sigma = k_\sigma\bar M` with :math:`k_\sigma` [1/s] = 40/3.508 (ASMC), 180/3.508 (SLAC),
+  100/3.508 (DCARC, DCRC), 170/3.508 (DCAL), 160/3.508 (NPID);
+* the robust term (7.22) with :math:`K_s = (60/3.508)\bar M`, :math:`\varepsilon_1 = 1`,
+  :math:`\varepsilon_2 = 0.5`, and :math:`\Delta = \bar\sigma\,(h_f + \max_t h_\theta(t) + \varepsilon_1)`
+  with :math:`\bar\sigma` = 7.5 rad/s (ASMC) or 5 rad/s (others) and :math:`h_\theta` of (7.32) sampled
+  along the first 2 s of the trajectory: the term is the linear :math:`-K_s\sigma` while
+  :math:`\lVert\sigma\rVert \le \bar\sigma` (on the SCARA this gives :math:`\Delta \approx` 350 and 530,
+  the order of §7.4.2's 200 and 300);
+* :math:`K_x = B_\sigma^T P_\sigma` from (7.11) with :math:`Q_\sigma = (10^5/3.508)\,
+  \mathrm{blockdiag}(\bar M, \bar M)` on :math:`(z, e)` (with :math:`Q_\sigma = \mathrm{diag}(10^5, 10^4)`
+  per joint this is the printed SCARA gain [120, 1250; 12, 125] to 4 %);
+  :math:`\gamma_5 = (1000/3.508)\,\underline m` (the scalar :math:`\gamma_5\lVert x_\sigma\rVert^2` acts on
+  every direction, so it is limited by the lightest one);
+* :math:`h_f = (9/3.508)\,\overline m` [N·m] (about 9 N·m on the SCARA);
+* adaptation rate :math:`\Gamma_j = \lambda_\theta\,\bar k / R_{jj}` with
+  :math:`R_{jj} = \frac1N\sum_k\lVert Y_{:,j}(q_d,\dot q_d,\dot q_d,\ddot q_d)(t_k)\rVert^2` the mean
+  regressor energy along the first 2 s (floored at :math:`10^{-3}\max_j R_{jj}`), :math:`\bar k` the
+  mean diagonal of :math:`K_\sigma` (+ :math:`K_s`) and :math:`\lambda_\theta = 2` 1/s: in the
+  quasi-static regime :math:`\sigma \approx \bar K^{-1}Y\tilde\theta`, so each :math:`\tilde\theta_j`
+  decays at about :math:`\lambda_\theta`; on the SCARA payload this gives :math:`\Gamma \approx 9`
+  (§7.4.2: 10);
+* PIDAC/ARCAG: shaped gains :math:`\hat K_\sigma = \bar M^{1/2}\mathrm{diag}(\hat\theta_K)\bar M^{1/2}`
+  (:class:`~arc_pin.control.gains.GainAdaptation` ``shape``), :math:`\theta_{K0}` = 80/3.508 and
+  50/3.508 1/s (§7.4.2 starts from 10 and 20 on the horizontal SCARA; an arm holding its own weight
+  needs larger initial gains), :math:`\Gamma'_{\theta K} = 1000/3.508^2`,
+  :math:`\Gamma''_{\theta K}` = (0.0002 or 0.00003)·3.508², :math:`\gamma_{50}` = (1000 or 500)/3.508
+  :math:`\underline m`, :math:`\Gamma'_\gamma = 10^4/3.508\,\underline m`,
+  :math:`\Gamma''_\gamma` = (2e-5 or 1e-4)·3.508/:math:`\underline m`; PIDAC's
+  :math:`\Gamma'_f = (10/3.508)\,\mathrm{diag}(\bar M)`, :math:`\Gamma''_f = 0.1`, :math:`f_{c0} = 0`.
+  ``shape=None`` gives the dissertation's diagonal :math:`\hat K_\sigma` (then scaled with
+  :math:`\mathrm{diag}(\bar M)`).
+
+Why matrices: gains proportional to the *diagonal* of :math:`M` are not enough on arms with nearly
+aligned joint axes (Panda joints 1 and 3 at :math:`q_2 \approx 0`): there
+:math:`\lambda_{max}(M^{-1}\mathrm{diag}(M)) \approx 70` and a diagonal :math:`K_\sigma` puts a
+closed-loop pole far beyond what a 1 kHz loop holds (it chatters at the torque limits).
 
 The controller's nominal model is ``robot`` itself (its :class:`~arc_pin.parameters.ParameterSpace`
 from ``uncertain``); friction and armature columns enter only if ``uncertain`` includes them.
@@ -350,7 +369,7 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
                 kbar = float(np.mean(np.diag(K_sigma) if K_sigma is not None else gain_adaptation.K0))
                 if robust is not None and hasattr(robust, "Ks"):
                     kbar += float(np.mean(np.diag(robust.Ks)))
-                lam = float(g.pop("lambda_theta", 0.5))
+                lam = float(g.pop("lambda_theta", 2.0))
                 Gamma = lam * kbar / np.maximum(R, 1e-3 * max(float(R.max()), 1e-12))
         else:
             g.pop("Gamma", None)

@@ -10,8 +10,7 @@ from arc_pin.control.controller import ARCController
 from arc_pin.control.gains import GainAdaptation
 from arc_pin.control.robust import ModifiedBoundaryLayer
 from arc_pin.control.sliding import DynamicCompensator
-from arc_pin.errors import (BoundsError, GainError, NonFiniteError, NotResetError, ShapeError,
-                            TrajectoryError)
+from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError, ShapeError, TrajectoryError
 from arc_pin.robot import load_robot
 from arc_pin.simulation.sensors import Sensor
 from arc_pin.simulation.simulation import simulate

@@ -1,0 +1,74 @@
+"""run_arm: an unknown payload on arms where gravity matters (Panda, UR5, a user URDF)."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from arc_pin.cli import main
+from arc_pin.experiments.run_arm import arm_trajectory, run
+
+URDF = """<?xml version="1.0"?>
+<robot name="vertical_2link">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0.2 0 0"/><mass value="3.0"/>
+    <inertia ixx="0.01" iyy="0.05" izz="0.05" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0.15 0 0"/><mass value="1.5"/>
+    <inertia ixx="0.005" iyy="0.02" izz="0.02" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 1 0"/>
+    <limit lower="-2.5" upper="2.5" effort="120" velocity="3"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.4 0 0"/>
+    <axis xyz="0 1 0"/><limit lower="-2.5" upper="2.5" effort="60" velocity="3"/></joint>
+  <joint name="jt" type="fixed"><parent link="l2"/><child link="tip"/><origin xyz="0.3 0 0"/></joint>
+</robot>
+"""
+
+
+def test_gravity_matters_for_the_payload(panda):
+    # the 2 kg payload's gravity torque along the run's trajectory is far above the tracking torques' noise
+    traj = arm_trajectory(panda)
+    loaded = panda.with_payload_mass(2.0)
+    d0, d1 = panda.model.createData(), loaded.model.createData()
+    g = max(np.abs(pin.computeGeneralizedGravity(loaded.model, d1, traj(t)[0])
+                   - pin.computeGeneralizedGravity(panda.model, d0, traj(t)[0])).max() for t in (0.0, 1.0, 2.0))
+    assert g > 5.0
+
+
+def test_panda_dcarc_payload_estimate_converges():
+    rep = run("panda", "DCARC", "payload", t_final=4.0, payload_mass=2.0, out_dir=None, progress=False)
+    r = rep.results["DCARC"]
+    assert r.theta_hat[0, 0] == 0.0
+    assert abs(rep.data["payload_final"] - 2.0) < 0.3
+    e = np.linalg.norm(r.q - r.qd, axis=1)
+    assert e[r.t > 3.0].max() < 0.5 * e.max()
+    assert "payload estimate" in rep.text
+
+
+def test_adaptation_beats_the_payload_free_model_under_gravity():
+    a = run("ur5", "DCARC", "payload", t_final=3.0, payload_mass=2.0, out_dir=None, progress=False)
+    b = run("ur5", "DCRC(I)", "payload", t_final=3.0, payload_mass=2.0, out_dir=None, progress=False)
+    assert a.data["Lef"] < 0.5 * b.data["Lef"]
+
+
+def test_user_urdf_path(tmp_path):
+    p = tmp_path / "vertical_2link.urdf"
+    p.write_text(URDF)
+    rep = run(str(p), "ASMC", "payload", t_final=3.0, payload_mass=1.0, out_dir=tmp_path, progress=False)
+    assert abs(rep.data["payload_final"] - 1.0) < 0.3
+    assert len(rep.figures) == 2 and all(f.exists() for f in rep.figures)
+
+
+def test_links_uncertainty_runs_on_ur5():
+    rep = run("ur5", "DCARC", "links", t_final=0.5, payload_mass=2.0, out_dir=None, progress=False)
+    assert np.isfinite(rep.data["eM"]) and "mass_sum_final" in rep.data
+
+
+@pytest.mark.parametrize("ctrl", ["NPID(I)", "PIDAC"])
+def test_model_free_presets_run(ctrl):
+    rep = run("ur5", ctrl, "payload", t_final=0.5, payload_mass=2.0, out_dir=None, progress=False)
+    assert "payload_final" not in rep.data and np.isfinite(rep.data["L2e"])
+
+
+def test_cli_run(capsys):
+    assert main(["run", "--robot", "ur5", "--controller", "ASMC", "--t-final", "0.5", "--no-progress"]) == 0
+    assert "ASMC on ur5" in capsys.readouterr().out
