@@ -15,7 +15,8 @@ where the parts are
   ``"none"`` (NPID (7.48), PIDAC (7.53));
   ``"actual"``: :math:`f_0(q,\dot q,\dot q_r,\ddot q_r) + Y(q,\dot q,\dot q_r,\ddot q_r)\hat\theta_\pi`
   (ASMC (7.17), SLAC, Remark 22);
-  ``"desired"``: :math:`f_0(q_d,\dot q_d,\dot q_d,\ddot q_d) + Y(q_d,\dot q_d,\dot q_d,\ddot q_d)\hat\theta_\pi`
+  ``"desired"``:
+  :math:`f_0(q_d,\dot q_d,\dot q_d,\ddot q_d) + Y(q_d,\dot q_d,\dot q_d,\ddot q_d)\hat\theta_\pi`
   (DCARC (7.34), DCAL Remark 25, DCRC, ARCAG (7.65)); it depends on the trajectory only and is
   cached on the control grid (:meth:`ARCController.precompute` fills the cache ahead of time);
 * **parameter adaptation** (``adaptation``): ``"off"`` (θ̂ ≡ θ̂(0), DCRC);
@@ -201,7 +202,7 @@ class ARCController:
             proj = BoxProjection(lower, upper)  # checks lower < upper (BoundsError)
             self.lower, self.upper = proj.lower, proj.upper
             self.p = self.lower.size
-            th0 = np.asarray(theta0, dtype=float).reshape(-1) if np.ndim(theta0) else np.array([theta0], float)
+            th0 = np.atleast_1d(np.asarray(theta0, dtype=float)).reshape(-1)
             if th0.shape != (self.p,):
                 raise ShapeError(f"theta0 must have shape ({self.p},); got {th0.shape}")
             if not np.all(np.isfinite(th0)):
@@ -271,7 +272,8 @@ class ARCController:
         try:
             qd, dqd, ddqd = out
         except (TypeError, ValueError):
-            raise TrajectoryError(f"trajectory({t}) must return (qd, dqd, ddqd); got {type(out).__name__}") from None
+            raise TrajectoryError(f"trajectory({t}) must return (qd, dqd, ddqd); got "
+                                  f"{type(out).__name__}") from None
         qd = np.asarray(qd, dtype=float)
         dqd = np.asarray(dqd, dtype=float)
         ddqd = np.asarray(ddqd, dtype=float)
@@ -280,7 +282,8 @@ class ARCController:
             raise TrajectoryError(f"trajectory({t}) must return three arrays of shape ({n},); got "
                                   f"{qd.shape}, {dqd.shape}, {ddqd.shape}")
         if not (np.all(np.isfinite(qd)) and np.all(np.isfinite(dqd)) and np.all(np.isfinite(ddqd))):
-            raise TrajectoryError(f"trajectory({t}) returned non-finite values: qd={qd}, dqd={dqd}, ddqd={ddqd}")
+            raise TrajectoryError(f"trajectory({t}) returned non-finite values: qd={qd}, dqd={dqd}, "
+                                  f"ddqd={ddqd}")
         if self.compensation == "desired":
             f0, Y = self._call_regressor(qd, dqd, dqd, ddqd)
             h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M)) if self._has_robust else 0.0
@@ -304,8 +307,10 @@ class ARCController:
         return self._eval_traj(t)
 
     def precompute(self, t_final: float) -> None:
-        r"""Fill the cache of :math:`q_d, \dot q_d, \ddot q_d` (and, for ``"desired"`` compensation,
-        :math:`f_0, Y, h_\theta` at the desired trajectory) on the control grid up to ``t_final`` [s].
+        r"""Fill the cache of the desired trajectory on the control grid up to ``t_final`` [s].
+
+        The cache holds :math:`q_d, \dot q_d, \ddot q_d` (and, for ``"desired"`` compensation,
+        :math:`f_0, Y, h_\theta` at the desired trajectory).
 
         Needs :meth:`reset` first (the grid starts at :math:`t_0`). Without it the same values are
         computed lazily, once per grid point.
@@ -319,8 +324,10 @@ class ARCController:
 
     # --- public interface -------------------------------------------------------------------------
     def reset(self, t0: float, q, dq) -> None:
-        r"""Start at time ``t0`` [s] from the measured state: :math:`\hat\theta = \hat\theta(0)`,
-        gains at their initial estimates, :math:`z(0)` from (7.12) so that :math:`\sigma(t_0) = 0`.
+        r"""Start at time ``t0`` [s] from the measured state.
+
+        :math:`\hat\theta = \hat\theta(0)`, gains at their initial estimates, :math:`z(0)` from (7.12)
+        so that :math:`\sigma(t_0) = 0`.
         """
         q, dq = self._check_state(q, dq)
         if not math.isfinite(t0):
@@ -357,7 +364,9 @@ class ARCController:
 
     @property
     def gain_hat(self) -> dict[str, np.ndarray]:
-        r"""Current gain estimates of (7.55)/(7.66): ``K_hat`` (diagonal of :math:`\hat K_\sigma`),
+        r"""Current gain estimates of (7.55)/(7.66).
+
+        ``K_hat`` (diagonal of :math:`\hat K_\sigma`),
         ``gamma5_hat`` and ``fc_hat``; empty without gain adaptation.
         """
         ga = self.gain_adaptation
@@ -385,8 +394,9 @@ class ARCController:
         return out
 
     def step(self, t: float, q, dq) -> np.ndarray:
-        r"""The torque :math:`u(t_k)` [N·m], shape (n,), from the measured :math:`q, \dot q`; then the
-        controller's states (:math:`z`, :math:`\hat\theta`, gains) advance by one control period.
+        r"""The torque :math:`u(t_k)` [N·m], shape (n,), from the measured :math:`q, \dot q`.
+
+        Then the controller's states (:math:`z`, :math:`\hat\theta`, gains) advance by one control period.
 
         Raises:
             NotResetError: before :meth:`reset`.

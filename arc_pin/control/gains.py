@@ -110,7 +110,7 @@ class GainAdaptation:
                             f"needs dt*Gamma'*Gamma'' < 1")
 
     def reset(self) -> None:
-        """Start from the initial estimates :math:`\\theta_{K0}, \\gamma_{50}, f_{c0}`."""
+        r"""Start from the initial estimates :math:`\theta_{K0}, \gamma_{50}, f_{c0}`."""
         self.K_hat = self.K0.copy()
         self.gamma5_hat = self.gamma5_0
         self.fc_hat = self.fc0.copy() if self.adapt_fc else None
@@ -133,7 +133,8 @@ class GainAdaptation:
         ts = sigma if self.T is None else self.T @ sigma
         K += dt * self.rate_K * (ts * ts - self.leak_K * (K - self.K0))
         s2 = float(sigma @ sigma)
-        self.gamma5_hat += dt * self.rate_gamma5 * (xs2 * s2 - self.leak_gamma5 * (self.gamma5_hat - self.gamma5_0))
+        leak = self.leak_gamma5 * (self.gamma5_hat - self.gamma5_0)
+        self.gamma5_hat += dt * self.rate_gamma5 * (xs2 * s2 - leak)
         if self.adapt_fc:
             f = self.fc_hat
             f += dt * self.rate_fc * (-self.leak_fc * (f - self.fc0) - sigma)

@@ -86,7 +86,8 @@ from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, TrajectoryError, UnknownControllerError
 
 #: The ten controllers of Table 7.1, in the table's order.
-PRESET_NAMES = ("ASMC", "SLAC", "DCARC", "DCAL", "DCRC(I)", "DCRC(NI)", "NPID(I)", "NPID(NI)", "PIDAC", "ARCAG")
+PRESET_NAMES = ("ASMC", "SLAC", "DCARC", "DCAL", "DCRC(I)", "DCRC(NI)", "NPID(I)", "NPID(NI)", "PIDAC",
+                "ARCAG")
 
 #: Parts per preset (see the module docstring).
 PARTS = {
@@ -122,13 +123,16 @@ GAIN_KEYS = ("K_sigma", "K_x", "Q_sigma", "gamma5", "omega_sigma", "kp", "ki", "
 
 def _check_name(name: str) -> str:
     if name not in PARTS:
-        raise UnknownControllerError(f"unknown controller {name!r}; expected one of: {', '.join(PRESET_NAMES)}")
+        raise UnknownControllerError(f"unknown controller {name!r}; expected one of: "
+                                     f"{', '.join(PRESET_NAMES)}")
     return name
 
 
 def inertia_scale(robot, trajectory, *, t_span: float = 10.0, n_samples: int = 41) -> np.ndarray:
-    r""":math:`\bar M = \frac1N\sum_k M(q_d(t_k))` [kg·m²], the mean joint-space inertia of the nominal
-    model (armature included) along the first ``t_span`` [s] of the desired trajectory; s.p.d.
+    r"""The mean joint-space inertia :math:`\bar M = \frac1N\sum_k M(q_d(t_k))` [kg·m²] (s.p.d.).
+
+    It is taken on the nominal model (armature included) along the first ``t_span`` [s] of the
+    desired trajectory.
 
     The default gain *matrices* are :math:`k\,\bar M`: then :math:`M\dot\sigma = -K_\sigma\sigma` has
     the same rate :math:`k` in every direction near the trajectory. Gains proportional to the diagonal
@@ -169,9 +173,12 @@ def make_regressor(space, model):
 
 def regressor_statistics(regressor, trajectory, theta_M, *, t_span: float = 2.0,
                          n_samples: int = 41) -> tuple[np.ndarray, float]:
-    r"""Along the first ``t_span`` [s] of the desired trajectory: the mean regressor energy
+    r"""Regressor statistics along the first ``t_span`` [s] of the desired trajectory.
+
+    Returns the mean regressor energy
     :math:`R_{jj} = \frac1N\sum_k \lVert Y_{:,j}(q_d,\dot q_d,\dot q_d,\ddot q_d)(t_k)\rVert^2` (p,)
-    and :math:`\max_k h_\theta(t_k)` [N·m] with :math:`h_\theta = \lVert |Y|\theta_M\rVert` (7.32)."""
+    and :math:`\max_k h_\theta(t_k)` [N·m] with :math:`h_\theta = \lVert |Y|\theta_M\rVert` (7.32).
+    """
     R = None
     hmax = 0.0
     for t in np.linspace(0.0, t_span, n_samples):
@@ -222,7 +229,8 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
     parts = PARTS[_check_name(name)]
     unknown = sorted(set(gains) - set(GAIN_KEYS))
     if unknown:
-        raise GainError(f"unknown gain keyword(s) {unknown} for {name}; expected some of: {', '.join(GAIN_KEYS)}")
+        raise GainError(f"unknown gain keyword(s) {unknown} for {name}; expected some of: "
+                        f"{', '.join(GAIN_KEYS)}")
     n = robot.nv
     g = dict(gains)
     traj0 = trajectory(0.0)
@@ -302,7 +310,8 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
             n, g.pop("K0", 50.0 * k_sc), g.pop("rate_K", 1000.0 * r_sc),
             g.pop("leak_K", 0.00003 * l_sc), g.pop("gamma5_0", 500.0 * s * dmin),
             g.pop("rate_gamma5", 1e4 * s * dmin), g.pop("leak_gamma5", 1e-4 / (s * dmin)), shape=shape)
-    for k in ("K0", "rate_K", "leak_K", "gamma5_0", "rate_gamma5", "leak_gamma5", "fc0", "rate_fc", "leak_fc"):
+    for k in ("K0", "rate_K", "leak_K", "gamma5_0", "rate_gamma5", "leak_gamma5", "fc0", "rate_fc",
+              "leak_fc"):
         if k in g:
             raise GainError(f"{name} has no gain adaptation; {k} is not used")
 
@@ -327,7 +336,8 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
         if lower.shape != (space.p,) or upper.shape != (space.p,):
             raise BoundsError(f"lower/upper must have shape ({space.p},); got {lower.shape}, {upper.shape}")
         if np.any(lower >= upper):
-            raise BoundsError(f"expected theta_min < theta_max componentwise; got lower={lower}, upper={upper}")
+            raise BoundsError(f"expected theta_min < theta_max componentwise; got lower={lower}, "
+                              f"upper={upper}")
         theta0 = np.asarray(g.pop("theta0", np.clip(space.nominal, lower, upper)), dtype=float)
         theta_M = upper - lower + np.broadcast_to(np.asarray(eps_theta, dtype=float), lower.shape)
         R, h_th_max = regressor_statistics(regressor, trajectory, theta_M)

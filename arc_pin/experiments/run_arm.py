@@ -48,7 +48,8 @@ def run(robot="panda", controller: str = "DCARC", uncertain: str = "payload", t_
         robot: a bundled / example-robot-data name, a URDF path, or a :class:`~arc_pin.robot.Robot`
             (then taken as the payload-free nominal model).
         controller: preset name (:data:`~arc_pin.control.presets.PRESET_NAMES`).
-        uncertain: ``"payload"`` or ``"links"`` (or any :func:`~arc_pin.parameters.make_parameter_space` name).
+        uncertain: ``"payload"`` or ``"links"`` (or any name of
+            :func:`~arc_pin.parameters.make_parameter_space`).
         t_final: horizon [s].
         payload_mass: true payload [kg] of the plant.
         out_dir: if given, the tracking-error and torque figures are written there.
@@ -72,7 +73,8 @@ def run(robot="panda", controller: str = "DCARC", uncertain: str = "payload", t_
     plant = nominal.with_payload_mass(payload_mass) if payload_mass else nominal
     traj = arm_trajectory(nominal, seed=seed)
     space = make_parameter_space(nominal, uncertain)
-    if uncertain == "payload" and "theta0" not in gains and PARTS[_check_name(controller)]["compensation"] != "none":
+    uses_model = PARTS[_check_name(controller)]["compensation"] != "none"
+    if uncertain == "payload" and "theta0" not in gains and uses_model:
         gains["theta0"] = np.zeros(1)
     ctrl = make_controller(controller, nominal, traj, space, control_dt=control_dt, **gains)
     if progress:

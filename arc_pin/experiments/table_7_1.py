@@ -37,7 +37,7 @@ from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.experiments.report import Report
 
 NAME = "table-7.1"
-DESCRIPTION = "Table 7.1: ten tracking controllers (ASMC ... ARCAG) on the UCB/NSK SCARA, payload 1 kg, est. 9 kg"
+DESCRIPTION = "Table 7.1: the ten tracking controllers on the UCB/NSK SCARA (payload 1 kg, estimate 9 kg)"
 
 #: True payload of the experiment [kg] ("around 1 kg", §7.3).
 TRUE_PAYLOAD = 1.0
@@ -240,7 +240,8 @@ def conclusions(rows: dict, payload_final: dict, gains_final: dict) -> list[dict
 
     def better(a, b, keys=("eM", "eF", "Lef", "L2e")):
         return all(rows[a][k] < rows[b][k] for k in keys), ", ".join(
-            f"{k} {rows[a][k]:.4f} vs {rows[b][k]:.4f} (x{rows[b][k] / max(rows[a][k], 1e-12):.2f})" for k in keys)
+            f"{k} {rows[a][k]:.4f} vs {rows[b][k]:.4f} (x{rows[b][k] / max(rows[a][k], 1e-12):.2f})"
+            for k in keys)
 
     for a, b in (("DCARC", "DCRC(I)"), ("DCAL", "DCRC(NI)")):
         ok, d = better(a, b, ("eF", "Lef", "L2e"))
@@ -309,13 +310,16 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     elapsed = time.perf_counter() - wall
     data["_conclusions"] = checks
     data["_meta"] = {"t_final": t_final, "quick": quick, "true_payload_kg": TRUE_PAYLOAD, "theta0_kg": THETA0,
-                     "wall_s": elapsed, "plant": "ucb_nsk_scara + 1 kg, viscous [1.0, 0.3], Coulomb [3.0, 1.0]",
-                     "sensor": "153600 counts/rev, difference + 1st-order filter 100 Hz", "control_dt": CONTROL_DT}
+                     "wall_s": elapsed,
+                     "plant": "ucb_nsk_scara + 1 kg, viscous [1.0, 0.3], Coulomb [3.0, 1.0]",
+                     "sensor": "153600 counts/rev, difference + 1st-order filter 100 Hz",
+                     "control_dt": CONTROL_DT}
     lines = [f"Table 7.1 (simulation; dissertation's experiment in parentheses), Tf = {t_final} s"
              + ("  [QUICK: short horizon, not comparable]" if quick else ""), _fmt_table(rows), "",
              "payload estimate at Tf [kg] (true 1, start 9): "
              + ", ".join(f"{n} {v:.3f}" for n, v in payload_final.items()),
-             "adapted K_sigma at Tf: " + ", ".join(f"{n} {np.round(v, 1).tolist()}" for n, v in gains_final.items()),
+             "adapted K_sigma at Tf: "
+             + ", ".join(f"{n} {np.round(v, 1).tolist()}" for n, v in gains_final.items()),
              "", "Conclusions of section 7.4.3:"]
     for c in checks:
         lines.append(f"  [{'PASS' if c['pass'] else 'FAIL'}] {c['claim']}: {c['detail']}")

@@ -158,8 +158,8 @@ def test_slac_with_compensator_off_equals_direct_slotine_li():
     traj = chapter7_trajectory()
     lam, K, gamma, dt = 20.0, np.diag([180.0, 15.0]), 10.0, 1e-3
     ctrl = ARCController(2, traj, DynamicCompensator.plain(2, lam), K, compensation="actual",
-                         regressor=scara_regressor, theta0=[9.0], lower=[LO], upper=[UP], adaptation="gradient",
-                         Gamma=gamma, control_dt=dt)
+                         regressor=scara_regressor, theta0=[9.0], lower=[LO], upper=[UP],
+                         adaptation="gradient", Gamma=gamma, control_dt=dt)
     rng = np.random.default_rng(7)
     q, dq = rng.normal(size=2) * 0.1, rng.normal(size=2)
     ctrl.reset(0.0, q, dq)

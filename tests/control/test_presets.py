@@ -7,8 +7,14 @@ import arc_pin
 from arc_pin.control.controller import ARCController
 from arc_pin.control.presets import PARTS, PRESET_NAMES, inertia_scale, make_controller
 from arc_pin.control.sliding import DynamicCompensator
-from arc_pin.errors import (ArcPinError, BoundsError, GainError, NonFiniteError, TrajectoryError,
-                            UnknownControllerError)
+from arc_pin.errors import (
+    ArcPinError,
+    BoundsError,
+    GainError,
+    NonFiniteError,
+    TrajectoryError,
+    UnknownControllerError,
+)
 from arc_pin.simulation.simulation import simulate
 from arc_pin.trajectories import chapter7_trajectory, exciting_trajectory
 

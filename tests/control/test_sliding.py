@@ -90,8 +90,7 @@ def test_reference_acceleration_is_the_derivative_of_the_reference_velocity():
     def signals(t):
         e, de = np.sin(t) * a, np.cos(t) * a
         z = (1.0 - np.cos(t)) * a            # int_0^t e with B_z = I
-        qd, dqd, ddqd = np.array([t * t, np.sin(2 * t)]), np.array([2 * t, 2 * np.cos(2 * t)]), \
-            np.array([2.0, -4 * np.sin(2 * t)])
+        dqd, ddqd = np.array([2 * t, 2 * np.cos(2 * t)]), np.array([2.0, -4 * np.sin(2 * t)])
         return c.reference(z, e, de, dqd, ddqd)
 
     h = 1e-6
