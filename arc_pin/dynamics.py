@@ -59,6 +59,16 @@ def dynamic_parameters(model: pin.Model) -> np.ndarray:
     return np.concatenate(parts)
 
 
+_NAMES = ("q", "dq", "dqr", "ddqr")
+
+
+def _as_vector(x, n: int, name: str) -> np.ndarray:
+    a = x if type(x) is np.ndarray and x.dtype == np.float64 else np.asarray(x, dtype=float)
+    if a.shape != (n,):
+        raise ShapeError(f"{name} must have shape ({n},), got {a.shape}")
+    return a
+
+
 def check_state(model: pin.Model, q, dq, dqr, ddqr) -> tuple[np.ndarray, ...]:
     """Validate shapes and finiteness of a state/reference tuple; return float arrays.
 
@@ -66,19 +76,16 @@ def check_state(model: pin.Model, q, dq, dqr, ddqr) -> tuple[np.ndarray, ...]:
         ShapeError: a vector does not have shape (nq,) or (nv,).
         NonFiniteError: a vector contains NaN or infinity.
     """
-    out = []
-    for name, x, n in (("q", q, model.nq), ("dq", dq, model.nv), ("dqr", dqr, model.nv),
-                       ("ddqr", ddqr, model.nv)):
-        a = np.asarray(x, dtype=float)
-        if a.shape != (n,):
-            raise ShapeError(f"{name} must have shape ({n},), got {a.shape}")
-        out.append(a)
-    c = np.concatenate(out)
-    if not math.isfinite(c.dot(c)):  # cheap test; the exact one only when it fails (overflow or non-finite)
-        for name, a in zip(("q", "dq", "dqr", "ddqr"), out, strict=True):
+    nv = model.nv
+    out = (_as_vector(q, model.nq, "q"), _as_vector(dq, nv, "dq"), _as_vector(dqr, nv, "dqr"),
+           _as_vector(ddqr, nv, "ddqr"))
+    # one cheap test (a NaN or inf makes the sum of squares non-finite); the exact per-vector test
+    # only when it fails (non-finite input, or finite but huge values that overflow the squares)
+    if not math.isfinite(out[0].dot(out[0]) + out[1].dot(out[1]) + out[2].dot(out[2]) + out[3].dot(out[3])):
+        for name, a in zip(_NAMES, out, strict=True):
             if not np.isfinite(a).all():
                 raise NonFiniteError(f"{name} must be finite, got {a}")
-    return tuple(out)
+    return out
 
 
 _CACHE_ATTR = "_arc_pin_gravity_free"
@@ -204,15 +211,17 @@ def full_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, out: np.n
         q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
     nv = model.nv
     k = 10 * (model.njoints - 1)
+    ncols = k + 3 * nv
     if out is None:
-        out = np.zeros((nv, k + 3 * nv))
-    elif out.shape != (nv, k + 3 * nv):
-        raise ShapeError(f"out must have shape ({nv}, {k + 3 * nv}), got {out.shape}")
+        out = np.zeros((nv, ncols))
+    elif out.shape != (nv, ncols) or not out.flags.c_contiguous:
+        raise ShapeError(f"out must be a C-contiguous array of shape ({nv}, {ncols}), got {out.shape}")
     out[:, :k] = slotine_li_regressor(model, data, q, dq, dqr, ddqr, check=False)
-    idx = np.arange(nv)
-    out[idx, k + idx] = ddqr
-    out[idx, k + nv + idx] = dq
-    out[idx, k + 2 * nv + idx] = np.sign(dq)
+    flat = out.reshape(-1)  # a view (C-contiguous): the diagonals of the three blocks are strided views
+    step = ncols + 1
+    flat[k:k + nv * step:step] = ddqr
+    flat[k + nv:k + nv + nv * step:step] = dq
+    flat[k + 2 * nv:k + 2 * nv + nv * step:step] = np.sign(dq)
     return out
 
 

@@ -211,8 +211,8 @@ class ParameterSpace:
             q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
         if self._need_rb:
             Ysl = slotine_li_regressor(model, data, q, dq, dqr, ddqr, check=False)
-            f0 = Ysl @ self._phi0_rb
-            Y = Ysl[:, self._rr] @ self._P_rr if self._n_rr else np.zeros((self.nv, self.p))
+            f0 = Ysl.dot(self._phi0_rb)   # ndarray.dot: less call overhead than @ on small arrays
+            Y = Ysl[:, self._rr].dot(self._P_rr) if self._n_rr else np.zeros((self.nv, self.p))
         else:
             f0 = np.zeros(self.nv)
             Y = np.zeros((self.nv, self.p))

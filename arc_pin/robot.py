@@ -609,8 +609,11 @@ def load_robot(spec: str | os.PathLike, *, payload_mass: float | None = None, pa
                               (coulomb, "friction", "Coulomb friction [N·m]")):
         if value is not None:
             getattr(model, attr)[:] = _joint_vector(value, nv, what)
-    for attr in ("armature", "damping", "friction", "effortLimit"):
+    for attr in ("armature", "damping", "friction"):
         _joint_vector(np.asarray(getattr(model, attr)), nv, f"model.{attr}")
+    effort = np.asarray(model.effortLimit, float)
+    if np.isnan(effort).any() or (effort < 0).any():
+        raise JointError(f"robot {name!r}: effort limits {effort} must be >= 0 (inf = unlimited)")
     check_model_inertias(model, strict=strict, what=f"robot {name!r}")
 
     tip = tip_frame or side.get("tip_frame") or EXAMPLE_ROBOT_DATA_ARMS.get(name)
