@@ -171,8 +171,9 @@ def find_chromium() -> str | None:
 
 
 #: Flags of headless Chromium that work here (Debian chromium 156, no GPU): ``--disable-gpu``
-#: leaves WebGL on the SwiftShader software rasterizer, which Meshcat's three.js renders with;
-#: ``--enable-unsafe-swiftshader`` keeps it available in releases that gate it.
+#: leaves WebGL on the SwiftShader software rasterizer (an automatic fallback Chromium logs as
+#: deprecated); ``--enable-unsafe-swiftshader`` opts in explicitly. ``--use-gl=swiftshader``
+#: gives a blank page.
 CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
                   "--enable-unsafe-swiftshader", "--hide-scrollbars", "--mute-audio")
@@ -940,26 +941,33 @@ def _robot_of(result, robot=None):
         return _as_robot(robot)
     meta = getattr(result, "meta", None) or {}
     spec = None
-    for key in ("robot", "plant_robot", "robot_name", "urdf_path"):
+    path = meta.get("urdf_path")
+    if isinstance(path, str) and path and Path(path).is_file():
+        spec = path
+    for key in ("robot", "plant_robot", "robot_name"):
         v = meta.get(key)
         if isinstance(v, dict):
             v = v.get("urdf_path") or v.get("name") or v.get("spec")
-        if isinstance(v, str) and v:
+        if spec is None and isinstance(v, str) and v:
             spec = v
-            break
     if spec is None:
         raise ViewerError(f"cannot tell which robot a result belongs to: its meta has none of the keys "
-                          f"'robot', 'plant_robot', 'robot_name', 'urdf_path' (keys: {sorted(meta)})")
-    return _as_robot(spec)
+                          f"'urdf_path', 'robot', 'plant_robot', 'robot_name' (keys: {sorted(meta)})")
+    try:
+        return _as_robot(spec)
+    except FileNotFoundError as exc:
+        raise ViewerError(f"cannot load the robot {spec!r} named in the result's meta ({exc}); "
+                          f"pass robot= to serve_results") from None
 
 
 def serve_results(results: dict, *, robot=None, speed: float = 1.0, port: int | None = None,
                   max_cycles: int | None = None, pause_s: float = 1.0) -> None:
     """Serve a Meshcat playback of ``results`` on 127.0.0.1, one after the other, until Ctrl-C.
 
-    Used by ``arc-pin reproduce ... --view`` and ``arc-pin run ... --view``. Results are grouped
-    by robot (``result.meta["robot"]``); the URL is printed, then every result is played in turn,
-    in a loop.
+    Used by ``arc-pin reproduce ... --view`` and ``arc-pin run ... --view``. The robot is the one
+    named in the first result's meta (``urdf_path`` if it is a file, else ``robot``); the URL is
+    printed, then every result is played in turn, in a loop (results of another size are skipped
+    with a note).
 
     Args:
         results: name -> Result (entries without ``t``/``q`` are skipped).
@@ -971,7 +979,8 @@ def serve_results(results: dict, *, robot=None, speed: float = 1.0, port: int | 
     """
     playable = {k: r for k, r in dict(results).items() if hasattr(r, "q") and hasattr(r, "t")}
     if not playable:
-        raise ViewerError(f"no playable results (with t and q) among {list(results)}")
+        raise ViewerError(f"no playable results (robot motions with t and q) among {list(results)[:6]}; "
+                          f"--view shows arm simulations (table-7.1, run), not the Part I examples")
     first = next(iter(playable.values()))
     viewer = Viewer(_robot_of(first, robot), port=port)
     try:

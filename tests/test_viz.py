@@ -353,3 +353,14 @@ def test_server_exits_when_its_owner_dies_without_close():
         if owner.poll() is None:
             owner.kill()
             owner.wait()
+
+
+def test_robot_of_a_result_comes_from_its_meta():
+    from arc_pin.viz import _robot_of
+
+    pytest.importorskip("arc_pin.robot")
+    assert _robot_of(SimpleNamespace(meta={"robot": "ucb_nsk_scara"})).model.nq == 2
+    with pytest.raises(ViewerError, match="cannot tell which robot"):
+        _robot_of(SimpleNamespace(meta={}))
+    with pytest.raises(ViewerError, match="no_such_robot_xyz"):
+        _robot_of(SimpleNamespace(meta={"robot": "no_such_robot_xyz"}))
