@@ -134,8 +134,10 @@ def slotine_li_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *,
     :math:`Y(q, v, a) = Y_a(q)\,a + Y_c(q, v) + Y_g(q)` where :math:`Y_c(q, v)\pi = C(q, v) v` is a
     quadratic form in :math:`v`. Pinocchio's :math:`C` is the Christoffel-consistent one: its
     bilinear map is symmetric, :math:`C(q, v) w = C(q, w) v` (checked in ``tests/test_dynamics.py``;
-    it holds for chains of 1-DoF joints, the arms arc_pin targets). A symmetric bilinear form is
-    recovered from its quadratic form by polarization:
+    it holds for chains of 1-DoF joints, the arms arc_pin targets; for free-flyer or spherical joints
+    Pinocchio's C is *not* symmetric and this function then returns the regressor of the symmetric
+    Christoffel C, not of ``computeCoriolisMatrix``). A symmetric bilinear form is recovered from its
+    quadratic form by polarization:
 
     .. math::
 
