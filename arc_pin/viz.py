@@ -188,6 +188,8 @@ def _resolve_mesh(filename: str, urdf_dir: Path | None, package_dirs: list[str])
         rest = filename[len("package://"):]
         pkg, _, rel = rest.partition("/")
         dirs = list(package_dirs) + [d for d in os.environ.get("ROS_PACKAGE_PATH", "").split(":") if d]
+        if urdf_dir is not None:  # a ROS package layout: <ws>/<pkg>/urdf/robot.urdf
+            dirs += [str(a) for a in [urdf_dir, *urdf_dir.parents][:4]]
         for d in dirs:
             for cand in (Path(d) / pkg / rel, Path(d) / rel if Path(d).name == pkg else None):
                 if cand is not None and cand.is_file():
@@ -438,7 +440,10 @@ class Viewer:
 
     def __init__(self, robot, *, open: bool = False, zmq_url: str | None = None, port: int | None = None,
                  ghost: bool = True):
-        import meshcat
+        with warnings.catch_warnings():  # meshcat 0.3 imports the deprecated zmq.eventloop.ioloop
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat
+            import meshcat.visualizer
         import pinocchio as pin
         import zmq
         from pinocchio.visualize import MeshcatVisualizer

@@ -220,6 +220,76 @@ def test_missing_mesh_warns_and_robot_is_still_drawn(tmp_path):
     assert _changed(img, empty).sum() > 0.002 * img.shape[0] * img.shape[1]
 
 
+_STL = """solid t
+facet normal 0 0 -1
+outer loop
+vertex 0 0 0
+vertex 0.3 0 0
+vertex 0 0.06 0
+endloop
+endfacet
+facet normal 0 -1 0
+outer loop
+vertex 0 0 0
+vertex 0.3 0 0
+vertex 0 0 0.06
+endloop
+endfacet
+facet normal -1 0 0
+outer loop
+vertex 0 0 0
+vertex 0 0.06 0
+vertex 0 0 0.06
+endloop
+endfacet
+facet normal 1 1 1
+outer loop
+vertex 0.3 0 0
+vertex 0 0.06 0
+vertex 0 0 0.06
+endloop
+endfacet
+endsolid t
+"""
+
+
+@needs_chromium
+def test_user_urdf_with_package_meshes_in_a_ros_layout_is_drawn(tmp_path):
+    """<ws>/mypkg/urdf/arm.urdf referencing package://mypkg/meshes/link.stl (a user's own arm)."""
+    load_robot = pytest.importorskip("arc_pin.robot").load_robot
+    (tmp_path / "mypkg" / "urdf").mkdir(parents=True)
+    (tmp_path / "mypkg" / "meshes").mkdir()
+    (tmp_path / "mypkg" / "meshes" / "link.stl").write_text(_STL)
+    inertial = ('<inertial><origin xyz="0.15 0 0"/><mass value="1"/>'
+                '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>')
+    urdf = tmp_path / "mypkg" / "urdf" / "arm.urdf"
+    urdf.write_text(f"""<?xml version="1.0"?>
+<robot name="myarm">
+  <link name="base"/>
+  <link name="l1">{inertial}
+    <visual><geometry><mesh filename="package://mypkg/meshes/link.stl"/></geometry></visual></link>
+  <link name="l2">{inertial}
+    <visual><geometry><mesh filename="package://mypkg/meshes/link.stl"/></geometry></visual></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="3"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.3 0 0"/>
+    <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="10" velocity="3"/></joint>
+</robot>""")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the loader may not resolve package:// itself
+        robot = load_robot(urdf)
+        viewer = Viewer(robot, ghost=False)
+    with viewer as v:
+        meshes = [Path(g.meshPath).resolve() for g in v.visual_model.geometryObjects]
+        assert meshes == [(tmp_path / "mypkg" / "meshes" / "link.stl").resolve()] * 2
+        with v.browser(width=480, height=480):
+            v.display(np.array([0.3, -0.8]))
+            img = v.screenshot()
+            v._vis["arc_pin/robot"].set_property("visible", False)
+            empty = v.screenshot()
+    assert _changed(img, empty).sum() > 0.001 * img.shape[0] * img.shape[1]
+
+
 def test_no_visual_geometry_at_all_falls_back_to_simple_shapes(robot):
     bare = SimpleNamespace(name="bare", model=robot.model, visual_model=None, collision_model=None,
                            urdf_path=None, package_dirs=[], tip_frame=None, payload=None)
