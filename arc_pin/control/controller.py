@@ -57,7 +57,7 @@ import numpy as np
 
 from arc_pin.control.gains import GainAdaptation
 from arc_pin.control.projection import BoxProjection, SmoothProjection
-from arc_pin.control.robust import NoRobust
+from arc_pin.control.robust import ModifiedBoundaryLayer, NoRobust
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError, ShapeError, TrajectoryError
 
@@ -245,26 +245,46 @@ class ARCController:
             self.torque_limit = None if np.all(np.isinf(lim)) else lim
 
         # --- fused forms for the step -------------------------------------------------------------
+        # w = [e' (n); z (nc); e (n)], so that x_sigma = w[n:] and every linear signal is one product
+        # y = H w with the row blocks: sigma = [I | Cz | Dz] w; the linear feedback
+        # K_sigma sigma + K_x x_sigma (+ K_s sigma, the inner zone of (7.22)); and, for "actual"
+        # compensation, y_z = [0 | Cz | Dz] w and [Dz | Cz Az | Cz Bz] w (qr' = qd' - y_z,
+        # qr'' = qd'' - that).
         nc = comp.nc
-        self._Kxz = np.ascontiguousarray(self.K_x[:, :nc])
-        self._Kxe = np.ascontiguousarray(self.K_x[:, nc:])
-        self._use_kx = bool(np.any(self.K_x))
-        self._Ad, self._Bd = comp.discretize(self.control_dt)
-        self._diag = comp._diag
-        if self._diag:
-            self._dz = np.diag(comp.Dz).copy()
-            self._cz = np.diag(comp.Cz).copy() if nc else None
-            self._az = np.diag(comp.Az).copy() if nc else None
-            self._bz = np.diag(comp.Bz).copy() if nc else None
-            self._ad = np.diag(self._Ad).copy() if nc else None
-            self._bd = np.diag(self._Bd).copy() if nc else None
-            self._czaz = self._cz * self._az if nc else None
-            self._czbz = self._cz * self._bz if nc else None
-        self._Ks_diag = np.diag(self.K_sigma).copy() if not np.count_nonzero(
-            self.K_sigma - np.diag(np.diag(self.K_sigma))) else None
+        m = 2 * n + nc
+        S = np.hstack([np.eye(n), comp.Cz, comp.Dz])
+        Kx_w = np.hstack([np.zeros((n, n)), self.K_x])
+        self._fuse_ks = isinstance(self.robust, ModifiedBoundaryLayer)
+        L = Kx_w.copy()
+        if gain_adaptation is None:
+            L += self.K_sigma @ S
+        if self._fuse_ks:
+            L += self.robust.Ks @ S
+        blocks = [S, L]
+        if compensation == "actual":
+            blocks += [np.hstack([np.zeros((n, n)), comp.Cz, comp.Dz]),
+                       np.hstack([comp.Dz, comp.Cz @ comp.Az, comp.Cz @ comp.Bz])]
+        self._H = np.ascontiguousarray(np.vstack(blocks))
+        Ad, Bd = comp.discretize(self.control_dt)
+        self._ABd = np.ascontiguousarray(np.hstack([Ad, Bd])) if nc else None   # z+ = [Ad | Bd] x_sigma
+        self._w = np.zeros(m)
+        self._theta_a = np.zeros(self.p + 1)        # [theta_hat; 1] for [Y | f0] @ theta_a
+        self._theta_a[-1] = 1.0
+        self._fc = self.f_c if (self.f_c is not None and np.any(self.f_c)) else None
+        self._dtGamma = self.control_dt * self.Gamma
+        # with finite (checked) inputs the torque can only become non-finite through estimates that
+        # are not kept in a box: unprojected parameters or adapted gains
+        self._check_out = adaptation in ("gradient", "smooth") or gain_adaptation is not None
         self._cache: dict[int, tuple] = {}
         self._t0: float | None = None
-        self._last: dict[str, np.ndarray] = {}
+        self._sigma = np.zeros(n)
+        self._h_s = 0.0
+
+    @property
+    def z(self) -> np.ndarray:
+        """Compensator state :math:`z` (n_c,) (a copy)."""
+        n = self.nv
+        return self._w[n:n + self.compensator.nc].copy()
 
     # --- trajectory and desired regressor ------------------------------------------------------------
     def _eval_traj(self, t: float) -> tuple:
@@ -286,9 +306,16 @@ class ARCController:
                                   f"ddqd={ddqd}")
         if self.compensation == "desired":
             f0, Y = self._call_regressor(qd, dqd, dqd, ddqd)
+            if Y.shape != (n, self.p) or f0.shape != (n,):
+                raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got "
+                                 f"{f0.shape}, {Y.shape}")
             h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M)) if self._has_robust else 0.0
-            return qd, dqd, ddqd, f0, Y, h_th
-        return qd, dqd, ddqd, None, None, 0.0
+            Yf = np.ascontiguousarray(np.hstack([Y, f0[:, None]]))        # [Y | f0]
+            if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(f0))):
+                raise NonFiniteError(f"the regressor returned non-finite values at the desired state t={t}")
+            YG = np.ascontiguousarray(self._dtGamma[:, None] * Y.T)      # dt Gamma Y^T (7.36)
+            return qd, dqd, ddqd, Yf, h_th, YG
+        return qd, dqd, ddqd, None, 0.0, None
 
     def _call_regressor(self, q, dq, dqr, ddqr):
         f0, Y = self.regressor(q, dq, dqr, ddqr)
@@ -337,11 +364,14 @@ class ARCController:
         self._t0 = float(t0)
         qd, dqd = self._at(self._t0)[:2]
         e0, de0 = q - qd, dq - dqd
-        self.z = self.compensator.initial_state(e0, de0)
-        self._theta = self.theta0.copy()
+        n, nc = self.nv, self.compensator.nc
+        self._w[:] = 0.0
+        self._w[n:n + nc] = self.compensator.initial_state(e0, de0)
+        self._theta_a[:self.p] = self.theta0
         if self.gain_adaptation is not None:
             self.gain_adaptation.reset()
-        self._last = {}
+        self._sigma = np.zeros(n)
+        self._h_s = 0.0
 
     def _check_state(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
         q = np.asarray(q, dtype=float)
@@ -358,9 +388,10 @@ class ARCController:
         r"""The estimate used by the law, :math:`\hat\theta_\pi` [units of θ], shape (p,) (a copy)."""
         if self._t0 is None:
             return self.theta0.copy()
+        th = self._theta_a[:self.p]
         if self._smooth is not None:
-            return self._smooth(self._theta)
-        return self._theta.copy()
+            return self._smooth(th)
+        return th.copy()
 
     @property
     def gain_hat(self) -> dict[str, np.ndarray]:
@@ -384,13 +415,10 @@ class ARCController:
         r"""Internal states after the last step: ``z``, ``sigma``, ``h_s`` and the gain estimates."""
         if self._t0 is None:
             return {}
-        out = {"z": self.z.copy()}
-        for k in ("sigma", "h_s"):
-            if k in self._last:
-                out[k] = np.array(self._last[k], dtype=float, copy=True).reshape(-1)
+        out = {"z": self.z, "sigma": np.array(self._sigma, dtype=float), "h_s": np.array([self._h_s])}
         out.update(self.gain_hat)
         if self._smooth is not None:
-            out["theta_raw"] = self._theta.copy()
+            out["theta_raw"] = self._theta_a[:self.p].copy()
         return out
 
     def step(self, t: float, q, dq) -> np.ndarray:
@@ -412,96 +440,89 @@ class ARCController:
         n = self.nv
         if q.shape != (n,) or dq.shape != (n,):
             raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")
-        if not math.isfinite(q.sum() + dq.sum()):
-            raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
-        qd, dqd, ddqd, f0d, Yd, h_th = self._at(t)
-        e = q - qd
-        de = dq - dqd
-        z = self.z
+        qd, dqd, ddqd, Yf, h_th, YG = self._at(t)
+        w = self._w
         nc = self.compensator.nc
-        comp = self.compensator
-        # sliding variable (7.6)
-        if self._diag:
-            yz = self._dz * e
-            if nc:
-                yz += self._cz * z
-        else:
-            yz = comp.Dz @ e
-            if nc:
-                yz += comp.Cz @ z
-        sigma = de + yz
-        xs2 = float(e @ e + (z @ z if nc else 0.0))
+        np.subtract(dq, dqd, out=w[:n])
+        np.subtract(q, qd, out=w[n + nc:])
+        y = self._H @ w
+        sigma = y[:n]
+        x = w[n:]                                   # x_sigma = [z; e]
+        xs2 = float(x @ x)
+        ss2 = float(sigma @ sigma)
+        if not math.isfinite(xs2 + ss2):
+            raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
 
+        # model compensation: f0 + Y theta_pi, (7.17) / (7.34)
+        comp_mode = self.compensation
+        ta = self._theta_a
+        Y = None
+        if comp_mode == "desired":
+            if self._smooth is None:
+                u = Yf @ ta
+            else:
+                u = Yf[:, :self.p] @ self._smooth(ta[:self.p]) + Yf[:, self.p]
+            u -= y[n:2 * n]
+        elif comp_mode == "actual":
+            f0, Y = self._call_regressor(q, dq, dqd - y[2 * n:3 * n], ddqd - y[3 * n:4 * n])
+            if Y.shape != (n, self.p) or f0.shape != (n,):
+                raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got "
+                                 f"{f0.shape}, {Y.shape}")
+            th = ta[:self.p] if self._smooth is None else self._smooth(ta[:self.p])
+            u = Y @ th
+            u += f0
+            u -= y[n:2 * n]
+            if self._has_robust:
+                h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M))
+        else:
+            u = -y[n:2 * n]
+        # feedback -K_sigma sigma - K_x x_sigma (in y) - gamma5 ||x_sigma||^2 sigma, f_c (7.48)
         ga = self.gain_adaptation
         if ga is not None:
-            u = -ga.feedback(sigma)
+            u -= ga.feedback(sigma)
             g5 = ga.gamma5_hat
+            if ga.adapt_fc:
+                u += ga.fc_hat
         else:
-            u = -(self._Ks_diag * sigma) if self._Ks_diag is not None else -(self.K_sigma @ sigma)
             g5 = self.gamma5
         if g5:
             u -= (g5 * xs2) * sigma
-        if self._use_kx:
-            u -= self._Kxe @ e
-            if nc:
-                u -= self._Kxz @ z
-        if self.f_c is not None:
-            u += self.f_c
-        if ga is not None and ga.adapt_fc:
-            u += ga.fc_hat
-
-        # model compensation
-        comp_mode = self.compensation
-        Y = None
-        if comp_mode != "none":
-            th = self._smooth(self._theta) if self._smooth is not None else self._theta
-            if comp_mode == "desired":
-                Y = Yd
-                u += f0d
-            else:
-                dqr = dqd - yz
-                if self._diag:
-                    ddqr = ddqd - self._dz * de
-                    if nc:
-                        ddqr -= self._czaz * z + self._czbz * e
-                else:
-                    ddqr = ddqd - comp.Dz @ de
-                    if nc:
-                        ddqr -= comp.Cz @ (comp.Az @ z + comp.Bz @ e)
-                f0, Y = self._call_regressor(q, dq, dqr, ddqr)
-                if Y.shape != (n, self.p) or f0.shape != (n,):
-                    raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got "
-                                     f"{f0.shape}, {Y.shape}")
-                u += f0
-                if self._has_robust:
-                    h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M))
-            u += Y @ th
+        if self._fc is not None:
+            u += self._fc
+        # robust term (7.19)/(7.20)/(7.22) with h_s = h_f + h_theta (7.16)/(7.33)
         h_s = self.h_f + h_th
         if self._has_robust:
-            u += self.robust(sigma, h_s)
+            rb = self.robust
+            if self._fuse_ks:
+                # -K_s sigma is already in y; outside ||sigma|| <= Delta_h use the full (7.22)
+                if math.sqrt(ss2) > rb.delta / (h_s + rb.eps1):
+                    u += rb.Ks @ sigma
+                    u += rb(sigma, h_s)
+            else:
+                u += rb(sigma, h_s)
 
-        if not math.isfinite(u.sum()):
+        if self._check_out and not math.isfinite(float(u @ u)):
             raise NonFiniteError(f"{self.name}: the control law produced a non-finite torque at t={t} "
-                                 f"(sigma={sigma}, theta_hat={self._theta}); check gains and bounds")
-        if self.torque_limit is not None:
-            lim = self.torque_limit
+                                 f"(sigma={sigma}, theta_hat={ta[:self.p]}); check gains and bounds")
+        lim = self.torque_limit
+        if lim is not None:
             np.minimum(u, lim, out=u)
             np.maximum(u, -lim, out=u)
 
-        # --- advance the states to t + dt -----------------------------------------------------------
-        dt = self.control_dt
+        # --- advance the states to t + dt ------------------------------------------------------
         if nc:
-            if self._diag:
-                self.z = self._ad * z + self._bd * e
-            else:
-                self.z = self._Ad @ z + self._Bd @ e
+            w[n:n + nc] = self._ABd @ x             # exact ZOH of (7.5)
         if self.adaptation != "off":
-            rate = self.Gamma * (Y.T @ sigma)        # Gamma tau, tau = Y^T sigma (7.24)/(7.36)
-            if self.adaptation == "projection":
-                self._theta = self._box.step(self._theta, -rate, dt)   # discrete (7.28)
-            else:
-                self._theta = self._theta - dt * rate
+            th = ta[:self.p]
+            if YG is None:                           # dt Gamma tau, tau = Y^T sigma (7.24)
+                th -= self._dtGamma * (Y.T @ sigma)
+            else:                                    # tau = Y^T(qd, ...) sigma (7.36), cached
+                th -= YG @ sigma
+            if self.adaptation == "projection":      # discrete (7.28): clip onto the closed box
+                np.maximum(th, self.lower, out=th)
+                np.minimum(th, self.upper, out=th)
         if ga is not None:
-            ga.update(sigma, xs2, dt)
-        self._last = {"sigma": sigma, "h_s": h_s}
+            ga.update(sigma, xs2, self.control_dt)
+        self._sigma = sigma
+        self._h_s = h_s
         return u

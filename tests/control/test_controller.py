@@ -189,8 +189,8 @@ def test_desired_compensation_is_cached_and_equals_direct_evaluation():
     qd, dqd, ddqd = traj(0.02)
     f0, Y = scara_regressor(qd, dqd, dqd, ddqd)
     cached = ctrl._at(0.02)
-    np.testing.assert_allclose(cached[3], f0)
-    np.testing.assert_allclose(cached[4], Y)
+    np.testing.assert_allclose(cached[3][:, 0], Y[:, 0])     # [Y | f0]
+    np.testing.assert_allclose(cached[3][:, 1], f0)
 
 
 # --- bad input --------------------------------------------------------------------------------------
