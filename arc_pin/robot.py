@@ -69,6 +69,8 @@ EXAMPLE_ROBOT_DATA_ARMS: dict[str, str] = {
 }
 
 _PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
+_JOINT_VECTORS = ("armature", "damping", "friction", "effortLimit", "velocityLimit", "lowerPositionLimit",
+                  "upperPositionLimit")
 _MOVING_TYPES = {"revolute", "continuous", "prismatic"}
 _INERTIA_TOL = 1e-12
 
@@ -262,10 +264,18 @@ class Robot:
     def with_payload(self, payload: Payload | None) -> Robot:
         """A new Robot (own ``pin.Model`` copy) carrying ``payload`` instead of the current one.
 
+        The new model is ``bare_model`` plus the payload, with the armature, friction, limits and
+        gravity of the current ``model`` (edits of those on ``model`` carry over; edits of link
+        inertias on ``model`` do not: edit ``bare_model`` for those).
+
         Args:
             payload: the payload body; ``None`` (or zero mass) gives the bare robot.
         """
         model = self.bare_model.copy()
+        # joint-wise data edited on self.model since loading carry over (inertias come from bare_model)
+        for attr in _JOINT_VECTORS:
+            getattr(model, attr)[:] = getattr(self.model, attr)
+        model.gravity = pin.Motion(self.model.gravity)
         if payload is not None:
             frame = payload.frame or self.tip_frame
             payload = Payload(payload.mass, payload.com, payload.inertia, frame)

@@ -124,6 +124,16 @@ def test_payload_adds_its_rigid_body_inertia(ur5, rng):
     np.testing.assert_allclose(mass_matrix(loaded.with_payload(None).model, d0, q), mass_matrix(m0, d0, q))
 
 
+def test_with_payload_keeps_joint_data_edited_on_the_model(scara):
+    robot = scara.copy()
+    robot.model.armature[:] = [0.3, 0.01]
+    robot.model.friction[:] = [2.0, 0.5]
+    loaded = robot.with_payload_mass(2.0)
+    np.testing.assert_array_equal(loaded.armature, [0.3, 0.01])
+    np.testing.assert_array_equal(loaded.coulomb, [2.0, 0.5])
+    np.testing.assert_array_equal(scara.armature, [0.267, 0.0])  # the session robot is untouched
+
+
 def test_panda_is_seven_dof_and_keeps_finger_mass(panda):
     assert panda.nq == panda.nv == 7 and panda.joint_names[-1] == "panda_joint7"
     full = load_robot("panda", keep_fingers=True, geometry=False)
