@@ -1,0 +1,24 @@
+r"""Constrained motion and force control (dissertation §8.1).
+
+* :mod:`~arc_pin.constrained.surface`: rigid hypersurfaces :math:`\Phi(x) = 0` (``Circle``, ``Plane``).
+* :mod:`~arc_pin.constrained.model`: task coordinates (8.5)–(8.7), the transformed model
+  (8.8)–(8.12) and the regressor of Property 6 (8.13).
+* :mod:`~arc_pin.constrained.controller`: the ARC law (8.27) with adaptation (8.44); DRC = no adaptation.
+* :mod:`~arc_pin.constrained.plant`: the robot sliding with friction on the rigid surface, and the
+  sampled-data loop ``simulate_constrained``.
+"""
+
+from arc_pin.constrained.controller import ConstrainedARC, MotionForceTrajectory
+from arc_pin.constrained.model import (
+           ConstrainedModel,
+           TaskSpace,
+           TaskState,
+           friction_direction,
+           robot_with_parameters,
+)
+from arc_pin.constrained.plant import ConstrainedPlant, simulate_constrained, static_preload
+from arc_pin.constrained.surface import Circle, Plane, Surface
+
+__all__ = ["Circle", "Plane", "Surface", "TaskSpace", "TaskState", "ConstrainedModel", "friction_direction",
+           "robot_with_parameters", "ConstrainedPlant", "simulate_constrained", "static_preload",
+           "ConstrainedARC", "MotionForceTrajectory"]
