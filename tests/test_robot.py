@@ -7,6 +7,8 @@ import warnings
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from arc_pin import errors
 from arc_pin.dynamics import mass_matrix
@@ -88,6 +90,26 @@ def test_scara_mass_matrix_is_7_80_exactly(scara, mp, rng):
         np.testing.assert_allclose(mass_matrix(m, d, q), M780, rtol=0, atol=1e-13)
     # with_payload_mass on the session robot gives the same model
     np.testing.assert_allclose(mass_matrix(scara.with_payload_mass(mp).model, d, q), M780, atol=1e-13)
+
+
+@settings(max_examples=40, deadline=None)
+@given(mp=st.floats(0.0, 10.0), q=st.tuples(st.floats(-6.0, 6.0), st.floats(-2.9, 2.9)))
+def test_scara_mass_matrix_property(scara, mp, q):
+    m = scara.with_payload_mass(mp).model
+    p1, p2, p3 = 3.1623 + 0.194 * mp, 0.1062 + 0.0644 * mp, 0.17285 + 0.0864 * mp
+    c = np.cos(q[1])
+    M = mass_matrix(m, m.createData(), np.array(q))
+    np.testing.assert_allclose(M, [[p1 + 2 * p3 * c, p2 + p3 * c], [p2 + p3 * c, p2]], rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("name", available_robots())
+def test_every_catalogued_robot_loads(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # some shipped models warn (consistency check)
+        robot = load_robot(name, geometry=False)
+    assert robot.nq == robot.nv >= 2
+    assert robot.model.existFrame(robot.tip_frame)
+    assert np.all(robot.effort_limit >= 0) and len(robot.joint_names) == robot.nv
 
 
 def test_scara_has_drawable_geometry(scara):
