@@ -229,16 +229,38 @@ MIMO = [
     md(r"""
 # 3 · MIMO ARC (chapter 6, Figs 6.1–6.13)
 
-Chapter 6 extends the backstepping ARC to MIMO semi-strict feedback systems. `experiments.get("fig-6")`
-runs the chapter's example, checks its claims and draws Figs 6.1–6.13.
+Chapter 6 extends the backstepping ARC to MIMO semi-strict feedback systems; §6.3 compares ARC, DRC
+and AC on the two-input plant (6.40)–(6.41) with $\theta_1\in[-1, 1]$, $\theta_2\in[10, 15]$ (true
+$\theta = (1, 14)$), tracking $y_d = [\sin(0.5\pi t);\ 0.5\sin(1.2\pi t)]$, for $d = 0$, $d = 2$, and
+a less rich $y_d$ (case ``exp``). The controllers come from `arc_pin.theory.mimo`;
+`experiments.get("fig-6")` runs the nine cases, checks the dissertation's claims (the report
+prints PASS/FAIL beside each; with the short horizon of the test suite some final-accuracy
+claims are only indicative) and draws Figs 6.1–6.13.
 """),
     code(SETUP + '''
 
-from arc_pin import experiments'''),
+from arc_pin import experiments
+from arc_pin.plots.common import new_figure'''),
     code('''fig6 = experiments.get("fig-6")
-report = fig6.reproduce(FIG_DIR, quick=QUICK, progress=False)
+report = fig6.reproduce(FIG_DIR, quick=QUICK, progress=False, sensitivity=not QUICK)
 print(report.text)'''),
+    md("The figures, in the dissertation's numbering:"),
     code(SHOW_FIGURES),
+    md(r"""
+### Tracking error norm with the disturbance $d = 2$
+
+DRC's estimate is fixed, so only its robust feedback fights the disturbance; ARC adds the projected
+adaptation on top and ends with the smallest error.
+"""),
+    code('''fig, axes = new_figure(1, 1, figsize=(7, 3.6))
+ax = axes[0, 0]
+for m, ls in (("ARC", "-"), ("DRC", "--"), ("AC", "-.")):
+    r = report.results[f"2/{m}"]
+    ax.plot(r.t, np.linalg.norm(r.signals["e"], axis=1), ls, label=m)
+ax.set(xlabel="t [s]", ylabel="||e||", title="tracking error norm, d1 = d2 = 2")
+ax.grid(alpha=0.3)
+ax.legend()
+show(fig)'''),
 ]
 
 # ------------------------------------------------------------------------------------------------
