@@ -1,4 +1,4 @@
-"""Controller benchmark: µs per ``step`` of every preset, against one ``pin.computeJointTorqueRegressor``.
+r"""Controller benchmark: µs per ``step`` of every preset, against one ``pin.computeJointTorqueRegressor``.
 
 For the bundled SCARA (``uncertain="payload"``) and the 7-DoF Panda (``uncertain="links"``, p = 70),
 each preset is built with its default gains, reset on its desired trajectory and stepped along a
@@ -6,9 +6,10 @@ pre-recorded sequence of measured states (the desired motion plus seeded offsets
 period apart. The desired trajectory is precomputed on the control grid first
 (:meth:`~arc_pin.control.controller.ARCController.precompute`), and for the ``desired``-compensation
 presets (DCARC, DCAL, DCRC, ARCAG) so is :math:`Y(q_d, \dot q_d, \dot q_d, \ddot q_d)`; the lazy
-path computes the same values once per grid point. Every call is timed individually (``perf_counter_ns``); the reference
-``pin.computeJointTorqueRegressor`` call on the same robot is timed in the same run, interleaved
-with the steps (one reference call per step) so that machine load hits both alike.
+path computes the same values once per grid point. Every call is timed individually
+(``perf_counter_ns``); the reference ``pin.computeJointTorqueRegressor`` call on the same robot is
+timed in the same run, interleaved with the steps (one reference call per step) so that machine
+load hits both alike.
 
 Goals on the Panda (issue 3): ASMC ≤ 3× one regressor call, DCARC ≤ 1.5×, p99 ≤ 250 µs (25 % of a
 1 ms period). Nothing here is asserted in tests.
