@@ -92,8 +92,8 @@ _CACHE_ATTR = "_arc_pin_gravity_free"
 _torque_regressor = pin.computeJointTorqueRegressor
 
 
-def _gravity_free(model: pin.Model) -> tuple[pin.Model, pin.Data, np.ndarray]:
-    """A gravity-free copy of ``model`` with its Data and a zero (nv,) vector, cached on the model object.
+def _gravity_free(model: pin.Model) -> tuple[pin.Model, pin.Data, np.ndarray, np.ndarray]:
+    """A gravity-free copy of ``model``, its Data, zeros (nv,) and halves (nv,), cached on the model.
 
     A torque regressor depends on the kinematics only (not on the inertias), so the copy stays valid
     while the joint placements and joint types of ``model`` are not edited in place.
@@ -106,7 +106,9 @@ def _gravity_free(model: pin.Model) -> tuple[pin.Model, pin.Data, np.ndarray]:
     m0.gravity = pin.Motion.Zero()
     zeros = np.zeros(model.nv)
     zeros.setflags(write=False)
-    entry = (m0, m0.createData(), zeros)
+    halves = np.full(model.nv, 0.5)  # array * array is cheaper than array * Python float in numpy
+    halves.setflags(write=False)
+    entry = (m0, m0.createData(), zeros, halves)
     setattr(model, _CACHE_ATTR, entry)
     return entry
 
@@ -171,11 +173,11 @@ def slotine_li_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *,
     if check:
         q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
     try:
-        m0, d0, zeros = getattr(model, _CACHE_ATTR)
+        m0, d0, zeros, halves = getattr(model, _CACHE_ATTR)
     except AttributeError:
-        m0, d0, zeros = _gravity_free(model)
+        m0, d0, zeros, halves = _gravity_free(model)
     u = dq + dqr
-    u *= 0.5
+    u *= halves
     Y = _torque_regressor(model, data, q, u, ddqr)
     u -= dqr  # now w = (dq - dqr) / 2
     Y -= _torque_regressor(m0, d0, q, u, zeros)
