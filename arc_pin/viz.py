@@ -49,6 +49,8 @@ __all__ = ["Viewer", "serve_results", "find_chromium", "HOST"]
 HOST = "127.0.0.1"
 #: Seconds to wait for an answer of the Meshcat server before raising ViewerError.
 ZMQ_TIMEOUT_S = 30.0
+#: Seconds to wait for the server process to report its URLs.
+SERVER_START_TIMEOUT_S = 60.0
 #: Colors (RGBA in [0, 1]) of the overlays.
 GHOST_RGBA = (0.25, 0.55, 1.0, 0.35)
 PAYLOAD_RGBA = (0.95, 0.55, 0.1, 1.0)
@@ -121,8 +123,16 @@ def _start_server(port: int | None) -> tuple[subprocess.Popen, str, str]:
         cmd += ["--port", str(int(port))]
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, start_new_session=True)
-    line = proc.stdout.readline().decode("utf-8", "replace").strip()
+    import selectors
+
+    with selectors.DefaultSelector() as sel:  # never block forever on a silent server
+        sel.register(proc.stdout, selectors.EVENT_READ)
+        ready = sel.select(timeout=SERVER_START_TIMEOUT_S)
+    line = proc.stdout.readline().decode("utf-8", "replace").strip() if ready else ""
     proc.stdout.close()
+    if not ready:
+        _stop_process(proc)
+        raise ViewerError(f"the Meshcat server did not start within {SERVER_START_TIMEOUT_S} s")
     try:
         info = json.loads(line)
     except json.JSONDecodeError:
@@ -738,6 +748,8 @@ class Viewer:
         Raises:
             ShapeError: the result's q does not have the robot's nq columns (a result from another
                 robot), or t and q disagree.
+            NonFiniteError: non-finite t or q.
+            TimingError: t is not strictly increasing.
             ViewerError: the viewer is closed.
         """
         from meshcat.animation import Animation
@@ -754,6 +766,10 @@ class Viewer:
                                                             else "") + "; view it with its own robot")
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(t))):
             raise NonFiniteError("result.t and result.q must be finite to be played")
+        if np.any(np.diff(t) <= 0):
+            from arc_pin.errors import TimingError
+
+            raise TimingError("result.t must be strictly increasing [s] to be played at its time base")
         if not (math.isfinite(speed) and speed > 0) or not (math.isfinite(fps) and fps > 0):
             raise ViewerError(f"speed and fps must be positive and finite, got speed={speed}, fps={fps}")
         qd = getattr(result, "qd", None)

@@ -20,7 +20,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from arc_pin.errors import FrameError, NonFiniteError, ShapeError, ViewerError
+from arc_pin.errors import FrameError, NonFiniteError, ShapeError, TimingError, ViewerError
 from arc_pin.viz import CHROMIUM_FLAGS, Viewer, find_chromium, serve_results
 
 CHROMIUM = find_chromium()
@@ -333,6 +333,10 @@ def test_bad_input_is_a_named_error(robot):
         bad.q[3, 0] = np.nan
         with pytest.raises(NonFiniteError):
             v.play(bad)
+        backwards = _fake_result(robot.model.nq)
+        backwards.t = backwards.t[::-1].copy()
+        with pytest.raises(TimingError):
+            v.play(backwards)
         with pytest.raises(ShapeError):
             v.display(np.zeros(robot.model.nq + 1))
         with pytest.raises(NonFiniteError):
