@@ -469,36 +469,41 @@ class Viewer:
             self._proc, zmq_url, web_url = _start_server(port)
         else:
             web_url = self._probe(zmq_url)
-        window = meshcat.visualizer.ViewerWindow.__new__(meshcat.visualizer.ViewerWindow)
-        window.server_proc, window.zmq_url, window.web_url = None, zmq_url, web_url
-        window.connect_zmq()
-        window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(ZMQ_TIMEOUT_S * 1000))
-        self._window = window
-        self._finalizer = weakref.finalize(self, _shutdown, self._proc, window)
-        self._vis = meshcat.Visualizer(window=window)
-        self._zmq_url = zmq_url
+        try:
+            window = meshcat.visualizer.ViewerWindow.__new__(meshcat.visualizer.ViewerWindow)
+            window.server_proc, window.zmq_url, window.web_url = None, zmq_url, web_url
+            window.connect_zmq()
+            window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(ZMQ_TIMEOUT_S * 1000))
+            self._window = window
+            self._finalizer = weakref.finalize(self, _shutdown, self._proc, window)
+            self._vis = meshcat.Visualizer(window=window)
+            self._zmq_url = zmq_url
 
-        visuals = _drawable_visuals(self.robot, self.model, self.name)
-        payload = _payload_geometry(self.robot, self.model)
-        if payload is not None:
-            visuals.addGeometryObject(payload)
-        self.visual_model = visuals
-        self._tip = self._tip_frame()
-        self._size = _link_size(self.model)
-        self._center_z = max(0.5 * _height(self.model), 0.2 * self._size)
-        with self._talk():
-            self._vis[_ROOT].delete()
-            self._viz = MeshcatVisualizer(self.model, visuals, visuals)
-            self._viz.initViewer(viewer=self._vis)
-            self._viz.loadViewerModel(rootNodeName=f"{_ROOT}/robot")
-            self._ghost = None
-            self._want_ghost = bool(ghost)
-            self._arrows: dict[str, tuple[int, np.ndarray, float, int]] = {}
-            self.q = pin.neutral(self.model)
-            self._viz.display(self.q)
-            self.frame_camera()
-        if open:
-            self._vis.open()
+            visuals = _drawable_visuals(self.robot, self.model, self.name)
+            payload = _payload_geometry(self.robot, self.model)
+            if payload is not None:
+                visuals.addGeometryObject(payload)
+            self.visual_model = visuals
+            self._tip = self._tip_frame()
+            self._size = _link_size(self.model)
+            self._center_z = max(0.5 * _height(self.model), 0.2 * self._size)
+            with self._talk():
+                self._vis[_ROOT].delete()
+                self._viz = MeshcatVisualizer(self.model, visuals, visuals)
+                self._viz.initViewer(viewer=self._vis)
+                self._viz.loadViewerModel(rootNodeName=f"{_ROOT}/robot")
+                self._ghost = None
+                self._want_ghost = bool(ghost)
+                self._arrows: dict[str, tuple[int, np.ndarray, float, int]] = {}
+                self.q = pin.neutral(self.model)
+                self._viz.display(self.q)
+                self.frame_camera()
+            if open:
+                self._vis.open()
+        except BaseException:  # never leave a server behind a failed constructor
+            self._closed = True
+            _shutdown(self._proc, self._window)
+            raise
 
     # -- plumbing --------------------------------------------------------------------------------
     @staticmethod

@@ -438,3 +438,18 @@ def test_robot_of_a_result_comes_from_its_meta():
         _robot_of(SimpleNamespace(meta={}))
     with pytest.raises(ViewerError, match="no_such_robot_xyz"):
         _robot_of(SimpleNamespace(meta={"robot": "no_such_robot_xyz"}))
+
+
+def test_failed_constructor_leaves_no_server(robot):
+    class Broken:
+        name, model = "broken", robot.model
+        collision_model = urdf_path = payload = None
+        package_dirs = []
+
+        @property
+        def visual_model(self):
+            raise RuntimeError("geometry exploded")
+
+    with pytest.raises(RuntimeError, match="exploded"):
+        Viewer(Broken())
+    assert _meshcat_servers_of_this_process() == []
