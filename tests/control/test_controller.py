@@ -8,7 +8,7 @@ import pytest
 
 from arc_pin.control.controller import ARCController
 from arc_pin.control.gains import GainAdaptation
-from arc_pin.control.robust import ModifiedBoundaryLayer
+from arc_pin.control.robust import BoundaryLayer, ModifiedBoundaryLayer, TanhRobust
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError, ShapeError, TrajectoryError
 from arc_pin.robot import load_robot
@@ -63,6 +63,8 @@ def _law(kind="desired", adaptation="projection", robust=True, integrator=True, 
     if kind == "desired":
         args.update(K_x=comp.kx_from_lyapunov(np.r_[1e5, 1e4, 1e5, 1e4] if integrator else np.r_[1e5, 1e4]),
                     gamma5=1000.0)
+    if "robust_term" in kw:
+        args["robust"] = kw.pop("robust_term")
     args.update(kw)
     return ARCController(2, traj, comp, np.diag([100.0, 8.0]), **args)
 
@@ -243,3 +245,23 @@ def test_torque_limit_and_state():
     st = c.state()
     assert set(st) >= {"z", "sigma", "h_s"} and st["z"].shape == (2,)
     assert traj is not None
+
+
+@pytest.mark.parametrize("robust", [BoundaryLayer(0.5, 1.0), TanhRobust([0.5, 0.1]),
+                                    ModifiedBoundaryLayer([60.0, 4.0], 0.5, 1.0, 0.5)])
+def test_other_robust_terms_dissipate_and_track(plant, robust):
+    ctrl = _law("desired", robust_term=robust)
+    r = simulate(plant, ctrl, 0.5, friction=False)
+    assert np.all(np.isfinite(r.u)) and np.abs(r.q - r.qd).max() < 0.05
+    sig, hs = r.internal["sigma"], r.internal["h_s"][:, 0]
+    assert np.all(hs >= 9.0)                       # h_s = h_f + h_theta (7.33)
+    for s, h in zip(sig[::25], hs[::25], strict=True):
+        assert s @ robust(s, h) <= 1e-12           # condition (i) of (7.18)
+
+
+def test_smooth_projection_option(plant):
+    ctrl = _law("actual", adaptation="smooth", theta0=UP, Gamma=500.0)
+    r = simulate(plant, ctrl, 0.5, disturbance=lambda t, q, dq: np.array([60.0, 10.0]) * np.sin(5 * t))
+    eps = ctrl.eps_theta
+    assert np.all(r.theta_hat >= LO - eps) and np.all(r.theta_hat <= UP + eps)   # pi(theta) (3.54)
+    assert "theta_raw" in r.internal
