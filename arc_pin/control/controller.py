@@ -445,13 +445,13 @@ class ARCController:
         nc = self.compensator.nc
         np.subtract(dq, dqd, out=w[:n])
         np.subtract(q, qd, out=w[n + nc:])
-        y = self._H @ w
-        sigma = y[:n]
         x = w[n:]                                   # x_sigma = [z; e]
         xs2 = float(x @ x)
-        ss2 = float(sigma @ sigma)
-        if not math.isfinite(xs2 + ss2):
+        de = w[:n]
+        if not math.isfinite(xs2 + float(de @ de)):  # NaN/inf in q or dq (z is finite)
             raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
+        y = self._H @ w
+        sigma = y[:n]
 
         # model compensation: f0 + Y theta_pi, (7.17) / (7.34)
         comp_mode = self.compensation
@@ -495,7 +495,7 @@ class ARCController:
             rb = self.robust
             if self._fuse_ks:
                 # -K_s sigma is already in y; outside ||sigma|| <= Delta_h use the full (7.22)
-                if math.sqrt(ss2) > rb.delta / (h_s + rb.eps1):
+                if math.sqrt(float(sigma @ sigma)) > rb.delta / (h_s + rb.eps1):
                     u += rb.Ks @ sigma
                     u += rb(sigma, h_s)
             else:

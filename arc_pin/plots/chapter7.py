@@ -1,4 +1,4 @@
-"""Figures 7.3–7.11 of the chapter-7 experiment (matplotlib, Agg backend, PNG files).
+"""Figures 7.3–7.11 of the chapter-7 experiment (PNG files, built with ``plots.common``).
 
 Bars of the Table 7.1 indexes (simulation beside the dissertation's experiment), the payload
 estimates (Fig. 7.8), the adapted feedback gains (Fig. 7.9), and DCARC's tracking errors and torques
@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from arc_pin.plots.common import LINESTYLES, new_figure, savefig
+
 _BARS = (
     ("fig_7_3_eM.png", "Fig. 7.3  transient: e_M [rad]", ("eM",)),
     ("fig_7_4_final.png", "Fig. 7.4  final tracking: e_F and L[e_f] [rad]", ("eF", "Lef")),
@@ -21,33 +23,20 @@ _BARS = (
 _KEYS = ("eM", "eF", "Lef", "L2e", "Lu1", "Lu2", "cu")
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    tmp.replace(path)
-    return path
+def _fig(figsize):
+    fig, axes = new_figure(1, 1, figsize=figsize)
+    return fig, axes[0, 0]
 
 
 def index_bars(rows: dict, keys, title: str, path: Path, paper: dict | None = None) -> Path:
     """Grouped bars of ``keys`` per controller; hatched bars are the dissertation's numbers."""
-    plt = _plt()
     names = list(rows)
     x = np.arange(len(names))
     series = [(k, "sim", [rows[n][k] for n in names]) for k in keys]
     if paper is not None:
         series += [(k, "paper", [paper[n][_KEYS.index(k)] for n in names]) for k in keys]
     w = 0.8 / len(series)
-    fig, ax = plt.subplots(figsize=(9, 3.6))
+    fig, ax = _fig((9, 3.6))
     for i, (k, src, vals) in enumerate(series):
         ax.bar(x - 0.4 + w * (i + 0.5), vals, w, label=f"{k} ({src})",
                hatch="//" if src == "paper" else None, alpha=0.6 if src == "paper" else 1.0)
@@ -55,18 +44,14 @@ def index_bars(rows: dict, keys, title: str, path: Path, paper: dict | None = No
     ax.set_title(title)
     ax.legend(fontsize=8)
     ax.grid(axis="y", alpha=0.3)
-    out = _save(fig, path)
-    plt.close(fig)
-    return out
+    return savefig(fig, path, dpi=110)
 
 
 def payload_estimates(results: dict, path: Path, names=("DCARC", "ASMC", "DCAL", "SLAC"),
                       true_mass: float = 1.0) -> Path:
     """Fig. 7.8: estimated payload [kg] against time."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 3.6))
-    styles = ("-", "-.", "--", ":")
-    for n, ls in zip(names, styles, strict=False):
+    fig, ax = _fig((7, 3.6))
+    for n, ls in zip(names, LINESTYLES, strict=False):
         if n in results:
             r = results[n]
             ax.plot(r.t, r.theta_hat[:, 0], ls, label=n)
@@ -76,15 +61,12 @@ def payload_estimates(results: dict, path: Path, names=("DCARC", "ASMC", "DCAL",
     ax.set_ylabel("payload estimate [kg]")
     ax.set_title("Fig. 7.8  estimated payload")
     ax.legend()
-    out = _save(fig, path)
-    plt.close(fig)
-    return out
+    return savefig(fig, path, dpi=110)
 
 
 def gain_estimates(results: dict, path: Path, names=("PIDAC", "ARCAG")) -> Path:
     """Fig. 7.9: adapted feedback gains K̂σ1, K̂σ2 [N·m·s/rad] against time."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 3.6))
+    fig, ax = _fig((7, 3.6))
     for n in names:
         if n in results and "K_hat" in results[n].internal:
             r = results[n]
@@ -95,33 +77,28 @@ def gain_estimates(results: dict, path: Path, names=("PIDAC", "ARCAG")) -> Path:
     ax.set_ylabel("K_sigma estimate [N·m·s/rad]")
     ax.set_title("Fig. 7.9  estimated feedback gains")
     ax.legend()
-    out = _save(fig, path)
-    plt.close(fig)
-    return out
+    return savefig(fig, path, dpi=110)
 
 
 def errors_and_torques(result, err_path: Path, tau_path: Path, name: str = "DCARC") -> list[Path]:
     """Figs. 7.10–7.11: tracking errors [rad] and torques [N·m] of one run."""
-    plt = _plt()
     e = result.q - result.qd
-    fig, ax = plt.subplots(figsize=(7, 3.6))
+    fig, ax = _fig((7, 3.6))
     for j in range(e.shape[1]):
         ax.plot(result.t, e[:, j], lw=0.8, label=f"e{j + 1}")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("tracking error [rad]")
     ax.set_title(f"Fig. 7.10  {name} tracking errors")
     ax.legend()
-    out = [_save(fig, err_path)]
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(7, 3.6))
+    out = [savefig(fig, err_path, dpi=110)]
+    fig, ax = _fig((7, 3.6))
     for j in range(result.u.shape[1]):
         ax.plot(result.t, result.u[:, j], lw=0.8, label=f"u{j + 1}")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("torque [N·m]")
     ax.set_title(f"Fig. 7.11  {name} control torques")
     ax.legend()
-    out.append(_save(fig, tau_path))
-    plt.close(fig)
+    out.append(savefig(fig, tau_path, dpi=110))
     return out
 
 
