@@ -71,6 +71,15 @@ class SampledResult:
     diverged_signal: str | None = None
     meta: dict = field(default_factory=dict)
 
+    def until(self, t_end: float) -> SampledResult:
+        r"""The samples with :math:`t_k \le t_{end}` (a run is causal: this equals a shorter run)."""
+        m = self.t <= t_end + 1e-12
+        div = self.diverged_at if (self.diverged_at is not None and self.diverged_at <= t_end) else None
+        return SampledResult(t=self.t[m], x=self.x[m], u=self.u[m],
+                             signals={k: v[m] for k, v in self.signals.items()}, diverged_at=div,
+                             diverged_signal=self.diverged_signal if div is not None else None,
+                             meta=dict(self.meta))
+
     @property
     def theta_hat(self) -> np.ndarray:
         r"""The parameter estimates :math:`\\hat\\theta(t_k)`, shape (N, p) (empty when not recorded)."""
