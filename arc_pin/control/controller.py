@@ -276,6 +276,9 @@ class ARCController:
         # are not kept in a box: unprojected parameters or adapted gains
         self._check_out = adaptation in ("gradient", "smooth") or gain_adaptation is not None
         self._cache: dict[int, tuple] = {}
+        #: memory bound of the desired-trajectory cache [MB]
+        self.cache_mb = 64.0
+        self._cache_cap: int | None = None
         self._t0: float | None = None
         self._sigma = np.zeros(n)
         self._h_s = 0.0
@@ -329,9 +332,19 @@ class ARCController:
                 return self._cache[k]
             except KeyError:
                 val = self._eval_traj(self._t0 + k * self.control_dt)
-                self._cache[k] = val
+                self._store(k, val)
                 return val
         return self._eval_traj(t)
+
+    def _store(self, k: int, val: tuple) -> None:
+        """Insert grid point ``k``; beyond :attr:`cache_mb` the oldest entries are dropped."""
+        cache = self._cache
+        if self._cache_cap is None:
+            nbytes = sum(a.nbytes for a in val if isinstance(a, np.ndarray)) + 200
+            self._cache_cap = max(1000, int(self.cache_mb * 1e6 / nbytes))
+        if len(cache) >= self._cache_cap:
+            del cache[next(iter(cache))]
+        cache[k] = val
 
     def precompute(self, t_final: float) -> None:
         r"""Fill the cache of the desired trajectory on the control grid up to ``t_final`` [s].
@@ -340,14 +353,16 @@ class ARCController:
         :math:`f_0, Y, h_\theta` at the desired trajectory).
 
         Needs :meth:`reset` first (the grid starts at :math:`t_0`). Without it the same values are
-        computed lazily, once per grid point.
+        computed lazily, once per grid point. The cache holds at most :attr:`cache_mb` megabytes
+        (64 by default; about 8 kB per point for the Panda's 70 link parameters); beyond that the
+        oldest points are dropped, so a long run keeps a sliding window.
         """
         if self._t0 is None:
             raise NotResetError("precompute needs reset(t0, q, dq) first (the grid starts at t0)")
         N = int(math.floor((t_final - self._t0) / self.control_dt + 1e-9))
         for k in range(N + 1):
             if k not in self._cache:
-                self._cache[k] = self._eval_traj(self._t0 + k * self.control_dt)
+                self._store(k, self._eval_traj(self._t0 + k * self.control_dt))
 
     # --- public interface -------------------------------------------------------------------------
     def reset(self, t0: float, q, dq) -> None:

@@ -265,3 +265,14 @@ def test_smooth_projection_option(plant):
     eps = ctrl.eps_theta
     assert np.all(r.theta_hat >= LO - eps) and np.all(r.theta_hat <= UP + eps)   # pi(theta) (3.54)
     assert "theta_raw" in r.internal
+
+
+def test_cache_is_bounded():
+    traj = chapter7_trajectory()
+    ctrl = _law("desired", adaptation="off", theta0=1.0)
+    ctrl.cache_mb = 0.01                      # tiny: the 1000-entry floor applies
+    ctrl.reset(0.0, *traj(0.0)[:2])
+    ctrl.precompute(2.5)
+    assert len(ctrl._cache) == 1000 and min(ctrl._cache) == 1501
+    u = ctrl.step(0.0, *traj(0.0)[:2])        # an evicted point is recomputed, same value
+    assert np.all(np.isfinite(u))
