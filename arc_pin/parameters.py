@@ -133,6 +133,19 @@ class ParameterSpace:
         self._E[self._tail_joint, np.arange(tail.size)] = 1.0
         self._phi0_rb = np.ascontiguousarray(self.phi0[:k])
         self._need_rb = bool(rr.size) or bool(np.any(self._phi0_rb != 0.0))
+        # selection matrices (links, base): Y is a column selection of Y_SL, no product needed
+        Prb = self.P[:k]
+        nnz = np.count_nonzero(Prb, axis=0)
+        self._identity = False
+        self._sel = None
+        if rr.size and np.all(nnz <= 1) and np.all(Prb[Prb != 0.0] == 1.0) \
+                and len(set(np.argmax(Prb != 0, axis=0)[nnz == 1])) == int(np.sum(nnz == 1)):
+            cols = np.nonzero(nnz == 1)[0]
+            rows_of = np.argmax(Prb[:, cols] != 0, axis=0)
+            if cols.size == self.p == k and np.array_equal(rows_of, np.arange(k)):
+                self._identity = True
+            else:
+                self._sel = (cols, rows_of)
         arm0, visc0, coul0 = (self.phi0[k + i * nv:k + (i + 1) * nv].copy() for i in range(3))
         self._arm0 = arm0 if np.any(arm0 != 0.0) else None
         self._visc0 = visc0 if np.any(visc0 != 0.0) else None
@@ -212,7 +225,15 @@ class ParameterSpace:
         if self._need_rb:
             Ysl = slotine_li_regressor(model, data, q, dq, dqr, ddqr, check=False)
             f0 = Ysl.dot(self._phi0_rb)   # ndarray.dot: less call overhead than @ on small arrays
-            Y = Ysl[:, self._rr].dot(self._P_rr) if self._n_rr else np.zeros((self.nv, self.p))
+            if self._identity:
+                Y = Ysl
+            elif self._sel is not None:
+                Y = np.zeros((self.nv, self.p))
+                Y[:, self._sel[0]] = Ysl[:, self._sel[1]]
+            elif self._n_rr:
+                Y = Ysl[:, self._rr].dot(self._P_rr)
+            else:
+                Y = np.zeros((self.nv, self.p))
         else:
             f0 = np.zeros(self.nv)
             Y = np.zeros((self.nv, self.p))
