@@ -204,3 +204,16 @@ def test_custom_space_from_arrays(panda, rng):
     q, dq, dqr, ddqr = next(_states(m, rng, 1))
     f0, Y = space.regressor(m, d, q, dq, dqr, ddqr)
     np.testing.assert_allclose(f0 + Y @ space.nominal, _dynamics(m, d, q, dq, dqr, ddqr), atol=1e-10)
+
+
+@pytest.mark.parametrize("kind", ["payload", "links", "base", "friction", "payload_inertial"])
+def test_unchecked_hot_path_equals_checked(panda, kind, rng):
+    robot = _plant(panda)
+    space = make_parameter_space(robot, kind)
+    m = robot.model
+    d = m.createData()
+    for q, dq, dqr, ddqr in _states(m, rng, 2):
+        a = space.regressor(m, d, q, dq, dqr, ddqr)
+        b = space.regressor(m, d, q, dq, dqr, ddqr, check=False)
+        np.testing.assert_array_equal(a[0], b[0])
+        np.testing.assert_array_equal(a[1], b[1])
