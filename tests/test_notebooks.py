@@ -67,3 +67,18 @@ def test_notebook_runs_top_to_bottom(path, tmp_path, monkeypatch):
         for i, cell in enumerate(book.cells):
             client.execute_cell(cell, i)  # raises CellExecutionError with the traceback
         assert _viz_servers_of(kernel_pid) == [], f"{path.name} left a Meshcat server running"
+
+
+def test_committed_notebooks_match_their_generator():
+    """notebooks/_build.py is the source of the notebooks: the committed cells equal its output."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("_nb_build", NOTEBOOKS[0].parent / "_build.py")
+    build = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(build)
+    for name, cells in build.NOTEBOOKS.items():
+        path = NOTEBOOKS[0].parent / name
+        assert path.is_file(), f"{name} is not committed; run python notebooks/_build.py"
+        committed = [(c.cell_type, c.source) for c in nbformat.read(path, as_version=4).cells]
+        generated = [(c.cell_type, c.source) for c in build.nb(cells).cells]
+        assert committed == generated, f"{name} differs from notebooks/_build.py; rebuild it"
