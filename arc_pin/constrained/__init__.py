@@ -10,15 +10,27 @@ r"""Constrained motion and force control (dissertation §8.1).
 
 from arc_pin.constrained.controller import ConstrainedARC, MotionForceTrajectory
 from arc_pin.constrained.model import (
-           ConstrainedModel,
-           TaskSpace,
-           TaskState,
-           friction_direction,
-           robot_with_parameters,
+    ConstrainedModel,
+    TaskSpace,
+    TaskState,
+    friction_direction,
+    robot_with_parameters,
 )
 from arc_pin.constrained.plant import ConstrainedPlant, simulate_constrained, static_preload
 from arc_pin.constrained.surface import Circle, Plane, Surface
 
-__all__ = ["Circle", "Plane", "Surface", "TaskSpace", "TaskState", "ConstrainedModel", "friction_direction",
-           "robot_with_parameters", "ConstrainedPlant", "simulate_constrained", "static_preload",
-           "ConstrainedARC", "MotionForceTrajectory"]
+__all__ = [
+    "Circle",
+    "Plane",
+    "Surface",
+    "TaskSpace",
+    "TaskState",
+    "ConstrainedModel",
+    "friction_direction",
+    "robot_with_parameters",
+    "ConstrainedPlant",
+    "simulate_constrained",
+    "static_preload",
+    "ConstrainedARC",
+    "MotionForceTrajectory",
+]

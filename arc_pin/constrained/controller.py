@@ -86,10 +86,14 @@ def _spd(name: str, v, n: int) -> np.ndarray:
     elif a.ndim == 1:
         a = np.diag(a)
     if a.shape != (n, n) or not np.all(np.isfinite(a)):
-        raise GainError(f"{name} must be a finite ({n}, {n}) matrix, a diagonal ({n},) or a scalar; got {a.shape}")
+        raise GainError(
+            f"{name} must be a finite ({n}, {n}) matrix, a diagonal ({n},) or a scalar; got {a.shape}"
+        )
     if not np.allclose(a, a.T) or np.linalg.eigvalsh(0.5 * (a + a.T)).min() <= 0:
-        raise GainError(f"{name} must be symmetric positive definite; eigenvalues "
-                        f"{np.linalg.eigvalsh(0.5 * (a + a.T)).tolist()}")
+        raise GainError(
+            f"{name} must be symmetric positive definite; eigenvalues "
+            f"{np.linalg.eigvalsh(0.5 * (a + a.T)).tolist()}"
+        )
     return a
 
 
@@ -118,10 +122,28 @@ class ConstrainedARC:
         control_dt: sampling period [s].
     """
 
-    def __init__(self, model: ConstrainedModel, trajectory: MotionForceTrajectory, *,
-                 compensator: DynamicCompensator, A_f=10.0, C_f=0.001, D_f=0.01, K_sigma=1000.0,
-                 theta_c0, lower, upper, eps_theta=0.01, gamma=1.0, delta_p=0.0, delta_lam=0.0,
-                 robust=None, adapt: bool = True, projection: str = "smooth", control_dt: float = 5e-3):
+    def __init__(
+        self,
+        model: ConstrainedModel,
+        trajectory: MotionForceTrajectory,
+        *,
+        compensator: DynamicCompensator,
+        A_f=10.0,
+        C_f=0.001,
+        D_f=0.01,
+        K_sigma=1000.0,
+        theta_c0,
+        lower,
+        upper,
+        eps_theta=0.01,
+        gamma=1.0,
+        delta_p=0.0,
+        delta_lam=0.0,
+        robust=None,
+        adapt: bool = True,
+        projection: str = "smooth",
+        control_dt: float = 5e-3,
+    ):
         self.model = model
         self.trajectory = trajectory
         self.nv = n = model.nv
@@ -133,9 +155,11 @@ class ConstrainedARC:
         self.D_f = _scalar_pos("D_f", D_f, strict=False)
         K_f = float(model.K_f[0])
         if abs(self.C_f * self.A_f + self.D_f - K_f) > 1e-9 * K_f:
-            raise GainError(f"force sliding mode (8.19) needs C_f A_f + D_f = K_f; got "
-                            f"{self.C_f} * {self.A_f} + {self.D_f} = {self.C_f * self.A_f + self.D_f} != "
-                            f"K_f = {K_f}")
+            raise GainError(
+                f"force sliding mode (8.19) needs C_f A_f + D_f = K_f; got "
+                f"{self.C_f} * {self.A_f} + {self.D_f} = {self.C_f * self.A_f + self.D_f} != "
+                f"K_f = {K_f}"
+            )
         self.K_f = K_f
         self.K_sigma = _spd("K_sigma", K_sigma, n)
         p = model.p
@@ -147,7 +171,9 @@ class ConstrainedARC:
             self.proj = BoxProjection(lower, upper)
             margin = np.zeros(p)
             if not self.proj.contains(self.theta_c0):
-                raise GainError(f"theta_c0 = {self.theta_c0.tolist()} must lie in the box for projection='box'")
+                raise GainError(
+                    f"theta_c0 = {self.theta_c0.tolist()} must lie in the box for projection='box'"
+                )
         else:
             raise GainError(f"projection must be 'smooth' or 'box'; got {projection!r}")
         self.projection = projection
@@ -160,7 +186,9 @@ class ConstrainedARC:
         self.gamma = g
         self.delta_p = _scalar_pos("delta_p", delta_p, strict=False)
         self.delta_lam = _scalar_pos("delta_lam", delta_lam, strict=False)
-        self.robust = robust if robust is not None else ModifiedBoundaryLayer(np.full(n, 100.0), 20.0, 1.0, 0.5)
+        self.robust = (
+            robust if robust is not None else ModifiedBoundaryLayer(np.full(n, 100.0), 20.0, 1.0, 0.5)
+        )
         self.adapt = bool(adapt)
         if not (np.isfinite(control_dt) and control_dt > 0):
             raise TimingError(f"control_dt must be > 0 [s]; got {control_dt}")
@@ -182,11 +210,18 @@ class ConstrainedARC:
 
     @property
     def theta_hat_pi(self) -> np.ndarray:
-        r"""The estimate used by the law, :math:`\hat\theta_{c\pi} = \pi(\hat\theta_c)` (or :math:`\hat\theta_c` for the box)."""
+        r"""The estimate used by the law.
+
+        :math:`\hat\theta_{c\pi} = \pi(\hat\theta_c)` (smooth), or :math:`\hat\theta_c` itself (box).
+        """
         return self.proj(self.theta_hat) if self.projection == "smooth" else self.theta_hat.copy()
 
     def reset(self, t0: float, q, dq, lam) -> None:
-        r"""Initial states: :math:`z_p(0)` from (8.17) (:math:`\sigma_p(0) = 0`), :math:`z_f = I_f = 0`, :math:`\hat\theta_c(0)`."""
+        r"""Set the initial states.
+
+        :math:`z_p(0)` from (8.17) (so :math:`\sigma_p(0) = 0`), :math:`z_f = I_f = 0` (so
+        :math:`\sigma_f(0) = 0`), :math:`\hat\theta_c = \hat\theta_c(0)`. ``lam`` [N] is checked only.
+        """
         n = self.nv
         q = self._vec(q, self.model.model.nq, "q")
         dq = self._vec(dq, n, "dq")
@@ -231,9 +266,17 @@ class ConstrainedARC:
         u = s.Jq.T @ u_r
         if not np.all(np.isfinite(u)):
             raise NonFiniteError(f"non-finite torque at t = {t}: u = {u} (check gains and the workspace)")
-        self._last = {"sigma": sigma, "e_p": e_p, "e_f": np.array([e_f]), "z_p": np.atleast_1d(self.z_p).copy(),
-                      "z_f": np.array([self.z_f]), "I_f": np.array([self.I_f]), "h_s": np.array([h_s]),
-                      "theta_hat_pi": th_pi, "u_r": u_r}
+        self._last = {
+            "sigma": sigma,
+            "e_p": e_p,
+            "e_f": np.array([e_f]),
+            "z_p": np.atleast_1d(self.z_p).copy(),
+            "z_f": np.array([self.z_f]),
+            "I_f": np.array([self.I_f]),
+            "h_s": np.array([h_s]),
+            "theta_hat_pi": th_pi,
+            "u_r": u_r,
+        }
         # --- advance the controller states to t + dt ---------------------------------------------
         dt = self.control_dt
         if self.comp.nc:

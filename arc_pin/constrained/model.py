@@ -92,9 +92,9 @@ def robot_with_parameters(robot, space: ParameterSpace, theta):
     model = out.model
     nb = model.njoints - 1
     for i in range(nb):
-        model.inertias[i + 1] = pin.Inertia.FromDynamicParameters(phi[10 * i:10 * i + 10])
+        model.inertias[i + 1] = pin.Inertia.FromDynamicParameters(phi[10 * i : 10 * i + 10])
     k = 10 * nb
-    model.armature = phi[k:k + model.nv].copy()
+    model.armature = phi[k : k + model.nv].copy()
     return out
 
 
@@ -156,15 +156,21 @@ class TaskSpace:
         self.surface = surface
         self.axes = tuple(int(a) for a in axes)
         if len(self.axes) != surface.dim or any(a not in (0, 1, 2) for a in self.axes):
-            raise ShapeError(f"axes must be {surface.dim} distinct world axes in (0, 1, 2) for a surface of "
-                             f"dimension {surface.dim}; got {axes}")
+            raise ShapeError(
+                f"axes must be {surface.dim} distinct world axes in (0, 1, 2) for a surface of "
+                f"dimension {surface.dim}; got {axes}"
+            )
         if surface.dim != self.nv:
-            raise ShapeError(f"the constrained model needs a non-redundant arm: surface dimension "
-                             f"{surface.dim} must equal nv = {self.nv} (8.1)")
+            raise ShapeError(
+                f"the constrained model needs a non-redundant arm: surface dimension "
+                f"{surface.dim} must equal nv = {self.nv} (8.1)"
+            )
         self.frame = frame or robot.tip_frame
         if self.frame is None or not self.model.existFrame(self.frame):
-            raise FrameError(f"frame {self.frame!r} not in model; expected one of "
-                             f"{[f.name for f in self.model.frames][:12]}")
+            raise FrameError(
+                f"frame {self.frame!r} not in model; expected one of "
+                f"{[f.name for f in self.model.frames][:12]}"
+            )
         self.fid = self.model.getFrameId(self.frame)
 
     def position(self, q) -> np.ndarray:
@@ -179,7 +185,7 @@ class TaskSpace:
             q = _vec(q, self.model.nq, "q")
             dq = _vec(dq, self.nv, "dq")
         m, d, ax = self.model, self.data, list(self.axes)
-        pin.computeJointJacobiansTimeVariation(m, d, q, dq)   # also forward kinematics at (q, dq)
+        pin.computeJointJacobiansTimeVariation(m, d, q, dq)  # also forward kinematics at (q, dq)
         pin.updateFramePlacements(m, d)
         J = pin.getFrameJacobian(m, d, self.fid, pin.LOCAL_WORLD_ALIGNED)[ax]
         dJ = pin.getFrameJacobianTimeVariation(m, d, self.fid, pin.LOCAL_WORLD_ALIGNED)[ax]
@@ -195,16 +201,37 @@ class TaskSpace:
             Jq_inv = np.linalg.inv(Jq)
             Jx_invT = np.linalg.inv(Jx).T
         except np.linalg.LinAlgError:
-            raise ParameterError(f"J_q is singular at q = {q.tolist()} (outside the workspace Omega_q of "
-                                 "(8.1))") from None
-        cond = np.abs(Jq).sum(axis=0).max() * np.abs(Jq_inv).sum(axis=0).max()   # 1-norm condition number
+            raise ParameterError(
+                f"J_q is singular at q = {q.tolist()} (outside the workspace Omega_q of (8.1))"
+            ) from None
+        cond = np.abs(Jq).sum(axis=0).max() * np.abs(Jq_inv).sum(axis=0).max()  # 1-norm condition number
         if not cond < 1e8:
-            raise ParameterError(f"J_q is near-singular (cond_1 {cond:.3g}) at q = {q.tolist()}; "
-                                 "the constrained model needs J_q nonsingular (8.1)")
+            raise ParameterError(
+                f"J_q is near-singular (cond_1 {cond:.3g}) at q = {q.tolist()}; "
+                "the constrained model needs J_q nonsingular (8.1)"
+            )
         v_t = dx - D * (D @ dx) / (D @ D)
-        return TaskState(q=q, dq=dq, x=x, dx=dx, J=J, dJ=dJ, phi=float(phi), D=D, D_hess=Dh,
-                         r=np.concatenate(([phi], psi)), dr=Jq @ dq, Jx=Jx, dJx=dJx, Jq=Jq, dJq=dJq,
-                         Jq_inv=Jq_inv, Jx_invT=Jx_invT, v_t=v_t, drift=dJ @ dq)
+        return TaskState(
+            q=q,
+            dq=dq,
+            x=x,
+            dx=dx,
+            J=J,
+            dJ=dJ,
+            phi=float(phi),
+            D=D,
+            D_hess=Dh,
+            r=np.concatenate(([phi], psi)),
+            dr=Jq @ dq,
+            Jx=Jx,
+            dJx=dJx,
+            Jq=Jq,
+            dJq=dJq,
+            Jq_inv=Jq_inv,
+            Jx_invT=Jx_invT,
+            v_t=v_t,
+            drift=dJ @ dq,
+        )
 
     def configuration(self, r_p, q_guess, *, tol: float = 1e-12, max_iter: int = 50) -> np.ndarray:
         r"""Joint positions with the end-effector on the surface at :math:`r_p` (Newton on :math:`x(q)`)."""
@@ -216,8 +243,10 @@ class TaskSpace:
                 return q
             J = pin.computeFrameJacobian(self.model, self.data, q, self.fid, pin.LOCAL_WORLD_ALIGNED)
             q = q - np.linalg.solve(J[list(self.axes)], err)
-        raise ParameterError(f"inverse kinematics did not converge to the surface point {target.tolist()} "
-                             f"(residual {np.linalg.norm(err):.3g} m); start from a closer q_guess")
+        raise ParameterError(
+            f"inverse kinematics did not converge to the surface point {target.tolist()} "
+            f"(residual {np.linalg.norm(err):.3g} m); start from a closer q_guess"
+        )
 
 
 class ConstrainedModel:
@@ -237,8 +266,18 @@ class ConstrainedModel:
 
     m = 1
 
-    def __init__(self, robot, surface: Surface, space: ParameterSpace | None = None, *, K_f=0.02, G_f=0.0,
-                 frame: str | None = None, axes=(0, 1), friction_smoothing: float = 0.0):
+    def __init__(
+        self,
+        robot,
+        surface: Surface,
+        space: ParameterSpace | None = None,
+        *,
+        K_f=0.02,
+        G_f=0.0,
+        frame: str | None = None,
+        axes=(0, 1),
+        friction_smoothing: float = 0.0,
+    ):
         self.robot = robot
         self.kin = TaskSpace(robot, surface, frame=frame, axes=axes)
         self.model = robot.model
@@ -264,7 +303,10 @@ class ConstrainedModel:
 
     # --- dynamics of the given robot model -------------------------------------------------------
     def task_dynamics(self, q, dq, state: TaskState | None = None):
-        r""":math:`(M_r, C_r, G_r)` of (8.8) from ``crba``, ``computeCoriolisMatrix``, ``computeGeneralizedGravity``."""
+        r""":math:`(M_r, C_r, G_r)` of (8.8).
+
+        From Pinocchio's ``crba``, ``computeCoriolisMatrix`` and ``computeGeneralizedGravity``.
+        """
         s = state if state is not None else self.kin.evaluate(q, dq)
         m, d = self.model, self.data
         M = pin.crba(m, d, s.q)
@@ -295,10 +337,14 @@ class ConstrainedModel:
 
     # --- Property 6 -------------------------------------------------------------------------------
     def regressor(self, q, dq, z_r, z_v, lam, state: TaskState | None = None):
-        r"""Property 6 (8.13): :math:`(f_c, Y_c)` with :math:`f_c + Y_c\theta_c = H z_v + C_h z_r + G_r + B_m\lambda`.
+        r"""Property 6 (8.13): the regressor :math:`(f_c, Y_c)` linear in :math:`\theta_c`.
+
+        .. math::
+            f_c + Y_c\theta_c = H z_v + C_h z_r + G_r + B_m\lambda .
 
         Args:
-            q, dq: joint state [rad], [rad/s].
+            q: joint positions [rad].
+            dq: joint velocities [rad/s].
             z_r: :math:`[z_{fr}; z_{pr}]` (n,) (8.23).
             z_v: :math:`[z_{vf}; z_{vp}]` (n,) (8.23).
             lam: :math:`\lambda` (1,) [N].

@@ -63,9 +63,19 @@ class ConstrainedPlant:
         joint_friction: include the robot's joint friction (``model.damping``, ``model.friction``).
     """
 
-    def __init__(self, robot, surface: Surface, *, mu: float = 0.0, frame: str | None = None, axes=(0, 1),
-                 baumgarte: float = 100.0, friction_smoothing: float = 1e-3, disturbance=None,
-                 joint_friction: bool = False):
+    def __init__(
+        self,
+        robot,
+        surface: Surface,
+        *,
+        mu: float = 0.0,
+        frame: str | None = None,
+        axes=(0, 1),
+        baumgarte: float = 100.0,
+        friction_smoothing: float = 1e-3,
+        disturbance=None,
+        joint_friction: bool = False,
+    ):
         self.robot = robot
         self.model = robot.model
         self.data = self.model.createData()
@@ -116,7 +126,7 @@ class ConstrainedPlant:
                 raise NonFiniteError(f"disturbance must return a finite ({self.nv},) task force; got {f}")
             h += s.Jq.T @ f
         dhat = friction_direction(s.v_t, self.friction_smoothing)
-        b = s.D - self.mu * dhat                   # F = b * lambda
+        b = s.D - self.mu * dhat  # F = b * lambda
         a = s.J.T @ s.D
         Mi_a = np.linalg.solve(M, np.column_stack((u - h, s.J.T @ b)))
         dphi = float(a @ dq)
@@ -125,13 +135,23 @@ class ConstrainedPlant:
         den = float(a @ Mi_a[:, 1])
         num = float(a @ Mi_a[:, 0]) + adot_dq + 2.0 * wb * dphi + wb * wb * s.phi
         if not abs(den) > 1e-12 * max(1.0, float(a @ a)):
-            raise DivergenceError("constraint force undetermined: a^T M^-1 J^T (D - mu d) = "
-                                  f"{den:.3g} (friction too large for this configuration, Painleve case)",
-                                  t=t, signal="lambda")
+            raise DivergenceError(
+                "constraint force undetermined: a^T M^-1 J^T (D - mu d) = "
+                f"{den:.3g} (friction too large for this configuration, Painleve case)",
+                t=t,
+                signal="lambda",
+            )
         lam = num / den
         ddq = Mi_a[:, 0] - Mi_a[:, 1] * lam
-        return {"ddq": ddq, "lam": lam, "F_t": -self.mu * lam * dhat, "F_n": s.D * lam, "phi": s.phi,
-                "dphi": dphi, "state": s}
+        return {
+            "ddq": ddq,
+            "lam": lam,
+            "F_t": -self.mu * lam * dhat,
+            "F_n": s.D * lam,
+            "phi": s.phi,
+            "dphi": dphi,
+            "state": s,
+        }
 
     def contact_force(self, t: float, q, dq, u) -> float:
         r"""The measured normal force :math:`\lambda` [N] at :math:`(q, \dot q)` under torque ``u``."""
@@ -166,7 +186,7 @@ class ConstrainedPlant:
 
 
 def static_preload(plant: ConstrainedPlant, q, lam: float) -> np.ndarray:
-    r"""Torque :math:`u = G + J^T D\lambda` [N·m] that holds the arm at rest on the surface with force ``lam``.
+    r"""Torque :math:`u = G + J^T D\lambda` [N·m] holding the arm at rest on the surface with force ``lam``.
 
     Used as the torque held before the first sample (the arm is "initially in contact", UNCLEAR U13).
     """
@@ -175,9 +195,18 @@ def static_preload(plant: ConstrainedPlant, q, lam: float) -> np.ndarray:
     return G + s.J.T @ s.D * float(lam)
 
 
-def simulate_constrained(plant: ConstrainedPlant, controller, t_final: float, *, q0, dq0=None,
-                         control_dt: float = 5e-3, physics_dt: float = 5e-4, u_init=None,
-                         progress: bool = False) -> Result:
+def simulate_constrained(
+    plant: ConstrainedPlant,
+    controller,
+    t_final: float,
+    *,
+    q0,
+    dq0=None,
+    control_dt: float = 5e-3,
+    physics_dt: float = 5e-4,
+    u_init=None,
+    progress: bool = False,
+) -> Result:
     r"""Sampled-data closed loop: ZOH torque at ``control_dt``, RK4 plant at ``physics_dt``.
 
     At every sample :math:`t_k = k\,\Delta T` the controller receives the true :math:`q, \dot q` and
@@ -189,7 +218,8 @@ def simulate_constrained(plant: ConstrainedPlant, controller, t_final: float, *,
         controller: an object with ``reset(t0, q, dq, lam)``, ``step(t, q, dq, lam) -> u``,
             ``theta_hat`` and ``state()`` (e.g. :class:`~arc_pin.constrained.controller.ConstrainedARC`).
         t_final: horizon [s].
-        q0, dq0: initial state on the surface [rad], [rad/s] (dq0 default 0).
+        q0: initial joint positions on the surface [rad].
+        dq0: initial joint velocities [rad/s] (default 0).
         control_dt: sampling period [s] (§8.1.3: 0.005 s).
         physics_dt: RK4 step [s]; must divide ``control_dt``.
         u_init: torque held before :math:`t = 0` (default zeros) [N·m].
@@ -218,8 +248,25 @@ def simulate_constrained(plant: ConstrainedPlant, controller, t_final: float, *,
     N = int(round(t_final / control_dt)) + 1
     ts = np.arange(N) * control_dt
     traj = controller.trajectory
-    rec = {k: [] for k in ("q", "dq", "u", "theta_hat", "qd", "dqd", "lam", "lam_d", "e_p", "e_f", "phi",
-                           "r", "dr", "friction")}
+    rec = {
+        k: []
+        for k in (
+            "q",
+            "dq",
+            "u",
+            "theta_hat",
+            "qd",
+            "dqd",
+            "lam",
+            "lam_d",
+            "e_p",
+            "e_f",
+            "phi",
+            "r",
+            "dr",
+            "friction",
+        )
+    }
     internal: dict[str, list] = {}
     lam = plant.contact_force(0.0, q, dq, u_prev)
     controller.reset(0.0, q, dq, lam)
@@ -231,8 +278,11 @@ def simulate_constrained(plant: ConstrainedPlant, controller, t_final: float, *,
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq)) and math.isfinite(lam)):
             raise DivergenceError(f"non-finite state at t = {t:.4f} s", t=t, signal="state")
         if abs(s.phi) > 1e-2:
-            raise DivergenceError(f"end-effector left the surface: |Phi| = {abs(s.phi):.3g} m at t = {t:.4f} s",
-                                  t=t, signal="phi")
+            raise DivergenceError(
+                f"end-effector left the surface: |Phi| = {abs(s.phi):.3g} m at t = {t:.4f} s",
+                t=t,
+                signal="phi",
+            )
         u = np.asarray(controller.step(t, q, dq, lam), dtype=float)
         r_pd, dr_pd, _ = traj.motion(t)
         lam_d = traj.force(t)
@@ -242,10 +292,22 @@ def simulate_constrained(plant: ConstrainedPlant, controller, t_final: float, *,
         # friction force on the robot along the motion coordinate direction (unit tangent of r_p)
         t_unit = np.linalg.solve(s.Jx, np.eye(n)[:, 1])
         t_unit = t_unit / np.linalg.norm(t_unit)
-        for key, val in (("q", q), ("dq", dq), ("u", u), ("theta_hat", controller.theta_hat), ("qd", qd),
-                         ("dqd", dqd), ("lam", [lam]), ("lam_d", np.atleast_1d(lam_d)),
-                         ("e_p", s.r[1:] - r_pd), ("e_f", [lam - float(np.atleast_1d(lam_d)[0])]),
-                         ("phi", [s.phi]), ("r", s.r), ("dr", s.dr), ("friction", [-float(ev["F_t"] @ t_unit)])):
+        for key, val in (
+            ("q", q),
+            ("dq", dq),
+            ("u", u),
+            ("theta_hat", controller.theta_hat),
+            ("qd", qd),
+            ("dqd", dqd),
+            ("lam", [lam]),
+            ("lam_d", np.atleast_1d(lam_d)),
+            ("e_p", s.r[1:] - r_pd),
+            ("e_f", [lam - float(np.atleast_1d(lam_d)[0])]),
+            ("phi", [s.phi]),
+            ("r", s.r),
+            ("dr", s.dr),
+            ("friction", [-float(ev["F_t"] @ t_unit)]),
+        ):
             rec[key].append(np.array(val, dtype=float, copy=True))
         for key, val in controller.state().items():
             internal.setdefault(key, []).append(np.array(val, dtype=float, copy=True))
@@ -261,8 +323,24 @@ def simulate_constrained(plant: ConstrainedPlant, controller, t_final: float, *,
     arr = {k: np.array(v) for k, v in rec.items()}
     inner = {k: arr[k] for k in ("lam", "lam_d", "e_p", "e_f", "phi", "r", "dr", "friction")}
     inner.update({k: np.array(v) for k, v in internal.items()})
-    return Result(t=ts, q=arr["q"], dq=arr["dq"], q_meas=arr["q"], dq_meas=arr["dq"], qd=arr["qd"],
-                  dqd=arr["dqd"], u=arr["u"], theta_hat=arr["theta_hat"].reshape(N, -1), internal=inner,
-                  meta={"experiment": "constrained", "control_dt": control_dt, "physics_dt": physics_dt,
-                        "mu": plant.mu, "baumgarte": plant.baumgarte,
-                        "friction_smoothing": plant.friction_smoothing, "t_final": t_final})
+    return Result(
+        t=ts,
+        q=arr["q"],
+        dq=arr["dq"],
+        q_meas=arr["q"],
+        dq_meas=arr["dq"],
+        qd=arr["qd"],
+        dqd=arr["dqd"],
+        u=arr["u"],
+        theta_hat=arr["theta_hat"].reshape(N, -1),
+        internal=inner,
+        meta={
+            "experiment": "constrained",
+            "control_dt": control_dt,
+            "physics_dt": physics_dt,
+            "mu": plant.mu,
+            "baumgarte": plant.baumgarte,
+            "friction_smoothing": plant.friction_smoothing,
+            "t_final": t_final,
+        },
+    )

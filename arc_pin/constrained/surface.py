@@ -50,7 +50,11 @@ class Surface:
         raise NotImplementedError
 
     def psi_terms(self, x) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        r""":math:`(\psi(x)\ (n_0-1,)\ [m],\ \partial\psi/\partial x\ (n_0-1, n_0),\ \partial^2\psi/\partial x^2\ (n_0-1, n_0, n_0))`."""
+        r"""Tangent coordinates and derivatives.
+
+        Returns :math:`\psi(x)` (n0-1,) [m], :math:`\partial\psi/\partial x` (n0-1, n0) and
+        :math:`\partial^2\psi/\partial x^2` (n0-1, n0, n0) [1/m].
+        """
         raise NotImplementedError
 
     def point(self, r_p) -> np.ndarray:
@@ -104,24 +108,29 @@ class Circle(Surface):
         d = _point(x, 2) - self.center
         rho2 = float(d @ d)
         if rho2 < 1e-24:
-            raise ParameterError(f"the circle's coordinates are singular at its center {self.center.tolist()}")
+            raise ParameterError(
+                f"the circle's coordinates are singular at its center {self.center.tolist()}"
+            )
         return d, rho2
 
     def phi_terms(self, x):
+        r"""See :meth:`Surface.phi_terms`; :math:`\nabla^2\Phi = (I - nn^T)/\rho`."""
         d, rho2 = self._d(x)
         rho = np.sqrt(rho2)
         n = d / rho
         return rho - self.radius, n, (np.eye(2) - np.outer(n, n)) / rho
 
     def psi_terms(self, x):
+        """See :meth:`Surface.psi_terms`."""
         (a, b), rho2 = self._d(x)
         R = self.radius
         psi = np.array([R * np.arctan2(a, b)])
         jac = R / rho2 * np.array([[b, -a]])
-        hess = R / rho2 ** 2 * np.array([[[-2 * a * b, a * a - b * b], [a * a - b * b, 2 * a * b]]])
+        hess = R / rho2**2 * np.array([[[-2 * a * b, a * a - b * b], [a * a - b * b, 2 * a * b]]])
         return psi, jac, hess
 
     def point(self, r_p) -> np.ndarray:
+        r""":math:`c + R[\sin(r_p/R), \cos(r_p/R)]` [m]."""
         th = float(np.asarray(r_p, dtype=float).reshape(-1)[0]) / self.radius
         return self.center + self.radius * np.array([np.sin(th), np.cos(th)])
 
@@ -161,15 +170,18 @@ class Plane(Surface):
             a.setflags(write=False)
 
     def phi_terms(self, x):
+        """See :meth:`Surface.phi_terms` (zero Hessian)."""
         x = _point(x, self.dim)
         return float(self.normal @ (x - self.origin)), self.normal.copy(), np.zeros((self.dim, self.dim))
 
     def psi_terms(self, x):
+        """See :meth:`Surface.psi_terms` (zero Hessian)."""
         x = _point(x, self.dim)
         k = self.dim - 1
         return self.basis.T @ (x - self.origin), self.basis.T.copy(), np.zeros((k, self.dim, self.dim))
 
     def point(self, r_p) -> np.ndarray:
+        r""":math:`x_0 + T r_p` [m]."""
         return self.origin + self.basis @ np.asarray(r_p, dtype=float).reshape(self.dim - 1)
 
     def __repr__(self) -> str:

@@ -12,8 +12,13 @@ import numpy as np
 
 from arc_pin.plots.common import LINESTYLES, _named, new_figure
 
-__all__ = ["plot_position_errors", "plot_force_errors", "plot_contact_forces", "plot_constrained_estimates",
-           "plot_joint_torques"]
+__all__ = [
+    "plot_position_errors",
+    "plot_force_errors",
+    "plot_contact_forces",
+    "plot_constrained_estimates",
+    "plot_joint_torques",
+]
 
 
 def _lines(results, key, ylabel, title, labels=None, scale=1.0):
@@ -21,8 +26,12 @@ def _lines(results, key, ylabel, title, labels=None, scale=1.0):
     ax = axes[0, 0]
     items = _named(results, labels)
     for i, (lab, r) in enumerate(items):
-        ax.plot(r.t, scale * np.asarray(r.internal[key]).reshape(len(r.t), -1)[:, 0],
-                LINESTYLES[i % len(LINESTYLES)], label=lab or None)
+        ax.plot(
+            r.t,
+            scale * np.asarray(r.internal[key]).reshape(len(r.t), -1)[:, 0],
+            LINESTYLES[i % len(LINESTYLES)],
+            label=lab or None,
+        )
     ax.set_xlabel("t [s]")
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
@@ -57,14 +66,15 @@ def plot_contact_forces(result, *, title="Interaction force (Fig. 8.4)"):
     return fig, axes
 
 
-def plot_constrained_estimates(result, *, names=("p1", "p2", "p3", "mu"), true_values=None,
-                               title="Parameter estimates (Figs 8.5, 8.8)"):
-    r"""The projected estimates :math:`\hat\theta_{c\pi} = [\hat p_1, \hat p_2, \hat p_3, \hat\mu]` vs time."""
+def plot_constrained_estimates(
+    result, *, names=("p1", "p2", "p3", "mu"), true_values=None, title="Parameter estimates (Figs 8.5, 8.8)"
+):
+    r"""The projected estimates :math:`\hat\theta_{c\pi} = [\hat p_1, \hat p_2, \hat p_3, \hat\mu]` vs t."""
     fig, axes = new_figure(1, 1)
     ax = axes[0, 0]
     th = np.asarray(result.internal["theta_hat_pi"])
     for i in range(th.shape[1]):
-        line, = ax.plot(result.t, th[:, i], LINESTYLES[i % len(LINESTYLES)], label=names[i])
+        (line,) = ax.plot(result.t, th[:, i], LINESTYLES[i % len(LINESTYLES)], label=names[i])
         if true_values is not None:
             ax.axhline(true_values[i], color=line.get_color(), lw=0.6, alpha=0.6)
     ax.set_xlabel("t [s]")

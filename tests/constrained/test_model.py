@@ -25,7 +25,7 @@ def scara():
 def _states(n, seed=0):
     rng = np.random.default_rng(seed)
     for _ in range(n):
-        q = np.array([rng.uniform(-1.0, 1.0), rng.uniform(0.4, 2.6)])   # away from q2 = 0, pi
+        q = np.array([rng.uniform(-1.0, 1.0), rng.uniform(0.4, 2.6)])  # away from q2 = 0, pi
         yield rng, q, rng.normal(size=2)
 
 
@@ -113,7 +113,7 @@ def test_property6_regressor_identity(scara, surface):
     G_f, K_f, mu = 0.4, 0.05, 0.25
     cm_true = ConstrainedModel(true, surface, space, K_f=K_f, G_f=G_f)
     robot = scara[0]
-    cm_nom = ConstrainedModel(robot, surface, space, K_f=K_f, G_f=G_f)   # other inertias, same kinematics
+    cm_nom = ConstrainedModel(robot, surface, space, K_f=K_f, G_f=G_f)  # other inertias, same kinematics
     for rng, q, dq in _states(10, seed=5):
         z_r, z_v, lam = rng.normal(size=2), rng.normal(size=2), np.array([rng.uniform(-30, 0)])
         s = cm_true.kin.evaluate(q, dq)
@@ -139,4 +139,4 @@ def test_named_errors(scara):
     with pytest.raises(GainError):
         ConstrainedModel(robot, Circle([0.5, 0.0], 0.2), space, G_f=-1.0)
     with pytest.raises(ShapeError):
-        TaskSpace(robot, Plane([0, 0, 0], [0, 0, 1]))       # 3-D surface for a 2-DOF arm
+        TaskSpace(robot, Plane([0, 0, 0], [0, 0, 1]))  # 3-D surface for a 2-DOF arm

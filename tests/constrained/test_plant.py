@@ -23,7 +23,7 @@ def robot():
 def _start(plant, r_p=-0.1, speed=0.1):
     q = plant.kin.configuration([r_p], np.array([-0.3, 1.8]))
     s = plant.kin.evaluate(q, np.zeros(2))
-    dq = s.Jq_inv @ np.array([0.0, speed])      # sliding along the surface, no normal velocity
+    dq = s.Jq_inv @ np.array([0.0, speed])  # sliding along the surface, no normal velocity
     return q, dq
 
 
@@ -43,20 +43,20 @@ def test_contact_is_kept_and_friction_opposes_motion(robot):
     plant = ConstrainedPlant(robot, Circle([0.5, 0.0], 0.2), mu=0.2)
     q, dq = _start(plant)
 
-    def push(q, dq):        # press with about 15 N along the inward normal, no tangential drive
+    def push(q, dq):  # press with about 15 N along the inward normal, no tangential drive
         return static_preload(plant, q, -15.0)
 
     log, _, _ = _roll(plant, q, dq, push)
     for _, _, _, _, ev in log:
         s = ev["state"]
         assert abs(ev["phi"]) < 1e-9
-        assert ev["lam"] < 0                                  # pushing: lambda = f_n < 0 (8.57)
+        assert ev["lam"] < 0  # pushing: lambda = f_n < 0 (8.57)
         if np.linalg.norm(s.v_t) > 1e-2:
             # the force on the robot (-F_t) opposes the sliding velocity, magnitude mu |lambda|
             f_robot = -ev["F_t"]
             assert f_robot @ s.v_t < 0
             assert np.linalg.norm(f_robot) == pytest.approx(0.2 * abs(ev["lam"]), rel=1e-3)
-            assert abs(f_robot @ s.D) < 1e-12                 # tangential
+            assert abs(f_robot @ s.D) < 1e-12  # tangential
 
 
 def test_energy_balance(robot):
@@ -72,13 +72,17 @@ def test_energy_balance(robot):
     u0 = static_preload(plant, q, -15.0)
     dt = 2.5e-4
     log, q1, dq1 = _roll(plant, q, dq, lambda q, dq: u0, t_final=0.3, dt=dt)
-    p = np.array([float(u @ v) - float(ev["state"].J.T @ (ev["F_n"] + ev["F_t"]) @ v)
-                  for _, _, v, u, ev in log])
-    p_end = float(u0 @ dq1) - float(plant.evaluate(0.0, q1, dq1, u0)["state"].J.T
-                                    @ sum(plant.evaluate(0.0, q1, dq1, u0)[k] for k in ("F_n", "F_t")) @ dq1)
+    p = np.array(
+        [float(u @ v) - float(ev["state"].J.T @ (ev["F_n"] + ev["F_t"]) @ v) for _, _, v, u, ev in log]
+    )
+    p_end = float(u0 @ dq1) - float(
+        plant.evaluate(0.0, q1, dq1, u0)["state"].J.T
+        @ sum(plant.evaluate(0.0, q1, dq1, u0)[k] for k in ("F_n", "F_t"))
+        @ dq1
+    )
     work = dt * (p.sum() - 0.5 * p[0] + 0.5 * p_end)
     dE = plant.energy(q1, dq1) - plant.energy(q, dq)
-    assert dE < 0                                             # friction dissipates
+    assert dE < 0  # friction dissipates
     assert dE == pytest.approx(work, rel=1e-3, abs=1e-6)
 
 
@@ -87,10 +91,12 @@ class _Hold:
 
     def __init__(self, plant, lam_d):
         from arc_pin.constrained.controller import MotionForceTrajectory
+
         self.plant, self.lam_d = plant, lam_d
         self.theta_hat = np.zeros(0)
-        self.trajectory = MotionForceTrajectory(lambda t: (np.array([-0.1]), np.zeros(1), np.zeros(1)),
-                                                lambda t: np.array([lam_d]))
+        self.trajectory = MotionForceTrajectory(
+            lambda t: (np.array([-0.1]), np.zeros(1), np.zeros(1)), lambda t: np.array([lam_d])
+        )
 
     def reset(self, t0, q, dq, lam):
         pass
@@ -105,10 +111,17 @@ class _Hold:
 def test_simulate_constrained_measures_lambda(robot):
     plant = ConstrainedPlant(robot, Circle([0.5, 0.0], 0.2), mu=0.2)
     q0 = plant.kin.configuration([-0.1], np.array([-0.3, 1.8]))
-    res = simulate_constrained(plant, _Hold(plant, -12.0), 0.05, q0=q0, control_dt=5e-3, physics_dt=5e-4,
-                               u_init=static_preload(plant, q0, -12.0))
+    res = simulate_constrained(
+        plant,
+        _Hold(plant, -12.0),
+        0.05,
+        q0=q0,
+        control_dt=5e-3,
+        physics_dt=5e-4,
+        u_init=static_preload(plant, q0, -12.0),
+    )
     assert res.t.shape == (11,)
-    np.testing.assert_allclose(res.internal["lam"][:, 0], -12.0, atol=1e-6)   # at rest, preload only
+    np.testing.assert_allclose(res.internal["lam"][:, 0], -12.0, atol=1e-6)  # at rest, preload only
     assert np.abs(res.internal["phi"]).max() < 1e-9
     with pytest.raises(TimingError):
         simulate_constrained(plant, _Hold(plant, -12.0), 0.05, q0=q0, control_dt=5e-3, physics_dt=3e-3)
