@@ -176,37 +176,68 @@ def controller(name: str, *, robot=None, trajectory=None, **overrides):
     return make_controller(name, robot, trajectory, "payload", control_dt=CONTROL_DT, **g)
 
 
-def _simulate_one(name: str, t_final: float) -> tuple[str, object, float]:
+#: Cut-off of the first-order velocity filter [Hz] (not given in the dissertation, UNCLEAR-U11).
+VELOCITY_CUTOFF_HZ = 100.0
+
+
+def _simulate_one(name: str, t_final: float, plant_options: dict | None = None) -> tuple[str, object, float]:
+    from arc_pin.robot import load_robot
     from arc_pin.simulation.sensors import Sensor
     from arc_pin.simulation.simulation import simulate
 
+    opts = dict(plant_options or {})
+    cutoff = float(opts.pop("cutoff_hz", VELOCITY_CUTOFF_HZ))
+    scale = float(opts.pop("friction_scale", 1.0))
+    if opts:
+        raise ValueError(f"unknown plant options {sorted(opts)}; expected cutoff_hz, friction_scale")
     t0 = time.perf_counter()
     plant = plant_robot()
+    if scale != 1.0:
+        plant = load_robot("ucb_nsk_scara", payload_mass=TRUE_PAYLOAD, viscous=scale * plant.viscous,
+                           coulomb=scale * plant.coulomb)
     ctrl = controller(name)
-    res = simulate(plant, ctrl, t_final, control_dt=CONTROL_DT, sensor=Sensor.from_robot(plant),
+    res = simulate(plant, ctrl, t_final, control_dt=CONTROL_DT,
+                   sensor=Sensor.from_robot(plant, cutoff_hz=cutoff),
                    friction=True, coulomb_smoothing=None, saturate=True)
     return name, res, time.perf_counter() - t0
 
 
-def run_all(names=PRESET_NAMES, t_final: float = T_FINAL, *, workers: int = 2, progress: bool = True) -> dict:
-    """Simulate ``names`` in ``workers`` processes; returns name -> Result (in the order of ``names``)."""
+def run_all(names=PRESET_NAMES, t_final: float = T_FINAL, *, workers: int = 2, progress: bool = True,
+            plant_options: dict | None = None) -> dict:
+    """Simulate ``names`` in ``workers`` processes; returns name -> Result (in the order of ``names``).
+
+    ``plant_options`` (for sensitivity studies, not used by :func:`reproduce`): ``cutoff_hz`` of the
+    velocity filter and ``friction_scale`` multiplying the plant's viscous and Coulomb friction.
+    """
     out = {}
     if workers <= 1:
         for n in names:
-            _, r, w = _simulate_one(n, t_final)
+            _, r, w = _simulate_one(n, t_final, plant_options)
             out[n] = r
             if progress:
                 print(f"  {n:9s} done in {w:5.1f} s", flush=True)
         return out
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-        futs = [ex.submit(_simulate_one, n, t_final) for n in names]
+        futs = [ex.submit(_simulate_one, n, t_final, plant_options) for n in names]
         for f in cf.as_completed(futs):
             n, r, w = f.result()
             out[n] = r
             if progress:
                 print(f"  {n:9s} done in {w:5.1f} s", flush=True)
     return {n: out[n] for n in names}
+
+
+def evaluate(results: dict, t_final: float) -> tuple[dict, dict, dict, list[dict]]:
+    """Indexes, final payload estimates, final adapted gains and the §7.4.3 checks of ``results``."""
+    rows, payload_final, gains_final = {}, {}, {}
+    for n, r in results.items():
+        rows[n] = indexes(r, t_final)
+        if n in ADAPTIVE:
+            payload_final[n] = float(r.theta_hat[-1, 0])
+        if n in FIXED_GAINS:
+            gains_final[n] = np.asarray(r.internal["K_hat"][-1], dtype=float)
+    return rows, payload_final, gains_final, conclusions(rows, payload_final, gains_final)
 
 
 def indexes(result, t_final: float) -> dict:
@@ -292,21 +323,16 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         print(f"table-7.1: simulating {len(PRESET_NAMES)} controllers for {t_final} s on 2 processes ...",
               flush=True)
     results = run_all(PRESET_NAMES, t_final, workers=2, progress=progress)
-    rows, payload_final, gains_final = {}, {}, {}
+    rows, payload_final, gains_final, checks = evaluate(results, t_final)
     data: dict = {}
-    for n, r in results.items():
-        ix = indexes(r, t_final)
-        rows[n] = ix
-        entry = dict(ix)
-        if n in ADAPTIVE:
-            payload_final[n] = float(r.theta_hat[-1, 0])
+    for n in results:
+        entry = dict(rows[n])
+        if n in payload_final:
             entry["payload_final"] = payload_final[n]
-        if n in FIXED_GAINS:
-            gains_final[n] = np.asarray(r.internal["K_hat"][-1], dtype=float)
+        if n in gains_final:
             entry["K_final"] = gains_final[n].tolist()
         entry["paper"] = dict(zip(KEYS, PAPER[n], strict=True))
         data[n] = entry
-    checks = conclusions(rows, payload_final, gains_final)
     elapsed = time.perf_counter() - wall
     data["_conclusions"] = checks
     data["_meta"] = {"t_final": t_final, "quick": quick, "true_payload_kg": TRUE_PAYLOAD, "theta0_kg": THETA0,
