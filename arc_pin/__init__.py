@@ -30,6 +30,7 @@ _LAZY = {
     "chapter7_trajectory": "arc_pin.trajectories",
     "dynamics": "arc_pin.dynamics",
     "experiments": "arc_pin.experiments",
+    "Viewer": "arc_pin.viz",
 }
 
 __all__ = ["ArcPinError", *_LAZY]

@@ -241,6 +241,7 @@ def simulate(plant_robot, controller, t_final: float, *, control_dt: float = 1e-
 
     meta = {
         "robot": getattr(plant_robot, "name", type(plant_robot).__name__),
+        "urdf_path": str(getattr(plant_robot, "urdf_path", "") or ""),
         "controller": getattr(controller, "name", type(controller).__name__),
         "t_final": float(t_final), "control_dt": float(control_dt), "physics_dt": float(h),
         "substeps": n_sub, "integrator": integrator, "friction": bool(friction),
