@@ -71,15 +71,19 @@ def test_task_jacobian_time_derivative(scara):
 def test_property4_H_spd_for_small_Kf(scara):
     _, space, true = scara
     surf = Circle([0.5, 0.0], 0.2)
-    for K_f in (0.02, 0.1):
-        cm = ConstrainedModel(true, surf, space, K_f=K_f)
-        for _, q, dq in _states(20, seed=2):
+    for _, q, dq in _states(20, seed=2):
+        Mr = ConstrainedModel(true, surf, space).task_dynamics(q, dq)[0]
+        ev = np.linalg.eigvalsh(Mr)
+        # App. 2: with lambda_max(K_f) <= 1/lambda_max(M_r) the first block (1 + G_f)/K_f dominates M11,
+        # so H >= M_r > 0 (k'_r I <= H), for any G_f >= 0
+        for G_f in (0.0, 0.5):
+            cm = ConstrainedModel(true, surf, space, K_f=0.99 / ev.max(), G_f=G_f)
             H = cm.transformed(q, dq)[0]
-            Mr = cm.task_dynamics(q, dq)[0]
             np.testing.assert_allclose(H, H.T, atol=1e-10)
-            # App. 2: if K_f <= 1/lambda_max(M_r) the first block dominates M11 and H > 0
-            if K_f <= 1.0 / np.linalg.eigvalsh(Mr).max():
-                assert np.linalg.eigvalsh(H).min() > 0
+            assert np.linalg.eigvalsh(H).min() >= ev.min() * (1 - 1e-9)
+        # the section-8.1.3 value K_f = 0.02 also gives an s.p.d. H on this workspace
+        H_sim = ConstrainedModel(true, surf, space, K_f=0.02).transformed(q, dq)[0]
+        assert np.linalg.eigvalsh(H_sim).min() > 0
 
 
 def test_property5_Hdot_minus_2Ch_skew(scara):

@@ -132,3 +132,26 @@ def test_bad_input(robot):
     q, dq = _start(plant)
     with pytest.raises(NonFiniteError):
         plant.evaluate(0.0, q, dq, np.array([np.nan, 0.0]))
+
+
+def test_plant_matches_task_space_model_89(robot):
+    """The joint-space plant solves (8.9): [M12, 1 + B1; M22, B2] [ddr_p; lambda] = u_r - C_r dr - G_r."""
+    from arc_pin.constrained.model import ConstrainedModel
+
+    surf = Circle([0.5, 0.0], 0.2)
+    plant = ConstrainedPlant(robot, surf, mu=0.2, friction_smoothing=0.0)
+    model = ConstrainedModel(robot, surf)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q, dq = _start(plant, r_p=rng.uniform(-0.2, 0.0), speed=rng.choice([-1, 1]) * rng.uniform(0.05, 0.2))
+        u = rng.normal(scale=3.0, size=2)
+        ev = plant.evaluate(0.0, q, dq, u)
+        s = ev["state"]
+        Mr, Cr, Gr = model.task_dynamics(q, dq, s)
+        B = 0.2 * model.friction_column(s)[:, 0]
+        A = np.column_stack((Mr[:, 1], np.array([1.0, 0.0]) + B))
+        sol = np.linalg.solve(A, s.Jq_inv.T @ u - Cr @ s.dr - Gr)
+        ddr = s.Jq @ ev["ddq"] + s.dJq @ dq
+        assert abs(ddr[0]) < 1e-9  # r_f stays 0 (Phi = dPhi = 0 here)
+        assert ddr[1] == pytest.approx(sol[0], rel=1e-9, abs=1e-9)
+        assert ev["lam"] == pytest.approx(sol[1], rel=1e-9, abs=1e-9)
