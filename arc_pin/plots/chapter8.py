@@ -69,19 +69,26 @@ def plot_contact_forces(result, *, title="Interaction force (Fig. 8.4)"):
 def plot_constrained_estimates(
     result, *, names=("p1", "p2", "p3", "mu"), true_values=None, title="Parameter estimates (Figs 8.5, 8.8)"
 ):
-    r"""The projected estimates :math:`\hat\theta_{c\pi} = [\hat p_1, \hat p_2, \hat p_3, \hat\mu]` vs t."""
-    fig, axes = new_figure(1, 1)
-    ax = axes[0, 0]
-    th = np.asarray(result.internal["theta_hat_pi"])
-    for i in range(th.shape[1]):
-        (line,) = ax.plot(result.t, th[:, i], LINESTYLES[i % len(LINESTYLES)], label=names[i])
-        if true_values is not None:
-            ax.axhline(true_values[i], color=line.get_color(), lw=0.6, alpha=0.6)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("estimate [kg·m², -]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="small")
-    ax.set_title(title)
+    r"""Estimates vs t: adapted :math:`\hat\theta_c` (top), projected :math:`\hat\theta_{c\pi}` (bottom).
+
+    With the smooth projection and :math:`l_\theta = 0` (§8.1.3) :math:`\hat\theta_c` itself may leave
+    :math:`\Omega_\theta`; the law only uses :math:`\hat\theta_{c\pi}`, which stays within the bounds
+    plus :math:`\varepsilon_\theta`. True values (if given) are thin horizontal lines.
+    """
+    fig, axes = new_figure(2, 1, figsize=(6.4, 4.6))
+    for ax, th, lab in (
+        (axes[0, 0], np.asarray(result.theta_hat), "adapted"),
+        (axes[1, 0], np.asarray(result.internal["theta_hat_pi"]), "projected (used)"),
+    ):
+        for i in range(th.shape[1]):
+            (line,) = ax.plot(result.t, th[:, i], LINESTYLES[i % len(LINESTYLES)], label=names[i])
+            if true_values is not None:
+                ax.axhline(true_values[i], color=line.get_color(), lw=0.6, alpha=0.6)
+        ax.set_ylabel(f"{lab} estimate")
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize="small", ncol=4)
+    axes[1, 0].set_xlabel("t [s]")
+    axes[0, 0].set_title(title)
     return fig, axes
 
 
