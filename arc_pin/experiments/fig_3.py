@@ -112,6 +112,11 @@ def check_claims(data: dict) -> list[tuple[str, bool, str]]:
     a, d_, c = (g("0", m, "final_error") for m in CONTROLLERS)
     out.append(("d=0: ARC has a much better final accuracy than DRC (ARC < DRC/2)", a < 0.5 * d_,
                 f"final |z1|: ARC {a:.3g}, DRC {d_:.3g}"))
+    th, th0 = np.array(THETA_TRUE), np.zeros(2)
+    tf = np.array(g("0", "ARC", "theta_final"))
+    out.append(("d=0: ARC's estimates approach the true values (each error at least halved)",
+                bool(np.all(np.abs(tf - th) <= 0.5 * np.abs(th0 - th))),
+                f"ARC theta_final {np.round(tf, 3).tolist()} from {th0.tolist()}, true {list(THETA_TRUE)}"))
     a, c = g("0", "ARC", "max_error"), g("0", "AC", "max_error")
     out.append(("d=0: ARC has a better transient than AC (max |z1|)", a < c, f"ARC {a:.3g}, AC {c:.3g}"))
     c0, c1 = g("0", "AC", "final_error"), g("0.02", "AC", "final_error")
