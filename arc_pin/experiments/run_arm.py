@@ -8,11 +8,12 @@ r"""One chapter-7 controller on any arm: an unknown payload carried along an exc
   payload, with θ from ``uncertain`` (``"payload"``: θ = m_p, estimate starting at 0 kg;
   ``"links"``: the standard inertial parameters, estimate starting at the payload-free values),
   the default gains (scaled with the arm's inertia, see :mod:`arc_pin.control.presets`) and the
-  model's friction compensated as known (``include_friction=True``);
+  model's friction compensated as known when the 1 kHz loop can (see :func:`friction_rate`);
 * the **trajectory** is :func:`~arc_pin.trajectories.exciting_trajectory` (a seeded multi-sine
   inside the joint position and velocity limits; persistently exciting for the payload), starting
   from zero tracking error;
-* ideal sensing (no quantization) at 1 ms, torques saturated at the effort limits.
+* ideal sensing (no quantization) at 1 ms, torques saturated at the effort limits; physics
+  sub-steps and the friction model chosen by :func:`friction_rate`.
 
 Gravity acts on these arms (unlike the horizontal SCARA), so the payload enters :math:`G(q)` and
 the estimate is driven mostly by the gravity torque it has to hold.
@@ -29,6 +30,26 @@ from arc_pin.experiments.report import Report
 
 NAME = "run-arm"
 DESCRIPTION = "one controller on any arm with an unknown payload along an exciting trajectory"
+
+
+def friction_rate(robot, q) -> float:
+    r"""The fastest viscous-friction rate :math:`\max\mathrm{Re}\,\lambda(M(q)^{-1}B)` [1/s] of the model.
+
+    Some example-robot-data arms carry large viscous friction on links of tiny inertia and no
+    armature (xArm7: :math:`B = 2` N·m·s/rad on :math:`1.4\cdot10^{-4}` kg·m²). With
+    :math:`\lambda\Delta T \gtrsim 1` the plant needs sub-steps (RK4 is stable for
+    :math:`h\lambda < 2.78`) and compensating the friction at the *measured* velocity, one sample late,
+    is itself an unstable loop. :func:`run` therefore uses ``ceil(λΔT)`` physics sub-steps (at most
+    50) and, when :math:`\lambda\Delta T \ge 0.5`, leaves the friction out of the model of the
+    actual-state laws (ASMC, SLAC: lumped into :math:`\tilde f`, as chapter 7 does); the
+    desired-compensation laws keep it, as a feed-forward at :math:`\dot q_d`.
+    """
+    import pinocchio as pin
+
+    M = pin.crba(robot.model, robot.model.createData(), np.asarray(q, dtype=float))
+    M = np.triu(M) + np.triu(M, 1).T
+    B = np.diag(np.asarray(robot.viscous, dtype=float))
+    return float(np.max(np.linalg.eigvals(np.linalg.solve(M, B)).real, initial=0.0))
 
 
 def arm_trajectory(robot, seed: int = 0):
@@ -72,7 +93,12 @@ def run(robot="panda", controller: str = "DCARC", uncertain: str = "payload", t_
     nominal = robot if isinstance(robot, Robot) else load_robot(robot)
     plant = nominal.with_payload_mass(payload_mass) if payload_mass else nominal
     traj = arm_trajectory(nominal, seed=seed)
-    space = make_parameter_space(nominal, uncertain)
+    lam = friction_rate(nominal, traj(0.0)[0])
+    n_sub = int(min(50, max(1, np.ceil(lam * control_dt))))
+    # friction at the desired velocity (desired compensation) is pure feed-forward: always model it
+    desired = PARTS[_check_name(controller)]["compensation"] == "desired"
+    include_friction = bool(lam * control_dt < 0.5 or desired)
+    space = make_parameter_space(nominal, uncertain, include_friction=include_friction)
     uses_model = PARTS[_check_name(controller)]["compensation"] != "none"
     if uncertain == "payload" and "theta0" not in gains and uses_model:
         gains["theta0"] = np.zeros(1)
@@ -80,10 +106,10 @@ def run(robot="panda", controller: str = "DCARC", uncertain: str = "payload", t_
     if progress:
         print(f"run: {controller} on {nominal.name} (nv={nominal.nv}), uncertain={uncertain} (p={ctrl.p}), "
               f"true payload {payload_mass} kg, {t_final} s ...", flush=True)
-    res = simulate(plant, ctrl, t_final, control_dt=control_dt)
+    res = simulate(plant, ctrl, t_final, control_dt=control_dt, physics_dt=control_dt / n_sub)
     ix = tracking_indexes(res, t_final_window=min(3.0, 0.3 * t_final))
     data = {"robot": nominal.name, "controller": controller, "uncertain": uncertain, "t_final": t_final,
-            "payload_true": payload_mass}
+            "payload_true": payload_mass, "physics_substeps": n_sub, "friction_compensated": include_friction}
     for k in ("eM", "eF", "Lef", "L2e", "cu"):
         data[k] = float(ix[k])
     data["Lu"] = [float(x) for x in np.atleast_1d(ix["Lu"])]

@@ -73,3 +73,11 @@ def test_model_free_presets_run(ctrl):
 def test_cli_run(capsys):
     assert main(["run", "--robot", "ur5", "--controller", "ASMC", "--t-final", "0.5", "--no-progress"]) == 0
     assert "ASMC on ur5" in capsys.readouterr().out
+
+
+def test_stiff_friction_arm_gets_substeps_and_feedforward_friction():
+    # xArm7 (example-robot-data): viscous friction up to 10 N.m.s/rad on links of ~1e-4 kg.m^2
+    rep = run("xarm7", "DCARC", "payload", t_final=2.0, payload_mass=1.0, out_dir=None, progress=False)
+    assert rep.data["physics_substeps"] > 1 and rep.data["friction_compensated"]
+    assert np.isfinite(rep.data["eM"]) and rep.data["eM"] < 0.2
+    assert abs(rep.data["payload_final"] - 1.0) < 0.5
