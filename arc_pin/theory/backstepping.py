@@ -456,11 +456,18 @@ class BacksteppingController:
     def control(self, t: float, x) -> tuple[float, dict]:
         """The input and signals at (t, x) without advancing the internal states."""
         R = self._R_full(t)
-        an, z, tau, h = self._law(*self._arg_values(x, self.theta_hat, R, t))
+        try:
+            an, z, tau, h = self._law(*self._arg_values(x, self.theta_hat, R, t))
+        except (ZeroDivisionError, OverflowError, ValueError) as exc:
+            raise NonFiniteError(f"the virtual controls cannot be evaluated at t = {t} (x = {list(x)}): "
+                                 f"{exc}") from None
         b = self.system.beta_value(x, t)
         if b == 0 or not np.isfinite(b):
             raise NonFiniteError(f"beta(x) = {b} at t = {t}: the control (3.36) is undefined")
         u = float(an) / b
+        if not np.isfinite(u):
+            raise NonFiniteError(f"the control (3.36) is not finite at t = {t} (x = {list(x)}, "
+                                 f"theta_hat = {self.theta_hat.tolist()})")
         P, _ = self._pi_values(self.theta_hat)
         return u, {"z": np.asarray(z, dtype=float), "tau": np.asarray(tau, dtype=float),
                    "h": np.asarray(h, dtype=float), "theta_hat": self.theta_hat.copy(),

@@ -299,6 +299,9 @@ class FirstOrderController:
         thp = self.theta_hat_pi
         h = self.bound(x, t)
         u = dxr - float(thp @ phi) - self.k * z - self._phi_h(z, h, t)
+        if not np.isfinite(u):
+            raise NonFiniteError(f"the control is not finite at t = {t} (x = {x}, theta_hat = "
+                                 f"{self.theta_hat.tolist()})")
         rate = self.gamma * phi * z if self.mode in ("ARC", "AC") else np.zeros_like(phi)
         return u, {"z": np.array([z]), "e": np.array([e]), "h": np.array([h]),
                    "theta_hat": self.theta_hat.copy(), "theta_hat_pi": thp,

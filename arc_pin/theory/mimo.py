@@ -460,13 +460,17 @@ class MimoController:
         y1, dy1, y2 = s[:m1], s[m1:2 * m1], s[2 * m1:]
         ds = self._filters_rhs(t, s)
         ddy1, dy2 = ds[m1:2 * m1], ds[2 * m1:]
-        a1, Ax, AP, AY, AdY, At, h1, du = self._step1(list(x1), list(P), list(y1), list(dy1), float(t))
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            a1, Ax, AP, AY, AdY, At, h1, du = self._step1(list(x1), list(P), list(y1), list(dy1), float(t))
         a1 = np.asarray(a1, dtype=float).reshape(m1)
         Ax = np.asarray(Ax, dtype=float).reshape(m1, m1)
         Ath = np.asarray(AP, dtype=float).reshape(m1, p) * dP
         AY = np.asarray(AY, dtype=float).reshape(m1, m1)
         AdY = np.asarray(AdY, dtype=float).reshape(m1, m1)
         At = np.asarray(At, dtype=float).reshape(m1)
+        if not (np.all(np.isfinite(a1)) and np.all(np.isfinite(Ax)) and np.all(np.isfinite(Ath))):
+            raise NonFiniteError(f"alpha_1 (6.8) is not finite at t = {t} (L1 = B1(theta_hat_pi) singular? "
+                                 f"theta_hat = {th.tolist()})")
         if self.mode != "AC" and not float(du) < 1.0:
             raise SystemDefinitionError(f"delta_u1 = {float(du):.3g} >= 1 at t = {t}: the input-channel "
                                         f"uncertainty is too large for (6.8)")
@@ -505,6 +509,9 @@ class MimoController:
             u = np.linalg.solve(B2, rhs)
         except np.linalg.LinAlgError:
             raise NonFiniteError(f"B2(x) is singular at t = {t}: the control is undefined") from None
+        if not np.all(np.isfinite(u)):
+            raise NonFiniteError(f"the control is not finite at t = {t} (L1 = B1(theta_hat_pi) singular? "
+                                 f"theta_hat = {th.tolist()})")
         yd = self._yd(t)
         sig = {"z": np.concatenate([z1, z2]), "e": np.concatenate([x1 - yd[0], x2[m1:] - yd[3]]),
                "theta_hat": th.copy(), "theta_hat_pi": np.asarray(P, dtype=float),

@@ -26,7 +26,7 @@ from typing import Protocol
 
 import numpy as np
 
-from arc_pin.errors import DivergenceError, ShapeError, TimingError
+from arc_pin.errors import DivergenceError, NonFiniteError, ShapeError, TimingError
 
 
 class SampledController(Protocol):
@@ -130,8 +130,8 @@ def simulate_sampled(plant: Callable[[float, np.ndarray, np.ndarray], np.ndarray
         A :class:`SampledResult`.
 
     Raises:
-        DivergenceError: a state, input or signal became non-finite or exceeded ``guard``
-            (``.t`` [s] and ``.signal`` name it).
+        DivergenceError: a state, input or signal became non-finite or exceeded ``guard``, or the
+            controller raised :class:`~arc_pin.errors.NonFiniteError` (``.t`` [s] and ``.signal`` name it).
         TimingError: non-positive ``dt``, ``substeps`` or horizon.
         ShapeError: ``x0`` or the plant output have the wrong shape.
     """
@@ -157,7 +157,10 @@ def simulate_sampled(plant: Callable[[float, np.ndarray, np.ndarray], np.ndarray
     try:
         for k in range(n_steps):
             t = t0 + k * dt
-            u = np.atleast_1d(np.asarray(controller.step(t, x.copy()), dtype=float))
+            try:
+                u = np.atleast_1d(np.asarray(controller.step(t, x.copy()), dtype=float))
+            except NonFiniteError as exc:  # the law itself became undefined (e.g. a singular gain)
+                raise DivergenceError(f"controller failed at t = {t:.4f} s: {exc}", t=t, signal="u") from exc
             _check("u", u, t, guard)
             s = controller.signals()
             for name, v in s.items():

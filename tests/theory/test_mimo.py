@@ -145,3 +145,13 @@ def test_bad_input(sys63):
     c2.reset(0.0, np.zeros(3))
     with pytest.raises(NonFiniteError):
         c2.step(0.0, np.array([np.nan, 0.0, 0.0]))
+
+
+def test_singular_input_gain_stops_with_divergence_not_nan(sys63):
+    """AC has no projection: an estimate theta_2 = 0 makes L1 singular; the run stops with the time."""
+    from arc_pin.errors import DivergenceError
+
+    c = make(sys63, "AC", theta_hat0=[0.0, 0.0])
+    with pytest.raises(DivergenceError) as ei:
+        simulate_sampled(sys63.plant(THETA), c, np.zeros(3), 1.0)
+    assert ei.value.signal == "u" and ei.value.t == 0.0
