@@ -38,6 +38,13 @@ discretizations, :math:`I_f` and :math:`\hat\theta_c` by forward Euler.
 
 Unlike the chapter-7 ``Controller`` protocol, ``reset`` and ``step`` take the measured normal force
 ``lam`` [N] as a fourth argument: the law needs it (force sensor, §8.1.1 assumptions).
+
+Friction handling (Remark 28): ``friction="adaptive"`` (Case 3, §8.1.3) estimates
+:math:`\mu` in :math:`\theta_c = [\theta; \mu]` from :math:`\lambda` alone; ``friction="measured"``
+(Case 2, (8.48)–(8.51)) uses a measured total contact force (wrist force/torque sensor): its tangential
+part :math:`F_t` enters as :math:`J_x^{-T}F_t` and only :math:`\theta` is estimated, with
+:math:`\tau = Y_\theta^T\sigma`. Then ``step`` needs ``F_t=`` (the tangential force the robot exerts
+on the surface, (n0,) [N], in the surface's axes).
 """
 
 from __future__ import annotations
@@ -120,6 +127,9 @@ class ConstrainedARC:
         adapt: ``False`` freezes :math:`\hat\theta_c` (DRC).
         projection: ``"smooth"`` ((3.54), §8.1.3) or ``"box"`` ((7.28)).
         control_dt: sampling period [s].
+        friction: ``"adaptive"`` (θ_c = [θ; μ], Case 3) or ``"measured"`` (θ only, measured
+            :math:`F_t`, Case 2 (8.48)–(8.51)); with ``"measured"`` the bounds, ``theta_c0`` and
+            ``gamma`` have the length of θ.
     """
 
     def __init__(
@@ -143,6 +153,7 @@ class ConstrainedARC:
         adapt: bool = True,
         projection: str = "smooth",
         control_dt: float = 5e-3,
+        friction: str = "adaptive",
     ):
         self.model = model
         self.trajectory = trajectory
@@ -162,7 +173,10 @@ class ConstrainedARC:
             )
         self.K_f = K_f
         self.K_sigma = _spd("K_sigma", K_sigma, n)
-        p = model.p
+        if friction not in ("adaptive", "measured"):
+            raise GainError(f"friction must be 'adaptive' (Case 3) or 'measured' (Case 2); got {friction!r}")
+        self.friction = friction
+        p = model.p if friction == "adaptive" else model.p - 1
         self.theta_c0 = self._vec(theta_c0, p, "theta_c0")
         if projection == "smooth":
             self.proj = SmoothProjection(lower, upper, eps_theta)
@@ -236,7 +250,7 @@ class ConstrainedARC:
         self.theta_hat = self.theta_c0.copy()
         self._ready = True
 
-    def step(self, t: float, q, dq, lam) -> np.ndarray:
+    def step(self, t: float, q, dq, lam, F_t=None) -> np.ndarray:
         r"""Torque :math:`u = J_q^T u_r` (8.27) [N·m] at the measured state and force; advances the states."""
         if not self._ready:
             raise NotResetError("ConstrainedARC.step called before reset(t0, q, dq, lam)")
@@ -244,6 +258,10 @@ class ConstrainedARC:
         q = self._vec(q, self.model.model.nq, "q")
         dq = self._vec(dq, n, "dq")
         lam_v = self._vec(lam, 1, "lambda")
+        if self.friction == "measured":
+            if F_t is None:
+                raise ShapeError("friction='measured' (Case 2) needs the measured tangential force F_t=")
+            F_t = self._vec(F_t, self.model.kin.surface.dim, "F_t")
         if not np.isfinite(t):
             raise NonFiniteError(f"t must be finite; got {t}")
         s = self.model.kin.evaluate(q, dq, check=False)
@@ -258,6 +276,9 @@ class ConstrainedARC:
         z_v = np.concatenate(([self.K_f * lam_d + self.C_f * self.A_f * self.z_f], z_vp))
         sigma = np.concatenate(([sigma_f], sigma_p))
         f_c, Y_c = self.model.regressor(q, dq, z_r, z_v, lam_v, state=s)
+        if self.friction == "measured":  # (8.50): B lambda = J_x^-T F_t is measured, estimate theta only
+            f_c = f_c + s.Jx_invT @ F_t
+            Y_c = Y_c[:, :-1]
         th_pi = self.theta_hat_pi
         h_s = float(np.linalg.norm(Y_c, 2)) * self.theta_cM + self.delta_p + self.delta_lam * abs(lam_v[0])
         h_bar = self.robust(sigma, h_s)

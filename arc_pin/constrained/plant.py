@@ -205,6 +205,7 @@ def simulate_constrained(
     control_dt: float = 5e-3,
     physics_dt: float = 5e-4,
     u_init=None,
+    saturate: bool = True,
     progress: bool = False,
 ) -> Result:
     r"""Sampled-data closed loop: ZOH torque at ``control_dt``, RK4 plant at ``physics_dt``.
@@ -223,6 +224,8 @@ def simulate_constrained(
         control_dt: sampling period [s] (§8.1.3: 0.005 s).
         physics_dt: RK4 step [s]; must divide ``control_dt``.
         u_init: torque held before :math:`t = 0` (default zeros) [N·m].
+        saturate: clip the applied torque to the true robot's ``effort_limit`` (``u`` is the applied
+            torque, ``u_cmd`` the commanded one).
         progress: print a one-line progress indicator to stderr.
 
     Returns:
@@ -245,6 +248,8 @@ def simulate_constrained(
     q = np.array(q0, dtype=float)
     dq = np.zeros(n) if dq0 is None else np.array(dq0, dtype=float)
     u_prev = np.zeros(n) if u_init is None else np.array(u_init, dtype=float)
+    limit = np.asarray(plant.robot.effort_limit, dtype=float)
+    limit = np.where(np.isfinite(limit) & (limit > 0), limit, np.inf)
     N = int(round(t_final / control_dt)) + 1
     ts = np.arange(N) * control_dt
     traj = controller.trajectory
@@ -254,6 +259,7 @@ def simulate_constrained(
             "q",
             "dq",
             "u",
+            "u_cmd",
             "theta_hat",
             "qd",
             "dqd",
@@ -283,7 +289,11 @@ def simulate_constrained(
                 t=t,
                 signal="phi",
             )
-        u = np.asarray(controller.step(t, q, dq, lam), dtype=float)
+        if getattr(controller, "friction", None) == "measured":
+            u_cmd = np.asarray(controller.step(t, q, dq, lam, F_t=ev["F_t"]), dtype=float)
+        else:
+            u_cmd = np.asarray(controller.step(t, q, dq, lam), dtype=float)
+        u = np.clip(u_cmd, -limit, limit) if saturate else u_cmd
         r_pd, dr_pd, _ = traj.motion(t)
         lam_d = traj.force(t)
         qd = plant.kin.configuration(r_pd, qd)
@@ -296,6 +306,7 @@ def simulate_constrained(
             ("q", q),
             ("dq", dq),
             ("u", u),
+            ("u_cmd", u_cmd),
             ("theta_hat", controller.theta_hat),
             ("qd", qd),
             ("dqd", dqd),
@@ -332,6 +343,7 @@ def simulate_constrained(
         qd=arr["qd"],
         dqd=arr["dqd"],
         u=arr["u"],
+        u_cmd=arr["u_cmd"],
         theta_hat=arr["theta_hat"].reshape(N, -1),
         internal=inner,
         meta={
@@ -341,6 +353,7 @@ def simulate_constrained(
             "mu": plant.mu,
             "baumgarte": plant.baumgarte,
             "friction_smoothing": plant.friction_smoothing,
+            "saturate": bool(saturate),
             "t_final": t_final,
         },
     )

@@ -126,3 +126,59 @@ def test_non_finite_input_and_reset():
         ctrl.step(0.005, q0, np.zeros(2), np.inf)
     with pytest.raises(ShapeError):
         ctrl.step(0.005, q0, np.zeros(3), -10.0)
+
+
+def test_case2_measured_friction_equals_adaptive_law_at_true_mu():
+    """(8.50): with F_t = -mu lambda d measured, the Case-2 law equals the Case-3 law at mu_hat = mu."""
+    from arc_pin.constrained.model import friction_direction
+    from arc_pin.control.robust import NoRobust
+
+    plant, _, q0, _ = F.setup()
+    model = ConstrainedModel(plant.robot, plant.kin.surface, _space(), K_f=0.02)
+    traj = F.trajectory()
+    th = [3.0, 0.3, 0.3]
+    common = dict(robust=NoRobust(), delta_p=0.0, adapt=False)
+    a = ConstrainedARC(model, traj, **_kwargs(theta_c0=th + [0.2], **common))
+    b = ConstrainedARC(
+        model,
+        traj,
+        friction="measured",
+        **_kwargs(theta_c0=th, lower=[0, 0, 0], upper=[6, 0.6, 0.6], gamma=[1, 1, 1], **common),
+    )
+    rng = np.random.default_rng(3)
+    for ctrl in (a, b):
+        ctrl.reset(0.0, q0, np.zeros(2), -10.0)
+    for k in range(5):
+        dq = plant.kin.evaluate(q0, np.zeros(2)).Jq_inv @ np.array([0.0, rng.uniform(-0.2, 0.2)])
+        lam = rng.uniform(-20, -5)
+        s = plant.kin.evaluate(q0, dq)
+        F_t = -0.2 * lam * friction_direction(s.v_t)
+        np.testing.assert_allclose(
+            b.step(0.005 * k, q0, dq, lam, F_t=F_t), a.step(0.005 * k, q0, dq, lam), rtol=1e-10, atol=1e-10
+        )
+    with pytest.raises(ShapeError):
+        b.step(0.1, q0, np.zeros(2), -10.0)  # Case 2 needs F_t
+
+
+def test_case2_closed_loop_and_saturation():
+    plant, _, q0, u_init = F.setup()
+    model = ConstrainedModel(plant.robot, plant.kin.surface, _space(), K_f=0.02)
+    ctrl = ConstrainedARC(
+        model,
+        F.trajectory(),
+        friction="measured",
+        **_kwargs(theta_c0=[1.8, 0.18, 0.18], lower=[0, 0, 0], upper=[6, 0.6, 0.6], gamma=[150, 150, 150]),
+    )
+    res = simulate_constrained(plant, ctrl, 0.3, q0=q0, u_init=u_init, physics_dt=1e-3)
+    assert res.theta_hat.shape == (res.t.size, 3)
+    assert np.all(res.internal["lam"] < 0) and np.abs(res.internal["e_p"]).max() < 1e-3
+    np.testing.assert_array_equal(res.u, res.u_cmd)  # far from the limits: no clipping
+
+
+def test_saturation_clips_applied_torque():
+    plant, ctrl, q0, u_init = F.setup()
+    plant.robot.model.effortLimit = np.array([3.0, 1.0])  # this plant's own model copy
+    res = simulate_constrained(plant, ctrl, 0.1, q0=q0, u_init=u_init, physics_dt=1e-3)
+    assert np.all(np.abs(res.u) <= np.array([3.0, 1.0]))
+    assert np.any(np.abs(res.u_cmd) > np.array([3.0, 1.0]))
+    np.testing.assert_array_equal(res.u, np.clip(res.u_cmd, -np.array([3.0, 1.0]), [3.0, 1.0]))
