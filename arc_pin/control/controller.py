@@ -92,7 +92,7 @@ def as_gain_matrix(name: str, value, n: int, *, allow_zero: bool = False) -> np.
     if not np.allclose(a, a.T, rtol=1e-10, atol=1e-12):
         raise GainError(f"{name} must be symmetric; got {a}")
     lam = np.linalg.eigvalsh(0.5 * (a + a.T)).min()
-    if lam < 0 or (lam == 0 and not allow_zero) or (not allow_zero and lam <= 0):
+    if (lam < 0) if allow_zero else (lam <= 0):
         kind = "positive semi-definite" if allow_zero else "positive definite"
         raise GainError(f"{name} must be {kind}; smallest eigenvalue is {lam}")
     return a
