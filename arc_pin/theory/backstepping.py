@@ -119,6 +119,7 @@ class SemiStrictFeedbackSystem:
         self.ts = sp.Symbol("t", real=True)
         sub = dict(zip(x, self.xs, strict=True))
         sub[t] = self.ts
+        self.user_symbols = dict(sub)  #: the user's symbols -> the internal real ones
         if callable(phi):
             phi = phi(tuple(x), t)
         rows = _sympify_matrix(phi, self.n, self.p, "phi")
@@ -249,7 +250,10 @@ class BacksteppingController:
             ee = sp.sympify(e)
             if ee.is_number and not float(ee) > 0:
                 raise GainError(f"eps_i must be > 0; got {e}")
+            ee = ee.subs(system.user_symbols)
             self.eps_expr.append(ee.subs(t_symbol, system.ts) if t_symbol is not None else ee)
+            if self.eps_expr[-1].free_symbols - {system.ts}:
+                raise SystemDefinitionError(f"eps may only depend on time; got {e}")
         th0 = (np.zeros(p) if theta_hat0 is None else np.atleast_1d(np.asarray(theta_hat0, dtype=float)))
         if th0.shape != (p,):
             raise ShapeError(f"theta_hat0 must have shape ({p},); got {th0.shape}")
@@ -299,7 +303,12 @@ class BacksteppingController:
                 return v
             return f
         ts = t_symbol if t_symbol is not None else self.system.ts
-        e = sp.sympify(yd)
+        e = sp.sympify(yd).subs(self.system.user_symbols)
+        if t_symbol is not None:
+            e = e.subs(t_symbol, self.system.ts)
+        ts = self.system.ts
+        if e.free_symbols - {ts}:
+            raise SystemDefinitionError(f"yd may only depend on time; got {yd}")
         derivs = [e]
         for _ in range(n):
             derivs.append(sp.diff(derivs[-1], ts))

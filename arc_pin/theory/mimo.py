@@ -120,6 +120,7 @@ class MimoSemiStrictSystem:
         self.x2s = sp.symbols(f"x2_1:{m2 + 1}", real=True)
         self.ts = sp.Symbol("t", real=True)
         sub = dict(zip(x1 + x2 + [t], list(self.x1s) + list(self.x2s) + [self.ts], strict=True))
+        self.user_symbols = dict(sub)  #: the user's symbols -> the internal real ones
         th_set = set(theta)
 
         def prep(v, r, c, name, layer):
@@ -343,7 +344,14 @@ class MimoController:
         b2 = [sp.sympify(e) for e in (b2 if isinstance(b2, (list, tuple)) else [b2])]
         if len(b1) != m1 or len(b2) != mb:
             raise ShapeError(f"yd needs {m1} block-1 and {mb} block-2 expressions; got {len(b1)}, {len(b2)}")
-        ts = t_symbol if t_symbol is not None else S.ts
+        b1 = [e.subs(S.user_symbols) for e in b1]
+        b2 = [e.subs(S.user_symbols) for e in b2]
+        if t_symbol is not None:
+            b1 = [e.subs(t_symbol, S.ts) for e in b1]
+            b2 = [e.subs(t_symbol, S.ts) for e in b2]
+        ts = S.ts
+        if any(e.free_symbols - {ts} for e in b1 + b2):
+            raise SystemDefinitionError(f"yd may only depend on time; got {yd}")
         exprs = [b1, [sp.diff(e, ts) for e in b1], [sp.diff(e, ts, 2) for e in b1], b2,
                  [sp.diff(e, ts) for e in b2]]
         fn = sp.lambdify(ts, exprs, modules="numpy")

@@ -182,3 +182,22 @@ def test_divergence_names_time_and_signal():
     with pytest.raises(DivergenceError) as ei:
         simulate_sampled(S.plant([-2, -3]), c, [0.5, 0.5], 2.0, guard=20.0)
     assert ei.value.signal is not None and ei.value.t is not None and ei.value.t < 2.0
+
+
+def test_user_time_symbol_is_recognized_without_t_symbol():
+    """yd written in the user's own (non-real) t gives the same law as with the internal symbol."""
+    x1, x2, t = sp.symbols("x1 x2 t")
+    S = SemiStrictFeedbackSystem([x1, x2], t, [[x1 ** 2], [sp.sin(t)]], 1, [-1.0], [1.0], [0.1, 0.1])
+    a = BacksteppingController(S, 0.3 * sp.sin(2 * t), eps=[0.2, 0.2 + 0.1 * sp.cos(t)], filter_beta=[10, 25])
+    def yd(tt):
+        return [0.3 * np.sin(2 * tt), 0.6 * np.cos(2 * tt), -1.2 * np.sin(2 * tt)]
+
+    b = BacksteppingController(S, yd,
+                               eps=[0.2, 0.2 + 0.1 * sp.cos(S.ts)], filter_beta=[10, 25])
+    for c in (a, b):
+        c.reset(0.2, [0.1, -0.1])
+    ua, _ = a.control(0.2, [0.15, -0.05])
+    ub, _ = b.control(0.2, [0.15, -0.05])
+    assert ua == pytest.approx(ub, rel=1e-12)
+    with pytest.raises(SystemDefinitionError):
+        BacksteppingController(S, sp.sin(sp.Symbol("s")))
