@@ -201,3 +201,37 @@ def test_user_time_symbol_is_recognized_without_t_symbol():
     assert ua == pytest.approx(ub, rel=1e-12)
     with pytest.raises(SystemDefinitionError):
         BacksteppingController(S, sp.sin(sp.Symbol("s")))
+
+
+def test_n2_law_equals_the_explicit_section_3_5_controller(ctrl2):
+    """The generic SymPy build reproduces the explicit n = 2 law of (3.8), (3.17), (3.23), (3.36), (3.55)."""
+    c = ctrl2
+    k1, k2, e1, e2, w2 = 5.0, 5.0, 0.139, 0.2785, 0.5
+    kap = 0.2785
+    G = np.array([5e5, 1.5e5])
+    alpha2 = c.derivative_functions(2)["alpha"]
+    for _ in range(20):
+        x = RNG.normal(0, 0.3, 2)
+        th = RNG.uniform(-5, 2, 2)
+        R = RNG.normal(0, 0.3, 3)
+        t = RNG.uniform(0, 4)
+        P, dP = c.pi(th), c.pi.derivative(th)
+        x1, x2 = x
+        xd, dxd, ddxd = R
+        z1 = x1 - xd
+        h1 = 4 * x1 ** 2 + 2
+        s1 = kap * h1 * z1 / e1
+        a1 = dxd - P[0] * x1 ** 2 - k1 * z1 - h1 * np.tanh(s1)
+        z2 = x2 - a1
+        sech2 = 1 - np.tanh(s1) ** 2
+        A = -2 * P[0] * x1 - k1 - 8 * x1 * np.tanh(s1) - h1 * sech2 * kap * (8 * x1 * z1 + h1) / e1
+        dadt = ddxd + k1 * dxd + h1 * sech2 * kap * h1 * dxd / e1
+        dadth = np.array([-x1 ** 2 * dP[0], 0.0])
+        phi22 = (x1 ** 2 + x2 ** 2) * np.sin(t) ** 3
+        om1 = np.array([x1 ** 2, 0.0])
+        om2 = np.array([-A * x1 ** 2, phi22])
+        tau2 = om1 * z1 + w2 * z2 * om2
+        h2 = 4 * abs(A) * x1 ** 2 + 5 * abs(phi22) + 2 + 2 * abs(A)
+        u = (-z1 / w2 - k2 * z2 - h2 * np.tanh(kap * h2 * z2 / e2) - P @ om2 + A * x2 + dadt
+             + dadth @ (G * tau2))
+        assert float(alpha2(x, th, R, t)) == pytest.approx(u, rel=1e-9, abs=1e-9)
