@@ -17,6 +17,7 @@ REGISTRY: dict[str, str] = {
     "table-7.1": "table_7_1",
     "fig-3": "fig_3",
     "fig-6": "fig_6",
+    "fig-8.1": "fig_8_1",
 }
 
 
