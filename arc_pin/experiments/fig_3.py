@@ -184,7 +184,7 @@ def write_figures(results: dict, out_dir: Path, note: str = NOTE) -> list[Path]:
 
 
 def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: bool = True,
-              eta: float = ETA_DEFAULT, sensitivity: bool = True) -> Report:
+              eta: float = ETA_DEFAULT, sensitivity: bool | None = None) -> Report:
     r"""Run §3.5 (3 cases × ARC/DRC/AC), check the claims, write Figs 3.1-3.9 into ``out_dir``.
 
     Args:
@@ -192,8 +192,11 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         quick: 1 s horizon instead of 4 s (claims about final accuracy are then indicative only).
         progress: print progress lines.
         eta: reading of the lost factor of :math:`\\varepsilon_i` (U1).
-        sensitivity: repeat the claims with the alternative reading :math:`\\eta = 0.4`.
+        sensitivity: repeat the claims with the alternative reading :math:`\\eta = 0.4` (default: on
+            for full runs, off with ``quick``).
     """
+    if sensitivity is None:
+        sensitivity = not quick
     tf = T_QUICK if quick else T_FINAL
     data, results = run_all(eta, tf, progress)
     claims = check_claims(data)

@@ -213,7 +213,7 @@ def write_figures(results: dict, out_dir: Path, note: str = NOTE) -> list[Path]:
 
 
 def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: bool = True,
-              sensitivity: bool = True) -> Report:
+              sensitivity: bool | None = None) -> Report:
     """Run §6.3 (3 cases × ARC/DRC/AC), check the claims, write Figs 6.1-6.13 into ``out_dir``.
 
     Args:
@@ -221,8 +221,11 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         quick: 1 s horizon instead of 8 s (final-accuracy claims are then indicative only).
         progress: print progress lines.
         sensitivity: repeat with the alternative readings of U6 on a 4 s horizon (1 s when quick),
-            in a second process when possible, and compare the verdicts with the first 4 s of the main runs.
+            in a second process when possible, and compare the verdicts with the first 4 s of the main runs
+            (default: on for full runs, off with ``quick``).
     """
+    if sensitivity is None:
+        sensitivity = not quick
     tf = T_QUICK if quick else T_FINAL
     ts = T_QUICK if quick else T_SENSITIVITY
     pool = job = None
