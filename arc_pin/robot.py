@@ -521,7 +521,9 @@ def _resolve(spec: str | os.PathLike) -> tuple[str, Path, list[str], str]:
         if not path.is_file():
             raise RobotNotFoundError(f"URDF file {str(path)!r} does not exist "
                                      "(expected a readable .urdf file)")
-        return path.stem, path.resolve(), [str(path.resolve().parent)], "path"
+        p = path.resolve()
+        # package://<pkg>/... meshes of a ROS layout <ws>/<pkg>/urdf/x.urdf resolve from an ancestor
+        return path.stem, p, [str(d) for d in list(p.parents)[:4]], "path"
     if not isinstance(spec, str):
         raise RobotNotFoundError(f"robot spec must be a name or a path, got {type(spec).__name__}")
     bundled = bundled_urdf_dir() / f"{spec}.urdf"
