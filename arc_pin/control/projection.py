@@ -87,8 +87,9 @@ class SmoothProjection:
         hi = th > self.upper
         lo = th < self.lower
         e = self.eps
-        out[hi] = self.upper[hi] + e[hi] * (1.0 - np.exp(-(th[hi] - self.upper[hi]) / e[hi]))
-        out[lo] = self.lower[lo] - e[lo] * (1.0 - np.exp((th[lo] - self.lower[lo]) / e[lo]))
+        # expm1 keeps pi(x) <= x just outside a bound (1 - exp(-u) loses the last bits for small u)
+        out[hi] = self.upper[hi] - e[hi] * np.expm1(-(th[hi] - self.upper[hi]) / e[hi])
+        out[lo] = self.lower[lo] + e[lo] * np.expm1((th[lo] - self.lower[lo]) / e[lo])
         return out
 
     def derivative(self, theta_hat, order: int = 1) -> np.ndarray:
@@ -140,10 +141,10 @@ class SmoothProjection:
         def prim(s):  # antiderivative of pi(s) - t
             if s > up:
                 u = s - up
-                return 0.5 * (up - t) ** 2 + (up - t) * u + e * u + e * e * (np.exp(-u / e) - 1.0)
+                return 0.5 * (up - t) ** 2 + (up - t) * u + e * u + e * e * np.expm1(-u / e)
             if s < lo:
                 u = lo - s  # > 0
-                return 0.5 * (lo - t) ** 2 - (lo - t) * u + e * u + e * e * (np.exp(-u / e) - 1.0)
+                return 0.5 * (lo - t) ** 2 - (lo - t) * u + e * u + e * e * np.expm1(-u / e)
             return 0.5 * (s - t) ** 2
 
         return float(prim(x) - prim(t))
