@@ -509,7 +509,11 @@ def _erd_urdf(name: str) -> tuple[Path, list[str]]:
     cls = erd.ROBOTS[name]
     sub = os.path.join(cls.path, cls.urdf_subpath, cls.urdf_filename)
     model_path = getModelPath(sub)
-    return Path(os.path.normpath(os.path.join(model_path, sub))), [
+    path = Path(os.path.normpath(os.path.join(model_path, sub)))
+    if name == "ur3" and path.name == "ur5_robot.urdf":
+        # example-robot-data 5.0 maps "ur3" to its UR5 loader; its own ur3_robot.urdf sits beside it
+        path = path.with_name("ur3_robot.urdf")
+    return path, [
         os.path.normpath(os.path.join(model_path, "..", ".."))]
 
 

@@ -319,3 +319,10 @@ def test_bad_inputs_raise_named_errors(case, action, error, message, tmp_path, s
             action(tmp_path, scara)
     assert isinstance(info.value, errors.ArcPinError)
     assert message in str(info.value), f"{case}: message {str(info.value)!r} lacks {message!r}"
+
+
+def test_ur3_is_not_the_ur5():
+    # example-robot-data 5.0 maps "ur3" to its UR5 loader; arc_pin loads the UR3's own URDF
+    ur3, ur5 = load_robot("ur3"), load_robot("ur5")
+    assert ur3.urdf_path.name == "ur3_robot.urdf"
+    assert ur3.model.inertias[1].mass != ur5.model.inertias[1].mass
