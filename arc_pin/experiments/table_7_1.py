@@ -291,11 +291,17 @@ def conclusions(rows: dict, payload_final: dict, gains_final: dict) -> list[dict
         out.append(_check(f"(d) gain adaptation gives a poorer transient: eM {a} > {b}", ok,
                           f"eM {rows[a]['eM']:.4f} vs {rows[b]['eM']:.4f}"))
         K = gains_final[a]
+        K0 = np.asarray(GAINS[a]["K0"], dtype=float)
+        out.append(_check(f"(d) {a}'s K_sigma rises from its small initial value", bool(np.all(K > K0)),
+                          f"K_hat: {K0.tolist()} -> {np.round(K, 2).tolist()}"))
         ratio = K / fixed
-        ok = bool(np.all(ratio > 0.5) and np.all(ratio < 2.0))
-        out.append(_check(f"(d) {a}'s adapted K_sigma ends near the fixed gains of {b}", ok,
-                          f"K_hat(Tf) = {np.round(K, 2).tolist()} vs {fixed.tolist()} (ratio "
-                          f"{np.round(ratio, 2).tolist()})"))
+        # §7.4.3 (d): the gains rise from small initial values and end "slightly larger" than the fixed
+        # ones (PIDAC: 180 and 12.6 vs NPID(I)'s 160 and 12). Checked as: within -25 % / +50 % of them.
+        ok = bool(np.all(ratio > 0.75) and np.all(ratio < 1.5))
+        out.append(_check(f"(d) {a}'s adapted K_sigma ends near (paper: slightly above) the fixed "
+                          f"gains of {b}", ok,
+                          f"K_hat(Tf) = {np.round(K, 2).tolist()} vs {fixed.tolist()} "
+                          f"(ratio {np.round(ratio, 2).tolist()}; band 0.75-1.5)"))
     lu1 = [r["Lu1"] for r in rows.values()]
     cu = [r["cu"] for r in rows.values()]
     ok = max(lu1) / min(lu1) < 1.25
