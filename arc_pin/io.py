@@ -6,31 +6,60 @@ Writes go to a temporary file in the destination folder and are moved into place
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from arc_pin.errors import ResultFileError
 
-def _atomic_write_bytes(path: Path, write) -> Path:
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success it is moved onto ``path`` atomically.
+
+    The temporary file gets the permissions of a normally created file (0666 & ~umask), and it is
+    removed if the body raises. Every file arc_pin writes (results, JSON, figures, HTML) goes
+    through here, so a reader never sees a half-written file.
+
+    Args:
+        path: the destination.
+        suffix: suffix of the temporary file (default: the destination's), for writers that pick
+            the format from the name (matplotlib).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix,
+                               dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
+        yield Path(tmp)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-    return path
+
+
+def _atomic_write_bytes(path: Path, write) -> Path:
+    with atomic_path(path, ".tmp") as tmp:
+        with open(tmp, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+    return Path(path)
 
 
 def _to_jsonable(obj: Any) -> Any:
@@ -61,7 +90,8 @@ def write_npz(path: str | os.PathLike, arrays: Mapping[str, np.ndarray]) -> Path
     for k, v in arrays.items():
         a = np.asarray(v)
         if a.dtype == object:
-            raise TypeError(f"array {k!r} has dtype object; only numeric arrays are saved (no pickle)")
+            raise ResultFileError(f"array {k!r} has dtype object; expected numeric arrays "
+                                  "(arc_pin never pickles)")
         clean[k] = a
     return _atomic_write_bytes(Path(path), lambda f: np.savez_compressed(f, **clean))
 

@@ -4,7 +4,8 @@ import os
 import numpy as np
 import pytest
 
-from arc_pin.io import read_npz, write_json, write_npz
+from arc_pin.errors import ResultFileError
+from arc_pin.io import atomic_path, read_npz, write_json, write_npz
 
 
 def test_json_roundtrip_converts_numpy_and_nonfinite(tmp_path):
@@ -23,7 +24,7 @@ def test_npz_roundtrip_and_no_temp_left(tmp_path):
 
 
 def test_npz_refuses_object_arrays(tmp_path):
-    with pytest.raises(TypeError, match="no pickle"):
+    with pytest.raises(ResultFileError, match="never pickles"):
         write_npz(tmp_path / "bad.npz", {"o": np.array([{"a": 1}], dtype=object)})
     assert not (tmp_path / "bad.npz").exists()
 
@@ -38,3 +39,20 @@ def test_failed_write_keeps_previous_file(tmp_path):
         write_json(p, {"v": Boom()})
     assert json.loads(p.read_text()) == {"v": 1}
     assert os.listdir(tmp_path) == ["keep.json"]
+
+
+def test_written_files_get_umask_permissions(tmp_path):
+    mask = os.umask(0o022)
+    try:
+        p = write_json(tmp_path / "perm.json", {"a": 1})
+    finally:
+        os.umask(mask)
+    assert (p.stat().st_mode & 0o777) == 0o644
+
+
+def test_atomic_path_removes_temp_on_error(tmp_path):
+    with pytest.raises(RuntimeError):
+        with atomic_path(tmp_path / "fig.png") as tmp:
+            tmp.write_bytes(b"partial")
+            raise RuntimeError("writer failed")
+    assert os.listdir(tmp_path) == []

@@ -10,14 +10,14 @@ The ``results`` argument of the plotting functions is one
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from arc_pin.io import atomic_path
 
 __all__ = ["new_figure", "savefig", "plot_tracking_errors", "plot_torques", "plot_estimates",
            "plot_signals", "bar_chart", "LINESTYLES"]
@@ -43,16 +43,8 @@ def savefig(fig: Figure, path, *, dpi: int = 120, **kwargs) -> Path:
     path = Path(path)
     if not path.suffix:
         path = path.with_suffix(".png")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip("."), **kwargs)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 

@@ -10,10 +10,17 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import matplotlib
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from arc_pin.plots.common import savefig
+
+
+def _figure(figsize=(6.4, 3.6)):
+    """An Agg-backed figure and its axes, outside pyplot (importing this never changes the backend)."""
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots()
 
 STYLES = {"ARC": dict(color="C0", ls="-"), "DRC": dict(color="C1", ls="--"), "AC": dict(color="C2", ls=":")}
 
@@ -27,11 +34,7 @@ def _finish(fig, ax, title: str, note: str | None, ylabel: str, path: Path) -> P
     if note:
         fig.text(0.01, 0.005, note, fontsize=6.5, va="bottom", ha="left", wrap=True)
     fig.tight_layout(rect=(0, 0.04 if note else 0, 1, 1))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return savefig(fig, path, dpi=110)
 
 
 def _end_marker(ax, name: str, r) -> None:
@@ -58,7 +61,7 @@ def plot_signal(results: Mapping[str, object], signal: str, index: int, path, *,
         t_max: right end of the time axis [s].
         ylim: optional y range; values outside are clipped by the axes (a diverging AC).
     """
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = _figure()
     for name in controllers or list(results):
         r = results[name]
         y = getattr(r, signal) if signal in ("u", "x") else r.signals[signal]
@@ -77,7 +80,7 @@ def plot_estimates(results: Mapping[str, object], theta_true: Sequence[float], p
                    note: str | None = None, controllers: Sequence[str] = ("ARC", "AC"),
                    names: Sequence[str] | None = None) -> Path:
     r"""Parameter estimates :math:`\hat\theta(t)` of the adaptive controllers with the true values."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = _figure()
     names = names or [f"theta{j + 1}" for j in range(len(theta_true))]
     for name in controllers:
         if name not in results:
