@@ -47,6 +47,12 @@ THETA_TRUE = (3.694, 0.353, 0.363)
 THETA0 = (1.8, 0.18, 0.18)
 THETA_MIN = (1.0, 0.1, 0.1)
 THETA_MAX = (6.0, 0.6, 0.6)
+GAMMA_F = 3e-5
+GAMMA_THETA = 200.0
+#: the "disturbed" ARC case: moving wall r_fe(t) = A sin(w t) and force-sensor noise
+R_FE_AMPLITUDE = 5e-4
+R_FE_OMEGA = 2.0
+FORCE_NOISE_STD = 0.05
 T_FINAL = 6.0
 T_QUICK = 0.6
 CONTROL_DT = 1e-3
@@ -74,9 +80,24 @@ def trajectory() -> CompliantTrajectory:
 
 
 def setup(
-    case: str = "ARC", *, control_dt: float = CONTROL_DT, mu: float = MU_TRUE, force_noise_std=0.0, r_fe=0.0
+    case: str = "ARC",
+    *,
+    control_dt: float = CONTROL_DT,
+    mu: float = MU_TRUE,
+    force_noise_std=0.0,
+    r_fe=0.0,
+    controller_options: dict | None = None,
 ):
-    """Plant, controller and initial joint positions for ``case`` in {"ARC", "DRC", "exact"}."""
+    """Plant, controller and initial joint positions for ``case`` in {"ARC", "DRC", "exact"}.
+
+    Args:
+        case: ``"ARC"`` (adaptive), ``"DRC"`` (adaptation off) or ``"exact"`` (true K_e known).
+        control_dt: sampling period [s].
+        mu: true contact friction coefficient.
+        force_noise_std: force-sensor noise [N] (seeded).
+        r_fe: equilibrium of the wall [m] (float or callable of t).
+        controller_options: keyword overrides for :class:`StiffnessARC` (gains, rates).
+    """
     robot = load_robot("ucb_nsk_scara")
     space = make_parameter_space(robot, "scara_p", include_friction=False)
     wall = Plane((WALL_X, 0.0), (-1.0, 0.0))
@@ -91,12 +112,9 @@ def setup(
         force_noise_std=force_noise_std,
         seed=0,
     )
-    model = ConstrainedModel(robot, wall, space)
+    model = ConstrainedModel(robot, wall, space, friction_smoothing=1e-3)
     comp = DynamicCompensator(1, Dz=40.0, Az=[[0.0]], Bz=[[1.0]], Cz=[[400.0]])
-    ctrl = StiffnessARC(
-        model,
-        trajectory(),
-        compensator=comp,
+    options = dict(
         stiffness_bounds=K_E_BOUNDS,
         stiffness0=K_E0,
         theta0=THETA0,
@@ -108,18 +126,36 @@ def setup(
         D2=2.5e-4,
         eps_f=0.1,
         K_z=np.diag([1500.0, 1500.0]),
+        gamma_f=GAMMA_F,
+        gamma_theta=GAMMA_THETA,
         adapt=case != "DRC",
         known_stiffness=K_E_TRUE if case == "exact" else None,
         control_dt=control_dt,
     )
+    options.update(controller_options or {})
+    ctrl = StiffnessARC(model, trajectory(), compensator=comp, **options)
     r_p0 = ctrl.trajectory.motion(0.0)[0] + E_P0
     q0 = plant.static_configuration(r_p0, F_N0, np.array(Q_GUESS))
     return plant, ctrl, q0
 
 
+def moving_wall(t: float) -> float:
+    r""":math:`r_{fe}(t) = A\sin(\omega t)` [m]: ±0.5 mm, :math:`|\dot r_{fe}| \le 1` mm/s."""
+    return R_FE_AMPLITUDE * np.sin(R_FE_OMEGA * t)
+
+
 def run(case: str = "ARC", t_final: float = T_FINAL, *, progress: bool = False, **options):
-    """Simulate one case; returns the :class:`~arc_pin.simulation.result.Result`."""
-    plant, ctrl, q0 = setup(case, **options)
+    r"""Simulate one case; returns the :class:`~arc_pin.simulation.result.Result`.
+
+    ``case="ARC-disturbed"`` is the ARC law against :func:`moving_wall` with force noise
+    ``FORCE_NOISE_STD`` and :math:`\delta_f = A\omega` (Theorem 18 a: a ball, not zero).
+    """
+    if case == "ARC-disturbed":
+        options = {"r_fe": moving_wall, "force_noise_std": FORCE_NOISE_STD, **options}
+        copts = {"delta_f": R_FE_AMPLITUDE * R_FE_OMEGA, **options.pop("controller_options", {})}
+        plant, ctrl, q0 = setup("ARC", controller_options=copts, **options)
+    else:
+        plant, ctrl, q0 = setup(case, **options)
     res = simulate_compliant(
         plant, ctrl, t_final, q0=q0, control_dt=ctrl.control_dt, physics_dt=PHYSICS_DT, progress=progress
     )
@@ -128,12 +164,17 @@ def run(case: str = "ARC", t_final: float = T_FINAL, *, progress: bool = False, 
 
 
 def summary(res, window: float = 1.0) -> dict:
-    """Max/final force and position errors and the final stiffness estimate of one run."""
+    """Max/final force and position errors and the final stiffness estimate of one run.
+
+    ``settle_e_f_s`` is the last instant at which :math:`|e_f|` exceeds 2 % of :math:`|e_f(0)|`.
+    """
     t = res.t
     e_f = res.internal["e_f"][:, 0]
     e_p = res.internal["e_p"][:, 0]
     late = t >= t[-1] - min(window, 0.5 * t[-1])
+    above = np.nonzero(np.abs(e_f) > 0.02 * abs(e_f[0]))[0]
     return {
+        "settle_e_f_s": float(t[above[-1]]) if above.size else 0.0,
         "max_abs_e_f_N": float(np.max(np.abs(e_f))),
         "final_window_max_e_f_N": float(np.max(np.abs(e_f[late]))),
         "max_abs_e_p_mm": float(1e3 * np.max(np.abs(e_p))),
@@ -148,7 +189,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     """Run ARC, DRC and the exact-stiffness reference; table, Theorem-18 checks and figures."""
     t_final = T_QUICK if quick else T_FINAL
     results = {}
-    for case in ("ARC", "DRC", "exact"):
+    for case in ("ARC", "DRC", "exact", "ARC-disturbed"):
         if progress:
             print(f"fig-8.3: {case}")
         results[case] = run(case, t_final, progress=progress)
@@ -167,6 +208,10 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         "arc_final_force_error_below_drc": bool(
             rows["ARC"]["final_window_max_e_f_N"] <= rows["DRC"]["final_window_max_e_f_N"]
         ),
+        "a_disturbed_in_ball": bool(
+            rows["ARC-disturbed"]["final_window_max_e_f_N"] < 0.1 * abs(F_N0 - trajectory().force(0.0)[0])
+            and rows["ARC-disturbed"]["contact_lost_samples"] == 0
+        ),
         "K_e_hat_moves_toward_true": bool(
             abs(np.log(rows["ARC"]["K_e_hat_final_N_per_m"] / K_E_TRUE)) < abs(np.log(K_E0 / K_E_TRUE))
         ),
@@ -174,14 +219,15 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     lines = [
         f"{NAME}: {DESCRIPTION}",
         f"horizon {t_final} s, K_e true {K_E_TRUE:g} N/m, K_e_hat(0) {K_E0:g} N/m",
-        f"{'case':<6} {'max|e_f| N':>11} {'final|e_f| N':>13} {'max|e_p| mm':>12} {'final|e_p| mm':>14} "
-        f"{'K_e_hat N/m':>12} {'max|u| Nm':>10}",
+        f"{'case':<14} {'settle s':>8} {'max|e_f| N':>11} {'final|e_f| N':>13} {'max|e_p| mm':>12} "
+        f"{'final|e_p| mm':>14} {'K_e_hat N/m':>12} {'max|u| Nm':>10}",
     ]
     for k, r in rows.items():
         lines.append(
-            f"{k:<6} {r['max_abs_e_f_N']:11.4f} {r['final_window_max_e_f_N']:13.4f} "
-            f"{r['max_abs_e_p_mm']:12.4f} {r['final_window_max_e_p_mm']:14.4f} "
-            f"{r['K_e_hat_final_N_per_m']:12.1f} {r['max_abs_u_Nm']:10.3f}"
+            f"{k:<14} {r['settle_e_f_s']:8.3f} {r['max_abs_e_f_N']:11.4f} "
+            f"{r['final_window_max_e_f_N']:13.4f} {r['max_abs_e_p_mm']:12.4f} "
+            f"{r['final_window_max_e_p_mm']:14.4f} {r['K_e_hat_final_N_per_m']:12.1f} "
+            f"{r['max_abs_u_Nm']:10.3f}"
         )
     lines.append(
         "Theorem 18 checks: " + ", ".join(f"{k}={'PASS' if v else 'FAIL'}" for k, v in checks.items())
