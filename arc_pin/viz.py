@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from arc_pin.errors import NonFiniteError, ShapeError, ViewerError
+from arc_pin.io import atomic_path
 
 __all__ = ["Viewer", "serve_results", "find_chromium", "HOST"]
 
@@ -452,8 +453,12 @@ class Viewer:
                  ghost: bool = True):
         with warnings.catch_warnings():  # meshcat 0.3 imports the deprecated zmq.eventloop.ioloop
             warnings.simplefilter("ignore", DeprecationWarning)
-            import meshcat
-            import meshcat.visualizer
+            try:
+                import meshcat
+                import meshcat.visualizer
+            except ModuleNotFoundError as e:
+                raise ViewerError("the browser viewer needs the 'meshcat' package; expected it installed "
+                                  "with: pip install 'arc_pin[viz]'") from e
         import pinocchio as pin
         import zmq
         from pinocchio.visualize import MeshcatVisualizer
@@ -842,7 +847,8 @@ class Viewer:
     def save_html(self, path) -> Path:
         """Write :meth:`static_html` to ``path`` and return it."""
         p = Path(path)
-        p.write_text(self.static_html(), encoding="utf-8")
+        with atomic_path(p) as tmp:
+            tmp.write_text(self.static_html(), encoding="utf-8")
         return p
 
     def jupyter_cell(self, height: int = 420, *, static: bool = False):

@@ -37,17 +37,9 @@ def _time_per_call(fn, *, batch: int, repeats: int) -> np.ndarray:
 
 
 def _load(name: str):
-    try:
-        from arc_pin.robot import load_robot
-    except ImportError:  # robot.py not there yet: fall back to example-robot-data
-        load_robot = None
-    if load_robot is not None:
-        return load_robot(name)
-    if name == "ucb_nsk_scara":
-        raise RuntimeError("arc_pin.robot is not available: SCARA skipped")
-    import example_robot_data
+    from arc_pin.robot import load_robot
 
-    return example_robot_data.load(name)
+    return load_robot(name)
 
 
 class _ZeroController:

@@ -11,10 +11,10 @@ baseline's bounds stay valid whatever the adaptation does. The dissertation uses
 
   .. math::
       \pi_i(\hat\theta_i) = \begin{cases}
-        \theta_{i,max} + \varepsilon_{\theta i}\,[1 - e^{-(\hat\theta_i - \theta_{i,max})/\varepsilon_{\theta i}}]
+      \theta_{i,max} + \varepsilon_{\theta i}[1 - e^{-(\hat\theta_i - \theta_{i,max})/\varepsilon_{\theta i}}]
             & \hat\theta_i > \theta_{i,max} \\
         \hat\theta_i & \hat\theta_i \in [\theta_{i,min}, \theta_{i,max}] \\
-        \theta_{i,min} - \varepsilon_{\theta i}\,[1 - e^{(\hat\theta_i - \theta_{i,min})/\varepsilon_{\theta i}}]
+      \theta_{i,min} - \varepsilon_{\theta i}[1 - e^{(\hat\theta_i - \theta_{i,min})/\varepsilon_{\theta i}}]
             & \hat\theta_i < \theta_{i,min}
       \end{cases}
 
@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from arc_pin.errors import BoundsError, NonFiniteError, ShapeError
+from arc_pin.errors import BoundsError, NonFiniteError, ParameterError, ShapeError
 
 
 def _as_bounds(lower, upper) -> tuple[np.ndarray, np.ndarray]:
@@ -115,11 +115,14 @@ class SmoothProjection:
             d[hi] = -np.exp(-(th[hi] - self.upper[hi]) / e[hi]) / e[hi]
             d[lo] = np.exp((th[lo] - self.lower[lo]) / e[lo]) / e[lo]
             return d
-        raise ValueError(f"order must be 1 or 2; got {order}")
+        raise ParameterError(f"order must be 1 or 2; got {order}")
 
     def lyapunov(self, theta_hat, theta, gamma) -> float:
-        r""":math:`V_\theta(\tilde\theta,\theta)=\sum_i \frac{1}{\gamma_i}\int_0^{\tilde\theta_i}
-        (\pi_i(\nu+\theta_i)-\theta_i)\,d\nu` (2.32)/(3.5), in closed form.
+        r"""The positive definite function :math:`V_\theta` of (2.32)/(3.5), in closed form.
+
+        .. math::
+            V_\theta(\tilde\theta,\theta)=\sum_i \frac{1}{\gamma_i}\int_0^{\tilde\theta_i}
+            (\pi_i(\nu+\theta_i)-\theta_i)\,d\nu
 
         Args:
             theta_hat: estimate :math:`\hat\theta`, shape (p,).
@@ -176,8 +179,10 @@ class BoxProjection:
         return out
 
     def step(self, theta_hat: np.ndarray, raw_rate: np.ndarray, dt: float) -> np.ndarray:
-        r"""One sampled update :math:`\hat\theta_{k+1} = \mathrm{clip}(\hat\theta_k + \Delta t\,
-        \mathrm{Proj}(\text{raw\_rate}))`, which never leaves :math:`\bar\Omega_\theta`."""
+        r"""One sampled update, which never leaves :math:`\bar\Omega_\theta`.
+
+        :math:`\hat\theta_{k+1} = \mathrm{clip}(\hat\theta_k + \Delta t\,\mathrm{Proj}(\text{raw\_rate}))`.
+        """
         return np.minimum(np.maximum(theta_hat + dt * raw_rate, self.lower), self.upper)
 
     def contains(self, theta_hat, tol: float = 0.0) -> bool:

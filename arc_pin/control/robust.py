@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+from arc_pin.errors import GainError
+
 #: The constant of :math:`0 \le |u| - u\tanh(u/\varepsilon) \le \kappa\varepsilon` (2.22).
 KAPPA = 0.2785
 
@@ -34,7 +36,9 @@ def sat(v):
 
 
 def continuous_modification(z, h, eps, eps_h: float = 1e-9):
-    r"""Boundary-layer (CM) term (2.20): :math:`\varphi_h = h\,\mathrm{sat}((h+\varepsilon_h) z/(4\varepsilon))`.
+    r"""Boundary-layer (CM) term (2.20).
+
+    :math:`\varphi_h = h\,\mathrm{sat}((h+\varepsilon_h) z/(4\varepsilon))`.
 
     Satisfies (2.15) with accuracy ``eps``; ``eps_h > 0`` avoids a zero-width layer when ``h = 0``.
     """
@@ -53,15 +57,18 @@ class NoRobust:
     name = "none"
 
     def __call__(self, sigma: np.ndarray, h_s: float) -> np.ndarray:
+        """The zero vector of the shape of ``sigma``."""
         return np.zeros_like(sigma)
 
     def epsilon(self, h_s: float = 0.0) -> float:
-        """No guarantee: (ii) holds only for h = 0."""
+        """No guarantee: (ii) holds only for h = 0, so the accuracy is infinite."""
         return math.inf
 
 
 class BoundaryLayer:
-    r"""Vector boundary layer (7.19): :math:`\bar h = -(1+\beta_1 h)\,h\,\sigma/(\lVert\sigma\rVert + \Delta)`.
+    r"""Vector boundary layer (7.19).
+
+    :math:`\bar h = -(1+\beta_1 h)\,h\,\sigma/(\lVert\sigma\rVert + \Delta)`.
 
     Satisfies (7.18) with :math:`\varepsilon = \Delta/(4\beta_1)`.
 
@@ -74,19 +81,23 @@ class BoundaryLayer:
 
     def __init__(self, delta: float, beta1: float = 1.0):
         if not (delta > 0 and beta1 > 0):
-            raise ValueError(f"BoundaryLayer needs delta > 0 and beta1 > 0; got {delta}, {beta1}")
+            raise GainError(f"BoundaryLayer needs delta > 0 and beta1 > 0; got {delta}, {beta1}")
         self.delta, self.beta1 = float(delta), float(beta1)
 
     def __call__(self, sigma: np.ndarray, h_s: float) -> np.ndarray:
+        r""":math:`\bar h` of (7.19) for the bound ``h_s`` [N·m]."""
         n = math.sqrt(float(sigma @ sigma))
         return -(1.0 + self.beta1 * h_s) * h_s / (n + self.delta) * sigma
 
     def epsilon(self, h_s: float = 0.0) -> float:
+        r""":math:`\varepsilon = \Delta/(4\beta_1)`."""
         return self.delta / (4.0 * self.beta1)
 
 
 class TanhRobust:
-    r"""Smooth vector term (7.20): :math:`\bar h_i = -h\tanh(h\sigma_i/\varepsilon_i)`, :math:`\varepsilon = \kappa\sum\varepsilon_i`.
+    r"""Smooth vector term (7.20).
+
+    :math:`\bar h_i = -h\tanh(h\sigma_i/\varepsilon_i)`, :math:`\varepsilon = \kappa\sum\varepsilon_i`.
 
     Args:
         eps: :math:`\varepsilon_i > 0`, scalar or one per joint [N·m·rad/s].
@@ -97,13 +108,15 @@ class TanhRobust:
     def __init__(self, eps):
         e = np.atleast_1d(np.asarray(eps, dtype=float))
         if np.any(e <= 0) or not np.all(np.isfinite(e)):
-            raise ValueError(f"TanhRobust needs eps_i > 0; got {e}")
+            raise GainError(f"TanhRobust needs eps_i > 0; got {e}")
         self.eps = e
 
     def __call__(self, sigma: np.ndarray, h_s: float) -> np.ndarray:
+        r""":math:`\bar h_i = -h_s\tanh(h_s\sigma_i/\varepsilon_i)` (7.20)."""
         return -h_s * np.tanh(h_s * sigma / self.eps)
 
     def epsilon(self, h_s: float = 0.0, n: int | None = None) -> float:
+        r""":math:`\varepsilon = \kappa\sum_i\varepsilon_i` (7.21); ``n`` joints when one scalar is shared."""
         k = self.eps.size if self.eps.size > 1 else (n or 1)
         return KAPPA * float(np.sum(np.broadcast_to(self.eps, (k,))))
 
@@ -117,7 +130,8 @@ class ModifiedBoundaryLayer:
     .. math::
         \bar h = \begin{cases}
           -K_s\sigma & \lVert\sigma\rVert \le \Delta_h \\
-          -(1-c_1)K_s\sigma - c_1 h_s\,\sigma/\lVert\sigma\rVert & \Delta_h < \lVert\sigma\rVert \le (1+\varepsilon_2)\Delta_h\\
+          -(1-c_1)K_s\sigma - c_1 h_s\,\sigma/\lVert\sigma\rVert
+            & \Delta_h < \lVert\sigma\rVert \le (1+\varepsilon_2)\Delta_h\\
           -h_s\,\sigma/\lVert\sigma\rVert & \lVert\sigma\rVert > (1+\varepsilon_2)\Delta_h
         \end{cases}
 
@@ -138,10 +152,11 @@ class ModifiedBoundaryLayer:
         K = np.asarray(Ks, dtype=float)
         self.Ks = np.diag(K) if K.ndim == 1 else K
         if not (delta > 0 and eps1 > 0 and eps2 > 0):
-            raise ValueError(f"ModifiedBoundaryLayer needs delta, eps1, eps2 > 0; got {delta}, {eps1}, {eps2}")
+            raise GainError(f"ModifiedBoundaryLayer needs delta, eps1, eps2 > 0; got {delta}, {eps1}, {eps2}")
         self.delta, self.eps1, self.eps2 = float(delta), float(eps1), float(eps2)
 
     def __call__(self, sigma: np.ndarray, h_s: float) -> np.ndarray:
+        r""":math:`\bar h` of (7.22) for the bound ``h_s`` [N·m]."""
         n = math.sqrt(float(sigma @ sigma))
         dh = self.delta / (h_s + self.eps1)
         if n <= dh:
@@ -152,4 +167,5 @@ class ModifiedBoundaryLayer:
         return -(h_s / n) * sigma
 
     def epsilon(self, h_s: float = 0.0) -> float:
+        r""":math:`\varepsilon = (1+\varepsilon_2)\Delta`."""
         return (1.0 + self.eps2) * self.delta

@@ -34,6 +34,7 @@ import numpy as np
 
 from arc_pin.control.presets import PRESET_NAMES, make_controller
 from arc_pin.control.sliding import DynamicCompensator
+from arc_pin.errors import ParameterError
 from arc_pin.experiments.report import Report
 
 NAME = "table-7.1"
@@ -189,7 +190,7 @@ def _simulate_one(name: str, t_final: float, plant_options: dict | None = None) 
     cutoff = float(opts.pop("cutoff_hz", VELOCITY_CUTOFF_HZ))
     scale = float(opts.pop("friction_scale", 1.0))
     if opts:
-        raise ValueError(f"unknown plant options {sorted(opts)}; expected cutoff_hz, friction_scale")
+        raise ParameterError(f"unknown plant options {sorted(opts)}; expected cutoff_hz, friction_scale")
     t0 = time.perf_counter()
     plant = plant_robot()
     if scale != 1.0:

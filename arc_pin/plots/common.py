@@ -17,6 +17,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from arc_pin.errors import ShapeError
 from arc_pin.io import atomic_path
 
 __all__ = ["new_figure", "savefig", "plot_tracking_errors", "plot_torques", "plot_estimates",
@@ -58,7 +59,7 @@ def _named(results, labels=None) -> list[tuple[str, object]]:
     if labels is not None:
         labels = list(labels)
         if len(labels) != len(items):
-            raise ValueError(f"expected {len(items)} labels, got {len(labels)}")
+            raise ShapeError(f"expected {len(items)} labels, got {len(labels)}")
         items = [(lab, r) for lab, (_, r) in zip(labels, items, strict=True)]
     return items
 

@@ -393,7 +393,7 @@ class BacksteppingController:
         :math:`x_{1d}, \dot x_{1d}, \ldots, x_{1d}^{(n)}`.
         """
         if not 1 <= i <= self.n:
-            raise ValueError(f"i must be in 1..{self.n}; got {i}")
+            raise SystemDefinitionError(f"i must be in 1..{self.n}; got {i}")
         s = self._sym
         a = s["alpha"][i - 1]
         exprs = {"alpha": a, "dx": [sp.diff(a, v) for v in s["x"]],
