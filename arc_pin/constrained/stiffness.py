@@ -530,6 +530,7 @@ class StiffnessARC:
             "Y_mu": Y_mu,
             "Y_v": Y_v,
             "h_z": h_z,
+            "u_vartheta": Y_v @ vth,
             "f_nd": f_nd,
             "r_pd": r_pd,
         }
@@ -561,6 +562,7 @@ class StiffnessARC:
             "I_f": np.array([self.I_f]),
             "K_e_hat": np.array([self.stiffness_hat]),
             "u_r": c["u_r"],
+            "u_vartheta": c["u_vartheta"],
         }
         dt = self.control_dt
         if self.comp.nc:
