@@ -10,8 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from arc_pin.robot import load_robot
+
+# Property tests are seeded too: derandomized examples, no example database written into the checkout,
+# no per-example deadline (the machine is shared; timing is never asserted).
+settings.register_profile("arc_pin", derandomize=True, database=None, deadline=None)
+settings.load_profile("arc_pin")
 
 
 @pytest.fixture
