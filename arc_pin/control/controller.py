@@ -51,9 +51,11 @@ step followed by the clip onto :math:`\bar\Omega_\theta` (the discrete (7.28),
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable
 
 import numpy as np
+import pinocchio as pin
 
 from arc_pin.control.gains import GainAdaptation
 from arc_pin.control.projection import BoxProjection, SmoothProjection
@@ -66,6 +68,27 @@ from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError
 Regressor = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 COMPENSATIONS = ("none", "actual", "desired")
+
+_torque_regressor = pin.computeJointTorqueRegressor
+_F64 = np.dtype(np.float64)
+_KERNELS: list = []
+
+
+def kernels_module():
+    """:mod:`arc_pin.control._kernels` if numba is importable and ``ARC_PIN_NO_NUMBA`` is not set, else None.
+
+    ``ARC_PIN_NO_NUMBA`` is read at every controller construction (``1``, ``true``, ...: NumPy path;
+    unset, empty or ``0``: the kernel when numba is installed).
+    """
+    if os.environ.get("ARC_PIN_NO_NUMBA", "").strip() not in ("", "0"):
+        return None
+    if not _KERNELS:
+        try:
+            from arc_pin.control import _kernels
+        except ImportError:
+            _kernels = None
+        _KERNELS.append(_kernels)
+    return _KERNELS[0]
 ADAPTATIONS = ("off", "projection", "smooth", "gradient")
 
 
@@ -282,6 +305,167 @@ class ARCController:
         self._t0: float | None = None
         self._sigma = np.zeros(n)
         self._h_s = 0.0
+        self._kern = self._fused = None
+        self._setup_kernel()
+
+    # --- optional compiled kernel ------------------------------------------------------------------
+    @property
+    def uses_kernel(self) -> bool:
+        """Whether :meth:`step` runs the compiled numba kernel (:mod:`arc_pin.control._kernels`).
+
+        True when numba is installed (the ``fast`` extra), the environment variable
+        ``ARC_PIN_NO_NUMBA`` is unset, empty or ``0`` at construction, and every part of the law
+        has a kernel (the robust terms of ``robust.py``; any regressor). Both paths give the same
+        torques and estimates to rounding.
+        """
+        return self._kern is not None
+
+    def _setup_kernel(self) -> None:
+        """Build the flat buffers of the compiled kernel and compile (or load) it now, not in ``step``."""
+        K = kernels_module()
+        if K is None or (self._has_robust and K.robust_kind(self.robust) is None):
+            return
+        fused = self._fused_regressor(K) if self.compensation == "actual" else None
+        ws, ic = K.build(self, fused["kernel"] if fused else None)
+        n, nc, p = self.nv, self.compensator.nc, self.p
+
+        def view(slot, size):
+            return ws[ic[slot]:ic[slot] + size]
+
+        # the states live in ws: the properties (z, theta_hat, state()) read them there
+        view(K.OW, self._w.size)[:] = self._w
+        self._w = view(K.OW, 2 * n + nc)
+        view(K.OTH, p + 1)[:] = self._theta_a
+        self._theta_a = view(K.OTH, p + 1)
+        self._ws, self._ic = ws, ic
+        self._ws_sigma = view(K.OY, n)
+        self._o_hs = int(ic[K.OSC]) + K.S_HS
+        self._dqr, self._ddqr = view(K.ODQR, n), view(K.ODDQR, n)
+        self._uh, self._wh = view(K.OUH, n), view(K.OWH, n)
+        ga = self.gain_adaptation
+        if ga is not None:      # the gain law's state now lives in ws (its properties read it there)
+            ga._x = view(K.OGX, ga._x.size)
+        # compile (or load from numba's cache) with the real types, on copies: no state changes;
+        # then call the compiled entry points directly (skips the dispatcher's type resolution)
+        nk = fused["kernel"]["nk"] if fused else p
+        tr = np.zeros(3 * n + (n * (p + 1) + 1 + p * n if self.compensation == "desired" else 0))
+        z = tr[:n].copy()
+        if self.compensation == "actual":
+            self._k_pro = K.compiled(K.prologue, ws.copy(), ic, z, z, tr)
+            if fused:
+                self._k_fin = K.compiled(K.finish_fused, ws.copy(), ic, z, np.zeros((n, nk)),
+                                         np.zeros((n, nk)), np.empty(n))
+            else:
+                self._k_fin = K.compiled(K.finish_generic, ws.copy(), ic, z, np.zeros(n), np.zeros((n, p)),
+                                         np.empty(n))
+        else:
+            self._k_step = K.compiled(K.step, ws.copy(), ic, z, z, tr, np.empty(n))
+        if fused:
+            model, data, m0, d0, zeros = fused["pin"]
+            self._fused = (ws, ic, self._k_pro, self._k_fin, model, data, m0, d0, zeros, self._uh,
+                           self._ddqr, self._wh)
+        self._kern = K
+
+    def _fused_regressor(self, K) -> dict | None:
+        r"""The Pinocchio calls of a :class:`~arc_pin.parameters.ParameterSpace` regressor, for the kernel.
+
+        ``make_controller``'s regressor is ``space.regressor(model, data, ...)``; when the space maps
+        θ onto the rigid-body columns of the Slotine–Li regressor (``"links"``: identity;
+        ``"payload"``: a contiguous block times P) and its friction/armature parts are fixed, the
+        step calls the two Pinocchio regressors of :func:`~arc_pin.dynamics.slotine_li_regressor`
+        itself and the kernel forms :math:`Y_{SL}`, :math:`Y` and :math:`f_0` (no Python in
+        between). Checked once here against the regressor at a seeded random state.
+        """
+        import pinocchio as pin
+
+        from arc_pin.dynamics import _gravity_free
+        from arc_pin.parameters import ParameterSpace
+
+        reg = self.regressor
+        space = getattr(reg, "space", None)
+        model = getattr(reg, "model", None)
+        if model is None and getattr(reg, "__closure__", None):
+            cells = dict(zip(reg.__code__.co_freevars, reg.__closure__, strict=True))
+            model = cells["model"].cell_contents if "model" in cells else None
+        if not isinstance(space, ParameterSpace) or not isinstance(model, pin.Model):
+            return None
+        n, p = self.nv, self.p
+        if model.nv != n or model.nq != n or space.nv != n or space.p != p or space._n_tail \
+                or not space._need_rb or model.njoints - 1 != space.nb:
+            return None
+        if space._identity:
+            mode, rr, P_rr = K.REG_IDENTITY, None, None
+        elif space._sel is None and space._n_rr:
+            rr = np.arange(10 * space.nb)[space._rr]
+            mode, P_rr = K.REG_PRODUCT, space._P_rr
+        else:
+            return None
+        phi0 = space._phi0_rb if np.any(space._phi0_rb != 0.0) else None
+        kern = {"mode": mode, "nk": 10 * space.nb, "phi0": phi0, "arm": space._arm0, "visc": space._visc0,
+                "coul": space._coul0, "rr": rr, "P_rr": P_rr}
+        m0 = _gravity_free(model)[0]
+        data, d0 = model.createData(), m0.createData()
+        zeros = np.zeros(n)
+        # the same (f0, Y) as the regressor, at a seeded random state
+        rng = np.random.default_rng(12345)
+        q = pin.randomConfiguration(model) if np.all(np.isfinite(model.upperPositionLimit)) \
+            else rng.uniform(-np.pi, np.pi, n)
+        dq, dqr, ddqr = rng.standard_normal((3, n))
+        f0_ref, Y_ref = self._call_regressor(q, dq, dqr, ddqr)
+        uh = (dq + dqr) * 0.5
+        Ya = pin.computeJointTorqueRegressor(model, data, q, uh, ddqr)
+        Yb = pin.computeJointTorqueRegressor(m0, d0, q, uh - dqr, zeros)
+        if not all(isinstance(a, np.ndarray) and a.dtype == _F64 and a.flags.c_contiguous for a in (Ya, Yb)):
+            return None                      # the kernel's compiled signature expects this layout
+        Ysl = Ya - Yb
+        Y = Ysl if mode == K.REG_IDENTITY else Ysl[:, rr] @ P_rr
+        f0 = Ysl @ phi0 if phi0 is not None else np.zeros(n)
+        for v, a in ((kern["arm"], ddqr), (kern["visc"], dq), (kern["coul"], np.sign(dq))):
+            if v is not None:
+                f0 = f0 + v * a
+        scale = 1.0 + max(float(np.max(np.abs(Y_ref), initial=0.0)), float(np.max(np.abs(f0_ref))))
+        if Y_ref.shape != Y.shape or np.max(np.abs(Y - Y_ref), initial=0.0) > 1e-10 * scale \
+                or np.max(np.abs(f0 - f0_ref)) > 1e-10 * scale:
+            return None
+        return {"kernel": kern, "pin": (model, data, m0, d0, zeros)}
+
+    def _step_kernel(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """:meth:`step` through the compiled kernel (same law; sums accumulated in another order)."""
+        if not (q.flags.c_contiguous and dq.flags.c_contiguous):
+            q = np.ascontiguousarray(q)
+            dq = np.ascontiguousarray(dq)
+        kf = (t - self._t0) / self.control_dt       # the grid lookup of _at, inlined
+        k = round(kf)
+        if abs(kf - k) < 1e-6:
+            try:
+                tr = self._cache[k][6]
+            except KeyError:
+                tr = self._at(t)[6]
+        else:
+            tr = self._eval_traj(t)[6]
+        u = np.empty(self.nv)
+        ws, ic = self._ws, self._ic
+        if self.compensation == "actual":
+            st = self._k_pro(ws, ic, q, dq, tr)
+            if not st:
+                f0, Y = self._call_regressor(q, dq, self._dqr.copy(), self._ddqr.copy())
+                n = self.nv
+                if Y.shape != (n, self.p) or f0.shape != (n,):
+                    raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got "
+                                     f"{f0.shape}, {Y.shape}")
+                st = self._k_fin(ws, ic, dq, np.ascontiguousarray(f0), np.ascontiguousarray(Y), u)
+        else:
+            st = self._k_step(ws, ic, q, dq, tr, u)
+        if st == 1:
+            raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
+        if st:
+            self._raise_nonfinite_torque(t)
+        return u
+
+    def _raise_nonfinite_torque(self, t: float):
+        raise NonFiniteError(f"{self.name}: the control law produced a non-finite torque at t={t} "
+                             f"(sigma={self._ws_sigma}, theta_hat={self._theta_a[:self.p]}); check "
+                             f"gains and bounds")
 
     @property
     def z(self) -> np.ndarray:
@@ -307,18 +491,33 @@ class ARCController:
         if not (np.all(np.isfinite(qd)) and np.all(np.isfinite(dqd)) and np.all(np.isfinite(ddqd))):
             raise TrajectoryError(f"trajectory({t}) returned non-finite values: qd={qd}, dqd={dqd}, "
                                   f"ddqd={ddqd}")
+        # one packed array per grid point, tr = [qd, dqd, ddqd (, [Y | f0] (n, p+1), h_theta,
+        # dt Gamma Y^T (p, n))], read by the compiled kernel; the NumPy path uses views of it
+        p = self.p
         if self.compensation == "desired":
             f0, Y = self._call_regressor(qd, dqd, dqd, ddqd)
-            if Y.shape != (n, self.p) or f0.shape != (n,):
-                raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got "
+            if Y.shape != (n, p) or f0.shape != (n,):
+                raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {p}); got "
                                  f"{f0.shape}, {Y.shape}")
-            h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M)) if self._has_robust else 0.0
-            Yf = np.ascontiguousarray(np.hstack([Y, f0[:, None]]))        # [Y | f0]
             if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(f0))):
                 raise NonFiniteError(f"the regressor returned non-finite values at the desired state t={t}")
-            YG = np.ascontiguousarray(self._dtGamma[:, None] * Y.T)      # dt Gamma Y^T (7.36)
-            return qd, dqd, ddqd, Yf, h_th, YG
-        return qd, dqd, ddqd, None, 0.0, None
+            h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M)) if self._has_robust else 0.0
+            o = 3 * n + n * (p + 1)
+            tr = np.empty(o + 1 + p * n)
+            Yf = tr[3 * n:o].reshape(n, p + 1)
+            Yf[:, :p] = Y                                                  # [Y | f0]
+            Yf[:, p] = f0
+            tr[o] = h_th
+            YG = tr[o + 1:].reshape(p, n)
+            np.multiply(self._dtGamma[:, None], Y.T, out=YG)               # dt Gamma Y^T (7.36)
+        else:
+            tr = np.empty(3 * n)
+            Yf = YG = None
+            h_th = 0.0
+        tr[:n] = qd
+        tr[n:2 * n] = dqd
+        tr[2 * n:3 * n] = ddqd
+        return tr[:n], tr[n:2 * n], tr[2 * n:3 * n], Yf, h_th, YG, tr
 
     def _call_regressor(self, q, dq, dqr, ddqr):
         f0, Y = self.regressor(q, dq, dqr, ddqr)
@@ -340,7 +539,7 @@ class ARCController:
         """Insert grid point ``k``; beyond :attr:`cache_mb` the oldest entries are dropped."""
         cache = self._cache
         if self._cache_cap is None:
-            nbytes = sum(a.nbytes for a in val if isinstance(a, np.ndarray)) + 200
+            nbytes = val[6].nbytes + 200
             self._cache_cap = max(1000, int(self.cache_mb * 1e6 / nbytes))
         if len(cache) >= self._cache_cap:
             del cache[next(iter(cache))]
@@ -387,6 +586,10 @@ class ARCController:
             self.gain_adaptation.reset()
         self._sigma = np.zeros(n)
         self._h_s = 0.0
+        if self._kern is not None:
+            self._ws_sigma[:] = 0.0
+            self._ws[self._o_hs] = 0.0
+            self._sigma = self._ws_sigma
 
     def _check_state(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
         q = np.asarray(q, dtype=float)
@@ -430,7 +633,8 @@ class ARCController:
         r"""Internal states after the last step: ``z``, ``sigma``, ``h_s`` and the gain estimates."""
         if self._t0 is None:
             return {}
-        out = {"z": self.z, "sigma": np.array(self._sigma, dtype=float), "h_s": np.array([self._h_s])}
+        h_s = self._ws[self._o_hs] if self._kern is not None else self._h_s
+        out = {"z": self.z, "sigma": np.array(self._sigma, dtype=float), "h_s": np.array([h_s])}
         out.update(self.gain_hat)
         if self._smooth is not None:
             out["theta_raw"] = self._theta_a[:self.p].copy()
@@ -448,6 +652,27 @@ class ARCController:
         """
         if self._t0 is None:
             raise NotResetError(f"{self.name}: call reset(t0, q, dq) before step")
+        fz = self._fused
+        if fz is not None:      # compiled kernel + the Slotine-Li regressor's two Pinocchio calls
+            if type(q) is not np.ndarray or type(dq) is not np.ndarray or q.dtype != _F64 \
+                    or dq.dtype != _F64 or not (q.flags.c_contiguous and dq.flags.c_contiguous):
+                q = np.ascontiguousarray(q, dtype=float)
+                dq = np.ascontiguousarray(dq, dtype=float)
+            n = self.nv
+            if q.shape != (n,) or dq.shape != (n,):
+                raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")
+            kf = (t - self._t0) / self.control_dt       # the grid lookup of _at, inlined
+            k = round(kf)
+            tr = self._cache.get(k) if abs(kf - k) < 1e-6 else None
+            tr = tr[6] if tr is not None else self._at(t)[6]
+            ws, ic, pro, fin, model, data, m0, d0, zeros, uh, ddqr, wh = fz
+            u = np.empty(n)
+            if pro(ws, ic, q, dq, tr):
+                raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
+            if fin(ws, ic, dq, _torque_regressor(model, data, q, uh, ddqr),
+                   _torque_regressor(m0, d0, q, wh, zeros), u):
+                self._raise_nonfinite_torque(t)
+            return u
         if type(q) is not np.ndarray or type(dq) is not np.ndarray or q.dtype != np.float64 \
                 or dq.dtype != np.float64:
             q = np.asarray(q, dtype=float)
@@ -455,7 +680,9 @@ class ARCController:
         n = self.nv
         if q.shape != (n,) or dq.shape != (n,):
             raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")
-        qd, dqd, ddqd, Yf, h_th, YG = self._at(t)
+        if self._kern is not None:
+            return self._step_kernel(t, q, dq)
+        qd, dqd, ddqd, Yf, h_th, YG, _ = self._at(t)
         w = self._w
         nc = self.compensator.nc
         np.subtract(dq, dqd, out=w[:n])

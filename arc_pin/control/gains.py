@@ -111,9 +111,44 @@ class GainAdaptation:
 
     def reset(self) -> None:
         r"""Start from the initial estimates :math:`\theta_{K0}, \gamma_{50}, f_{c0}`."""
-        self.K_hat = self.K0.copy()
-        self.gamma5_hat = self.gamma5_0
-        self.fc_hat = self.fc0.copy() if self.adapt_fc else None
+        n = self.nv
+        # one packed state [theta_K (n), gamma5_hat, f_c hat (n)] (read and written in place by
+        # the compiled kernel of the controller, arc_pin.control._kernels)
+        x = self.__dict__.get("_x")
+        if x is None:
+            x = self._x = np.zeros(2 * n + 1)
+        x[:n] = self.K0
+        x[n] = self.gamma5_0
+        x[n + 1:] = self.fc0 if self.adapt_fc else 0.0
+
+    @property
+    def K_hat(self) -> np.ndarray:
+        r""":math:`\hat\theta_K` (n,) (a view of the state: updated in place)."""
+        return self._x[:self.nv]
+
+    @K_hat.setter
+    def K_hat(self, value) -> None:
+        self._x[:self.nv] = value
+
+    @property
+    def gamma5_hat(self) -> float:
+        r""":math:`\hat\gamma_5`."""
+        return float(self._x[self.nv])
+
+    @gamma5_hat.setter
+    def gamma5_hat(self, value: float) -> None:
+        self._x[self.nv] = value
+
+    @property
+    def fc_hat(self) -> np.ndarray | None:
+        r""":math:`\hat f_c` (n,) (a view of the state), ``None`` for (7.66)."""
+        return self._x[self.nv + 1:] if self.adapt_fc else None
+
+    @fc_hat.setter
+    def fc_hat(self, value) -> None:
+        if not self.adapt_fc:
+            raise GainError("this gain law (7.66) has no f_c estimate")
+        self._x[self.nv + 1:] = value
 
     def feedback(self, sigma: np.ndarray) -> np.ndarray:
         r""":math:`\hat K_\sigma\sigma = Y_K(\sigma)\hat\theta_K` (7.54)."""
