@@ -1,0 +1,523 @@
+r"""Several arms rigidly holding one object: the model (8.58)–(8.85) of §8.2 (planar point grasps).
+
+:math:`k` arms (each a :class:`arc_pin.robot.Robot`, base translated by ``bases[i]`` in the world
+plane) hold a rigid object by point grasps; the object translates in the :math:`n_0`-dimensional
+position space of ``axes`` (no rotation: :math:`J_o = I`, :math:`L_i = I` in (8.58), (8.65)), with mass
+:math:`m_0` (point mass at the grasp point, :math:`C_0 = 0`, :math:`G_0 = -m_0 g`). No environment
+contact (:math:`n_c = 0`). Then (8.64), (8.70)–(8.72)
+
+.. math::
+    A = \begin{bmatrix} I \\ \vdots \\ I\end{bmatrix}\in\mathbb{R}^{n_0k\times n_0},\quad
+    A^+ = \tfrac1k[I \cdots I],\quad f_e = A^{+T}F + W f_{int},\quad A^TW = 0,\ W^TW = I,
+
+with :math:`W` constant (for :math:`k = 2`, :math:`W = [I; -I]/\sqrt2`, so
+:math:`f_{int} = (f_{e1} - f_{e2})/\sqrt2`: positive along :math:`+x` when arm 1, on the left,
+squeezes toward arm 2). With :math:`J = A^+J_e` (8.73), the joint-space equations (8.76)–(8.77) are
+
+.. math::
+    M\ddot q + C\dot q + G + D^T f_{int} = u,\quad M = M_m + J^TM_0J,\ C = C_m + J^TM_0\dot J,\
+    G = G_m + J^TG_0,\ D = W^TJ_e,
+
+with the constraint :math:`D\dot q = 0` (8.78)–(8.80) and the object position :math:`r_p = x = A^+x_e`
+(average of the grasp points), :math:`J_q = [D; J]` (8.81)–(8.82). Premultiplying by
+:math:`J_q^{-T}` gives (8.83), in which :math:`f_{int}` enters exactly like :math:`\lambda` in (8.8):
+:class:`MultiArmSystem` provides the same quantities as the §8.1
+:class:`~arc_pin.constrained.model.ConstrainedModel` (``evaluate`` → a :class:`MultiArmState`,
+``regressor`` of Property 6 with :math:`\lambda \to f_{int}`) for :math:`m = n_0(k-1)` force channels.
+
+:class:`MultiArmPlant` integrates the true arms and the object as separate bodies held together by
+the grasp constraints :math:`x_{ei}(q_i) = x` (KKT system with Baumgarte stabilization), so the
+grasp forces :math:`f_{ei}` (force of arm :math:`i` on the object) are its multipliers: a wrist
+force sensor measures them.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from arc_pin.errors import (
+    DivergenceError,
+    FrameError,
+    NonFiniteError,
+    ParameterError,
+    ShapeError,
+    TimingError,
+)
+from arc_pin.simulation.result import Result
+
+__all__ = ["MultiArmState", "MultiArmSystem", "MultiArmPlant", "simulate_multiarm", "grasp_matrices"]
+
+
+def grasp_matrices(k: int, n0: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r""":math:`(A, A^+, W)` of (8.64), (8.70), (8.72) for point grasps, :math:`J_o = L_i = I`."""
+    if k < 2 or n0 < 1:
+        raise ShapeError(f"need k >= 2 arms and n0 >= 1; got k = {k}, n0 = {n0}")
+    A = np.vstack([np.eye(n0)] * k)
+    A_pinv = A.T / k
+    if k == 2:
+        W = np.vstack((np.eye(n0), -np.eye(n0))) / math.sqrt(2.0)
+    else:
+        import scipy.linalg
+
+        W = scipy.linalg.null_space(A.T)
+    return A, A_pinv, W
+
+
+@dataclass
+class MultiArmState:
+    r"""Kinematics of the arms at :math:`(q, \dot q)`.
+
+    Attributes:
+        q, dq: stacked joint positions/velocities (n_s,).
+        x_e: stacked grasp points (n0 k,) [m]; ``Je``, ``dJe``: block-diagonal :math:`J_e`, :math:`\dot J_e`.
+        r: :math:`[W^Tx_e; A^+x_e]` (n_s,) — the first m entries are constant on the constraint.
+        dr: :math:`J_q\dot q`.
+        J, dJ: :math:`A^+J_e`, :math:`A^+\dot J_e` (n0, n_s). D, dD: :math:`W^TJ_e`, :math:`W^T\dot J_e`.
+        Jq, dJq, Jq_inv: :math:`[D; J]`, its derivative and inverse (n_s, n_s).
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    x_e: np.ndarray
+    Je: np.ndarray
+    dJe: np.ndarray
+    r: np.ndarray
+    dr: np.ndarray
+    J: np.ndarray
+    dJ: np.ndarray
+    D: np.ndarray
+    Jq: np.ndarray
+    dJq: np.ndarray
+    Jq_inv: np.ndarray
+
+
+class MultiArmSystem:
+    r"""The arms and the object of §8.2 (kinematics, dynamics (8.76) and the Property-6 regressor).
+
+    Args:
+        robots: the :math:`k` arms (``Robot``), each non-redundant in the plane (nv = n0).
+        bases: base translations (k, n0) [m] in the world axes.
+        object_mass: :math:`m_0` [kg] of the object (used by :meth:`dynamics`).
+        spaces: ``None`` or one ``ParameterSpace`` per arm; the regressor's
+            :math:`\theta = [\theta_1; \dots; \theta_k; m_0]`.
+        axes: world axes of the plane (default x-y).
+        frame: grasp frame of every arm (default each robot's ``tip_frame``).
+    """
+
+    def __init__(self, robots, bases, object_mass: float, spaces=None, *, axes=(0, 1), frame=None):
+        self.robots = list(robots)
+        self.k = len(self.robots)
+        self.axes = [int(a) for a in axes]
+        self.n0 = n0 = len(self.axes)
+        b = np.asarray(bases, dtype=float)
+        if b.shape != (self.k, n0) or not np.all(np.isfinite(b)):
+            raise ShapeError(f"bases must be a finite ({self.k}, {n0}) array [m]; got {b.shape}")
+        self.bases = b
+        if not (math.isfinite(object_mass) and object_mass >= 0):
+            raise ParameterError(f"object_mass must be finite and >= 0 [kg]; got {object_mass}")
+        self.object_mass = float(object_mass)
+        self.models = [r.model for r in self.robots]
+        self.datas = [m.createData() for m in self.models]
+        self.nvs = [m.nv for m in self.models]
+        if any(nv != n0 for nv in self.nvs):
+            raise ShapeError(f"each arm must be non-redundant in the plane: nv = n0 = {n0}; got {self.nvs}")
+        self.ns = sum(self.nvs)
+        self.m = n0 * (self.k - 1)
+        self.fids = []
+        for r, m in zip(self.robots, self.models, strict=True):
+            f = frame or r.tip_frame
+            if f is None or not m.existFrame(f):
+                raise FrameError(f"frame {f!r} not in model {r.name!r}")
+            self.fids.append(m.getFrameId(f))
+        self.A, self.A_pinv, self.W = grasp_matrices(self.k, n0)
+        g = np.asarray(self.models[0].gravity.linear)[self.axes]
+        self.g = g.copy()
+        self.spaces = None if spaces is None else list(spaces)
+        if self.spaces is not None and len(self.spaces) != self.k:
+            raise ShapeError(f"need one parameter space per arm ({self.k}); got {len(self.spaces)}")
+        self._sl = np.cumsum([0] + self.nvs)
+
+    @property
+    def p(self) -> int:
+        r"""Length of :math:`\theta = [\theta_1; \dots; \theta_k; m_0]`."""
+        if self.spaces is None:
+            return 1
+        return sum(s.p for s in self.spaces) + 1
+
+    def split(self, v) -> list[np.ndarray]:
+        """The per-arm blocks of a stacked joint vector."""
+        return [v[self._sl[i] : self._sl[i + 1]] for i in range(self.k)]
+
+    def grasp_points(self, q) -> np.ndarray:
+        """Stacked world grasp points :math:`x_e` (n0 k,) [m]."""
+        out = []
+        for i, (m, d, qi) in enumerate(zip(self.models, self.datas, self.split(q), strict=True)):
+            pin.framesForwardKinematics(m, d, qi)
+            out.append(d.oMf[self.fids[i]].translation[self.axes] + self.bases[i])
+        return np.concatenate(out)
+
+    def arm_kinematics(self, q, dq):
+        """Per arm: grasp point (n0,), Jacobian (n0, n_i), Jacobian derivative (n0, n_i)."""
+        res = []
+        for i, (m, d, qi, vi) in enumerate(
+            zip(self.models, self.datas, self.split(q), self.split(dq), strict=True)
+        ):
+            pin.computeJointJacobiansTimeVariation(m, d, qi, vi)
+            pin.updateFramePlacements(m, d)
+            Ji = pin.getFrameJacobian(m, d, self.fids[i], pin.LOCAL_WORLD_ALIGNED)[self.axes]
+            dJi = pin.getFrameJacobianTimeVariation(m, d, self.fids[i], pin.LOCAL_WORLD_ALIGNED)[self.axes]
+            res.append((d.oMf[self.fids[i]].translation[self.axes] + self.bases[i], Ji.copy(), dJi.copy()))
+        return res
+
+    def evaluate(self, q, dq, *, check: bool = True) -> MultiArmState:
+        r"""Kinematics of (8.73)–(8.82) at :math:`(q, \dot q)`."""
+        if check:
+            q, dq = _vec(q, self.ns, "q"), _vec(dq, self.ns, "dq")
+        kin = self.arm_kinematics(q, dq)
+        n0, k, ns = self.n0, self.k, self.ns
+        Je = np.zeros((n0 * k, ns))
+        dJe = np.zeros((n0 * k, ns))
+        for i, (_, Ji, dJi) in enumerate(kin):
+            Je[n0 * i : n0 * (i + 1), self._sl[i] : self._sl[i + 1]] = Ji
+            dJe[n0 * i : n0 * (i + 1), self._sl[i] : self._sl[i + 1]] = dJi
+        x_e = np.concatenate([x for x, _, _ in kin])
+        J, dJ = self.A_pinv @ Je, self.A_pinv @ dJe
+        D, dD = self.W.T @ Je, self.W.T @ dJe
+        Jq = np.vstack((D, J))
+        dJq = np.vstack((dD, dJ))
+        try:
+            Jq_inv = np.linalg.inv(Jq)
+        except np.linalg.LinAlgError:
+            raise ParameterError(f"J_q = [D; J] is singular at q = {q.tolist()} (8.82)") from None
+        return MultiArmState(
+            q=q,
+            dq=dq,
+            x_e=x_e,
+            Je=Je,
+            dJe=dJe,
+            r=np.concatenate((self.W.T @ x_e, self.A_pinv @ x_e)),
+            dr=Jq @ dq,
+            J=J,
+            dJ=dJ,
+            D=D,
+            Jq=Jq,
+            dJq=dJq,
+            Jq_inv=Jq_inv,
+        )
+
+    def dynamics(self, s: MultiArmState):
+        r""":math:`(M, C, G)` of (8.77) with the robots' own inertias and ``object_mass``."""
+        ns = self.ns
+        M = np.zeros((ns, ns))
+        C = np.zeros((ns, ns))
+        G = np.zeros(ns)
+        for i, (m, d, qi, vi) in enumerate(
+            zip(self.models, self.datas, self.split(s.q), self.split(s.dq), strict=True)
+        ):
+            sl = slice(self._sl[i], self._sl[i + 1])
+            Mi = pin.crba(m, d, qi)
+            M[sl, sl] = np.triu(Mi) + np.triu(Mi, 1).T
+            C[sl, sl] = pin.computeCoriolisMatrix(m, d, qi, vi)
+            G[sl] = pin.computeGeneralizedGravity(m, d, qi)
+        m0 = self.object_mass
+        M += m0 * s.J.T @ s.J
+        C += m0 * s.J.T @ s.dJ
+        G += -m0 * s.J.T @ self.g
+        return M, C, G
+
+    def joint_regressor(self, s: MultiArmState, dqr, ddqr):
+        r""":math:`M\ddot q_r + C\dot q_r + G = f_0 + Y\theta` with :math:`\theta = [\theta_1;\dots; m_0]`."""
+        if self.spaces is None:
+            raise ParameterError("the regressor needs one parameter space per arm (spaces=...)")
+        f0 = np.zeros(self.ns)
+        Y = np.zeros((self.ns, self.p))
+        col = 0
+        for i, sp in enumerate(self.spaces):
+            sl = slice(self._sl[i], self._sl[i + 1])
+            fi, Yi = sp.regressor(
+                self.models[i], self.datas[i], s.q[sl], s.dq[sl], dqr[sl], ddqr[sl], check=False
+            )
+            f0[sl] = fi
+            Y[sl, col : col + sp.p] = Yi
+            col += sp.p
+        Y[:, -1] = s.J.T @ (s.J @ ddqr + s.dJ @ dqr - self.g)
+        return f0, Y
+
+    def task_joint(self, s: MultiArmState, a, b):
+        r"""The task-space regressor :math:`M_ra + C_rb + G_r = f + Y\theta`.
+
+        Computed as :math:`J_q^{-T}(M\ddot q_r + C\dot q_r + G)` with :math:`\dot q_r = J_q^{-1}b`,
+        :math:`\ddot q_r = J_q^{-1}(a - \dot J_q\dot q_r)`.
+        """
+        dqr = s.Jq_inv @ b
+        ddqr = s.Jq_inv @ (a - s.dJq @ dqr)
+        f0, Y = self.joint_regressor(s, dqr, ddqr)
+        return s.Jq_inv.T @ f0, s.Jq_inv.T @ Y
+
+    def regressor(self, s: MultiArmState, z_r, z_v, f_int, K_f, G_f):
+        r"""Property 6 (8.13) with :math:`\lambda \to f_{int}` ((8.86)): :math:`(f_c, Y_c)`.
+
+        .. math::
+            f_c + Y_c\theta = H z_v + C_h z_r + G_r + B_m f_{int},\quad
+            H_{11} = (I + G_f)K_f^{-1},\ B_m = -[0; M_{21}K_f].
+
+        Args:
+            s: the state (:meth:`evaluate`).
+            z_r: :math:`[z_{fr}; z_{pr}]` (n_s,).
+            z_v: :math:`[z_{vf}; z_{vp}]` (n_s,).
+            f_int: internal force (m,) [N].
+            K_f: diagonal of :math:`K_f` (m,).
+            G_f: diagonal of :math:`G_f` (m,).
+        """
+        m = self.m
+        a1 = np.concatenate((np.zeros(m), z_v[m:]))
+        b1 = np.concatenate((np.zeros(m), z_r[m:]))
+        a2 = np.concatenate((z_v[:m] - K_f * f_int, z_v[m:]))
+        f1, Y1 = self.task_joint(s, a1, b1)
+        f2, Y2 = self.task_joint(s, a2, z_r)
+        fc = np.concatenate((f1[:m] + (1.0 + G_f) / K_f * z_v[:m], f2[m:]))
+        return fc, np.vstack((Y1[:m], Y2[m:]))
+
+    def configuration(self, x, q_guess, *, tol: float = 1e-12) -> np.ndarray:
+        """Joint positions with every grasp point at the object position ``x`` (n0,) [m] (Newton)."""
+        x = _vec(x, self.n0, "x")
+        q = _vec(q_guess, self.ns, "q_guess").copy()
+        for _ in range(50):
+            s = self.evaluate(q, np.zeros(self.ns), check=False)
+            err = s.x_e - self.A @ x
+            if np.linalg.norm(err) < tol:
+                return q
+            q = q - np.linalg.solve(s.Je, err)
+        raise ParameterError(
+            f"inverse kinematics did not converge to x = {x.tolist()} (residual {np.linalg.norm(err):.3g} m)"
+        )
+
+
+def _vec(x, n: int, what: str) -> np.ndarray:
+    a = np.asarray(x, dtype=float).reshape(-1)
+    if a.shape != (n,):
+        raise ShapeError(f"{what} must have shape ({n},); got {np.shape(x)}")
+    if not np.all(np.isfinite(a)):
+        raise NonFiniteError(f"{what} must be finite; got {a}")
+    return a
+
+
+class MultiArmPlant:
+    r"""The true arms and object, held together by the rigid grasps (KKT, Baumgarte rate ``baumgarte``).
+
+    .. math::
+        M_m\ddot q + h_m + J_e^Tf_e = u,\quad m_0\ddot x - A^Tf_e = m_0 g,\quad
+        J_e\ddot q - A\ddot x = -\dot J_e\dot q - 2\omega_B(\dot x_e - A\dot x) - \omega_B^2(x_e - Ax).
+
+    Args:
+        system: a :class:`MultiArmSystem` of the *true* arms and object mass.
+        baumgarte: :math:`\omega_B > 0` [rad/s].
+        force_noise_std: Gaussian noise [N] on the measured grasp forces (seeded).
+        seed: noise seed.
+    """
+
+    def __init__(
+        self, system: MultiArmSystem, *, baumgarte: float = 100.0, force_noise_std: float = 0.0, seed=0
+    ):
+        self.system = system
+        if not (math.isfinite(baumgarte) and baumgarte > 0):
+            raise ParameterError(f"baumgarte must be > 0 [rad/s]; got {baumgarte}")
+        self.baumgarte = float(baumgarte)
+        if not (math.isfinite(force_noise_std) and force_noise_std >= 0):
+            raise ParameterError(f"force_noise_std must be >= 0 [N]; got {force_noise_std}")
+        self.force_noise_std = float(force_noise_std)
+        self.rng = np.random.default_rng(seed)
+
+    def evaluate(self, q, dq, x, dx, u) -> dict:
+        r"""Accelerations and grasp forces: ``ddq`` (n_s,), ``ddx`` (n0,), ``f_e`` (n0 k,) [N]."""
+        sy = self.system
+        ns, n0, k = sy.ns, sy.n0, sy.k
+        kin = sy.arm_kinematics(q, dq)
+        Mm = np.zeros((ns, ns))
+        h = np.zeros(ns)
+        Je = np.zeros((n0 * k, ns))
+        drift = np.zeros(n0 * k)
+        for i, (m, d, qi, vi) in enumerate(zip(sy.models, sy.datas, sy.split(q), sy.split(dq), strict=True)):
+            sl = slice(sy._sl[i], sy._sl[i + 1])
+            Mi = pin.crba(m, d, qi)
+            Mm[sl, sl] = np.triu(Mi) + np.triu(Mi, 1).T
+            h[sl] = pin.nonLinearEffects(m, d, qi, vi)
+            Je[n0 * i : n0 * (i + 1), sl] = kin[i][1]
+            drift[n0 * i : n0 * (i + 1)] = kin[i][2] @ vi
+        x_e = np.concatenate([c[0] for c in kin])
+        dx_e = Je @ dq
+        A, m0, w = sy.A, sy.object_mass, self.baumgarte
+        N = ns + n0 + n0 * k
+        K = np.zeros((N, N))
+        K[:ns, :ns] = Mm
+        K[:ns, ns + n0 :] = Je.T
+        K[ns : ns + n0, ns : ns + n0] = m0 * np.eye(n0)
+        K[ns : ns + n0, ns + n0 :] = -A.T
+        K[ns + n0 :, :ns] = Je
+        K[ns + n0 :, ns : ns + n0] = -A
+        rhs = np.concatenate((u - h, m0 * sy.g, -drift - 2 * w * (dx_e - A @ dx) - w * w * (x_e - A @ x)))
+        sol = np.linalg.solve(K, rhs)
+        return {"ddq": sol[:ns], "ddx": sol[ns : ns + n0], "f_e": sol[ns + n0 :], "x_e": x_e}
+
+    def measure(self, f_e) -> np.ndarray:
+        """Measured grasp forces (wrist sensors) with seeded noise."""
+        if self.force_noise_std > 0:
+            return f_e + self.rng.normal(0.0, self.force_noise_std, f_e.shape)
+        return np.array(f_e, dtype=float)
+
+    def step(self, q, dq, x, dx, u, dt):
+        """One RK4 step of the arms and the object (positions advanced by ``pin.integrate`` per arm)."""
+        sy = self.system
+
+        def f(qq, vv, xx, dxx):
+            e = self.evaluate(qq, vv, xx, dxx, u)
+            return e["ddq"], e["ddx"]
+
+        def adv(qq, v, h):
+            return np.concatenate(
+                [
+                    pin.integrate(m, qi, h * vi)
+                    for m, qi, vi in zip(sy.models, sy.split(qq), sy.split(v), strict=True)
+                ]
+            )
+
+        a1, b1 = f(q, dq, x, dx)
+        q2, v2, x2, w2 = adv(q, dq, dt / 2), dq + dt / 2 * a1, x + dt / 2 * dx, dx + dt / 2 * b1
+        a2, b2 = f(q2, v2, x2, w2)
+        q3, v3, x3, w3 = adv(q, v2, dt / 2), dq + dt / 2 * a2, x + dt / 2 * w2, dx + dt / 2 * b2
+        a3, b3 = f(q3, v3, x3, w3)
+        q4, v4, x4, w4 = adv(q, v3, dt), dq + dt * a3, x + dt * w3, dx + dt * b3
+        a4, b4 = f(q4, v4, x4, w4)
+        qn = adv(q, (dq + 2 * v2 + 2 * v3 + v4) / 6.0, dt)
+        vn = dq + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+        xn = x + dt / 6.0 * (dx + 2 * w2 + 2 * w3 + w4)
+        wn = dx + dt / 6.0 * (b1 + 2 * b2 + 2 * b3 + b4)
+        return qn, vn, xn, wn
+
+
+def simulate_multiarm(
+    plant: MultiArmPlant,
+    controller,
+    t_final: float,
+    *,
+    q0,
+    control_dt: float = 1e-3,
+    physics_dt: float = 5e-4,
+    saturate: bool = True,
+    progress: bool = False,
+) -> Result:
+    r"""Sampled-data loop for the arms holding the object (ZOH at ``control_dt``, RK4 at ``physics_dt``).
+
+    The object starts at rest at the grasp position of ``q0`` (:math:`x(0) = A^+x_e(q_0)`), the arms at
+    rest. At each sample the controller gets :math:`q, \dot q` and the measured
+    :math:`f_{int} = W^Tf_e` (the grasp forces under the torque held on the previous period; zero
+    torque before :math:`t = 0`). ``controller`` has ``trajectory`` (``motion(t)``, ``force(t)``),
+    ``reset(t0, q, dq, f_int)``, ``step(t, q, dq, f_int)``, ``theta_hat``, ``state()``.
+
+    Args:
+        plant: the :class:`MultiArmPlant`.
+        controller: e.g. :class:`~arc_pin.constrained.coordinated.CoordinatedARC`.
+        t_final: horizon [s].
+        q0: stacked initial joint positions (grasp points coincident) [rad].
+        control_dt: sampling period [s].
+        physics_dt: RK4 step [s], dividing ``control_dt``.
+        saturate: clip torques to each arm's effort limit.
+        progress: print progress to stderr.
+
+    Returns:
+        a :class:`Result`; ``internal`` holds ``f_int``, ``f_intd``, ``e_f`` (m,) [N], ``e_p`` (n0,) [m],
+        ``x`` (object, n0) [m], ``grasp_gap`` (max grasp-point mismatch [m]) and the controller's state.
+    """
+    nsub = int(round(control_dt / physics_dt))
+    if (
+        control_dt <= 0
+        or physics_dt <= 0
+        or nsub < 1
+        or abs(nsub * physics_dt - control_dt) > 1e-9 * control_dt
+    ):
+        raise TimingError(f"physics_dt = {physics_dt} s must be > 0 and divide control_dt = {control_dt} s")
+    sy = plant.system
+    q = _vec(q0, sy.ns, "q0").copy()
+    dq = np.zeros(sy.ns)
+    s0 = sy.evaluate(q, dq)
+    x = sy.A_pinv @ s0.x_e
+    dx = np.zeros(sy.n0)
+    limit = np.concatenate(
+        [
+            np.where(np.isfinite(r.effort_limit) & (r.effort_limit > 0), r.effort_limit, np.inf)
+            for r in sy.robots
+        ]
+    )
+    N = int(round(t_final / control_dt)) + 1
+    ts = np.arange(N) * control_dt
+    u = np.zeros(sy.ns)
+    keys = ("q", "dq", "u", "u_cmd", "theta_hat", "f_int", "f_intd", "e_f", "e_p", "x", "grasp_gap")
+    rec: dict[str, list] = {k_: [] for k_ in keys}
+    internal: dict[str, list] = {}
+    traj = controller.trajectory
+    for k, t in enumerate(ts):
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+            raise DivergenceError(f"non-finite state at t = {t:.4f} s", t=t, signal="state")
+        ev = plant.evaluate(q, dq, x, dx, u)
+        f_int = sy.W.T @ plant.measure(ev["f_e"])
+        if k == 0:
+            controller.reset(0.0, q, dq, f_int)
+        u_cmd = np.asarray(controller.step(t, q, dq, f_int), dtype=float)
+        u = np.clip(u_cmd, -limit, limit) if saturate else u_cmd
+        r_pd = np.atleast_1d(traj.motion(t)[0])
+        f_d = np.atleast_1d(traj.force(t))
+        x_obj = sy.A_pinv @ ev["x_e"]
+        for key, val in (
+            ("q", q),
+            ("dq", dq),
+            ("u", u),
+            ("u_cmd", u_cmd),
+            ("theta_hat", controller.theta_hat),
+            ("f_int", f_int),
+            ("f_intd", f_d),
+            ("e_f", f_int - f_d),
+            ("e_p", x_obj - r_pd),
+            ("x", x),
+            ("grasp_gap", [np.abs(ev["x_e"] - sy.A @ x).max()]),
+        ):
+            rec[key].append(np.array(val, dtype=float, copy=True))
+        for key, val in controller.state().items():
+            internal.setdefault(key, []).append(np.array(val, dtype=float, copy=True))
+        if k == N - 1:
+            break
+        for _ in range(nsub):
+            q, dq, x, dx = plant.step(q, dq, x, dx, u, physics_dt)
+        if progress and k % max(1, N // 20) == 0:
+            print(f"\r  t = {t:6.3f} / {t_final:g} s", end="", file=sys.stderr)
+    if progress:
+        print(file=sys.stderr)
+    arr = {k_: np.array(v) for k_, v in rec.items()}
+    inner = {k_: arr[k_] for k_ in keys[5:]}
+    inner.update({k_: np.array(v) for k_, v in internal.items()})
+    return Result(
+        t=ts,
+        q=arr["q"],
+        dq=arr["dq"],
+        q_meas=arr["q"],
+        dq_meas=arr["dq"],
+        qd=np.full_like(arr["q"], np.nan),
+        dqd=np.full_like(arr["dq"], np.nan),
+        u=arr["u"],
+        u_cmd=arr["u_cmd"],
+        theta_hat=arr["theta_hat"].reshape(N, -1),
+        internal=inner,
+        meta={
+            "experiment": "multiarm",
+            "control_dt": control_dt,
+            "physics_dt": physics_dt,
+            "object_mass": sy.object_mass,
+            "baumgarte": plant.baumgarte,
+            "t_final": t_final,
+            "k": sy.k,
+        },
+    )
