@@ -92,8 +92,11 @@ _CACHE_ATTR = "_arc_pin_gravity_free"
 _torque_regressor = pin.computeJointTorqueRegressor
 
 
-def _gravity_free(model: pin.Model) -> tuple[pin.Model, pin.Data, np.ndarray, np.ndarray]:
-    """A gravity-free copy of ``model``, its Data, zeros (nv,) and halves (nv,), cached on the model.
+def _gravity_free(model: pin.Model) -> tuple:
+    """A gravity-free copy of ``model`` and its helpers, cached on the model.
+
+    The entry is (model copy, its Data, zeros (nv,), halves (nv,), the optional compiled
+    polarization or None, and its two (nv,) buffers).
 
     A torque regressor depends on the kinematics only (not on the inertias), so the copy stays valid
     while the joint placements and joint types of ``model`` are not edited in place.
@@ -108,9 +111,26 @@ def _gravity_free(model: pin.Model) -> tuple[pin.Model, pin.Data, np.ndarray, np
     zeros.setflags(write=False)
     halves = np.full(model.nv, 0.5)  # array * array is cheaper than array * Python float in numpy
     halves.setflags(write=False)
-    entry = (m0, m0.createData(), zeros, halves)
+    entry = (m0, m0.createData(), zeros, halves, _polarizer(), np.zeros(model.nv), np.zeros(model.nv))
     setattr(model, _CACHE_ATTR, entry)
     return entry
+
+
+def _polarizer():
+    """The compiled polarization (u, w) of the optional numba kernels, or None (NumPy expressions).
+
+    None when numba is not installed or ``ARC_PIN_NO_NUMBA`` is set (read when a model's cache entry
+    is made). Saves two of the three small NumPy operations per call (≈ 0.4 µs).
+    """
+    import os
+
+    if os.environ.get("ARC_PIN_NO_NUMBA", "").strip() not in ("", "0"):
+        return None
+    try:
+        from arc_pin.control._kernels import polarize
+    except ImportError:
+        return None
+    return polarize
 
 
 def clear_cache(model: pin.Model) -> None:
@@ -173,14 +193,20 @@ def slotine_li_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *,
     if check:
         q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
     try:
-        m0, d0, zeros, halves = getattr(model, _CACHE_ATTR)
+        m0, d0, zeros, halves, pol, u, w = getattr(model, _CACHE_ATTR)
     except AttributeError:
-        m0, d0, zeros, halves = _gravity_free(model)
-    u = dq + dqr
-    u *= halves
+        m0, d0, zeros, halves, pol, u, w = _gravity_free(model)
+    if pol is not None:
+        try:
+            pol(dq, dqr, u, w)      # u = (dq + dqr) / 2, w = u - dqr, into the cached buffers
+        except TypeError:           # not float64 C-contiguous vectors: the NumPy expressions
+            pol = None
+    if pol is None:
+        u = dq + dqr
+        u *= halves
+        w = u - dqr  # (dq - dqr) / 2
     Y = _torque_regressor(model, data, q, u, ddqr)
-    u -= dqr  # now w = (dq - dqr) / 2
-    Y -= _torque_regressor(m0, d0, q, u, zeros)
+    Y -= _torque_regressor(m0, d0, q, w, zeros)
     return Y
 
 

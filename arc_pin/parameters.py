@@ -132,7 +132,8 @@ class ParameterSpace:
         self._E = np.zeros((nv, tail.size))
         self._E[self._tail_joint, np.arange(tail.size)] = 1.0
         self._phi0_rb = np.ascontiguousarray(self.phi0[:k])
-        self._need_rb = bool(rr.size) or bool(np.any(self._phi0_rb != 0.0))
+        self._phi0_rb_nz = bool(np.any(self._phi0_rb != 0.0))
+        self._need_rb = bool(rr.size) or self._phi0_rb_nz
         # selection matrices (links, base): Y is a column selection of Y_SL, no product needed
         Prb = self.P[:k]
         nnz = np.count_nonzero(Prb, axis=0)
@@ -224,7 +225,8 @@ class ParameterSpace:
             q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
         if self._need_rb:
             Ysl = slotine_li_regressor(model, data, q, dq, dqr, ddqr, check=False)
-            f0 = Ysl.dot(self._phi0_rb)   # ndarray.dot: less call overhead than @ on small arrays
+            # ndarray.dot: less call overhead than @ on small arrays; skipped when phi0_rb = 0 ("links")
+            f0 = Ysl.dot(self._phi0_rb) if self._phi0_rb_nz else None
             if self._identity:
                 Y = Ysl
             elif self._sel is not None:
@@ -235,15 +237,18 @@ class ParameterSpace:
             else:
                 Y = np.zeros((self.nv, self.p))
         else:
-            f0 = np.zeros(self.nv)
+            f0 = None
             Y = np.zeros((self.nv, self.p))
         sgn = np.sign(dq) if self._need_sign else None
+        # f0 = W phi0: the terms that are not identically zero (the first one allocates f0)
         if self._arm0 is not None:
-            f0 += self._arm0 * ddqr
+            f0 = self._arm0 * ddqr if f0 is None else np.add(f0, self._arm0 * ddqr, out=f0)
         if self._visc0 is not None:
-            f0 += self._visc0 * dq
+            f0 = self._visc0 * dq if f0 is None else np.add(f0, self._visc0 * dq, out=f0)
         if self._coul0 is not None:
-            f0 += self._coul0 * sgn
+            f0 = self._coul0 * sgn if f0 is None else np.add(f0, self._coul0 * sgn, out=f0)
+        if f0 is None:
+            f0 = np.zeros(self.nv)
         if self._n_tail:
             s = np.stack((ddqr, dq, sgn if sgn is not None else dq))[self._tail_kind, self._tail_joint]
             Y += (self._E * s) @ self._P_tail

@@ -454,6 +454,19 @@ def step(ws, ic, q, dq, tr, u):
     return _rest(ws, ic, dq, tr, h_th, u)
 
 
+@njit("void(float64[::1], float64[::1], float64[::1], float64[::1])", cache=True, nogil=True)
+def polarize(dq, dqr, u, w):
+    r"""The polarization of :func:`arc_pin.dynamics.slotine_li_regressor` in one call.
+
+    :math:`u = (\dot q + \dot q_r)/2`, :math:`w = u - \dot q_r`, with the same two roundings as
+    the NumPy expression.
+    """
+    for i in range(dq.shape[0]):
+        a = (dq[i] + dqr[i]) * 0.5
+        u[i] = a
+        w[i] = a - dqr[i]
+
+
 def compiled(dispatcher, *args):
     """Compile (or load from cache) ``dispatcher`` for the types of ``args``, run it once, return the entry.
 

@@ -179,3 +179,27 @@ def test_kernel_boundary_errors(monkeypatch, scara):
         u = c.step(0.0, [float(x) for x in qd], list(dqd))   # lists are converted
         assert u.shape == (2,) and np.all(np.isfinite(u))
         assert u is not c.step(1e-3, qd, dqd)                # a fresh array every step
+
+
+def test_slotine_li_polarization_kernel_is_exact(monkeypatch, panda):
+    """The compiled polarization gives the NumPy expression's regressor bit for bit; odd inputs fall back."""
+    pytest.importorskip("numba")
+    import pinocchio as pin
+
+    from arc_pin.dynamics import clear_cache, slotine_li_regressor
+
+    model = panda.model.copy()
+    data = model.createData()
+    rng = np.random.default_rng(7)
+    states = [(pin.randomConfiguration(model), *rng.standard_normal((3, model.nv))) for _ in range(5)]
+    monkeypatch.setenv("ARC_PIN_NO_NUMBA", "1")
+    clear_cache(model)
+    ref = [slotine_li_regressor(model, data, *s, check=False) for s in states]
+    monkeypatch.setenv("ARC_PIN_NO_NUMBA", "0")
+    clear_cache(model)
+    for s, Y in zip(states, ref, strict=True):
+        np.testing.assert_array_equal(slotine_li_regressor(model, data, *s, check=False), Y)
+        q, dq, dqr, ddqr = s
+        strided = np.repeat(dq, 2)[::2]                       # not C-contiguous: NumPy expressions
+        np.testing.assert_array_equal(slotine_li_regressor(model, data, q, strided, dqr, ddqr, check=False), Y)
+    clear_cache(model)
