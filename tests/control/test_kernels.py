@@ -201,5 +201,6 @@ def test_slotine_li_polarization_kernel_is_exact(monkeypatch, panda):
         np.testing.assert_array_equal(slotine_li_regressor(model, data, *s, check=False), Y)
         q, dq, dqr, ddqr = s
         strided = np.repeat(dq, 2)[::2]                       # not C-contiguous: NumPy expressions
-        np.testing.assert_array_equal(slotine_li_regressor(model, data, q, strided, dqr, ddqr, check=False), Y)
+        Ys = slotine_li_regressor(model, data, q, strided, dqr, ddqr, check=False)
+        np.testing.assert_array_equal(Ys, Y)
     clear_cache(model)
