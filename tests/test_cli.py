@@ -16,7 +16,7 @@ def test_list_json_names_controllers_robots_experiments(capsys):
     data = json.loads(capsys.readouterr().out)
     assert "DCARC" in data["controllers"] and len(data["controllers"]) == 10
     assert "ucb_nsk_scara" in data["robots"]
-    assert {"table-7.1", "fig-3", "fig-6", "fig-8.1"} <= set(data["experiments"])
+    assert {"table-7.1", "fig-3", "fig-6", "fig-8.1", "sec-8.2", "fig-8.3"} <= set(data["experiments"])
 
 
 def test_parser_knows_every_subcommand():

@@ -18,6 +18,8 @@ REGISTRY: dict[str, str] = {
     "fig-3": "fig_3",
     "fig-6": "fig_6",
     "fig-8.1": "fig_8_1",
+    "sec-8.2": "sec_8_2",
+    "fig-8.3": "fig_8_3",
 }
 
 
