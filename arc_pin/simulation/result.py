@@ -7,6 +7,7 @@ the torque held on :math:`[t_k, t_{k+1})` (zero-order hold).
 from __future__ import annotations
 
 import json
+import os
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,6 +25,7 @@ FORMAT_VERSION = 1
 _ARRAYS = ("t", "q", "dq", "q_meas", "dq_meas", "qd", "dqd", "u", "theta_hat")
 _OPTIONAL = ("u_cmd",)
 _INTERNAL_PREFIX = "internal__"
+_PAIR = "__pair__"
 
 
 @dataclass
@@ -112,6 +114,10 @@ class Result:
     def save(self, path) -> Path:
         """Write ``<path>.npz`` (arrays) and ``<path>.json`` (metadata side-car), both atomically.
 
+        Each file is replaced atomically, and the pair shares a fresh random token (array ``__pair__``
+        in the ``.npz``, key ``pair`` in the JSON) that :meth:`load` checks, so a pair mixed up by an
+        interrupted re-save is refused instead of read inconsistently.
+
         Args:
             path: file name with or without the ``.npz`` suffix.
 
@@ -124,8 +130,9 @@ class Result:
             arrays["u_cmd"] = self.u_cmd
         for k, v in self.internal.items():
             arrays[_INTERNAL_PREFIX + k] = v
-        write_npz(npz, arrays)
-        side = {"format": FORMAT, "version": FORMAT_VERSION, "n_samples": self.n_samples,
+        token = int.from_bytes(os.urandom(7), "little")
+        write_npz(npz, {**arrays, _PAIR: np.array(token, dtype=np.int64)})
+        side = {"format": FORMAT, "version": FORMAT_VERSION, "pair": token, "n_samples": self.n_samples,
                 "arrays": {k: list(np.shape(v)) for k, v in arrays.items()},
                 "internal": list(self.internal), "meta": self.meta}
         write_json(js, side)
@@ -156,6 +163,10 @@ class Result:
         except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
             raise ResultFileError(f"{npz}: expected a .npz archive without pickled objects, "
                                   f"could not read it: {exc}") from None
+        token = arrays.pop(_PAIR, None)
+        if token is None or int(token) != side.get("pair"):
+            raise ResultFileError(f"{npz} and {js} are not one pair (expected the same 'pair' token in both; "
+                                  "one of them was replaced by a later save)")
         missing = [k for k in _ARRAYS if k not in arrays]
         if missing:
             raise ResultFileError(f"{npz}: missing arrays {missing}; expected {list(_ARRAYS)}")
