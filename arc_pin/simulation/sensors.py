@@ -67,6 +67,11 @@ class Sensor:
     def __init__(self, counts_per_rev=None, *, cutoff_hz: float | None = DEFAULT_CUTOFF_HZ,
                  differentiate: bool = True, position_noise_std=None, velocity_noise_std=None,
                  seed: int = 0):
+        if counts_per_rev is not None:
+            c = np.asarray(counts_per_rev, dtype=float)
+            if c.ndim > 1 or c.size == 0 or not np.all(np.isfinite(c)) or np.any(c <= 0):
+                raise SimulationError("counts_per_rev must be None or positive encoder counts per revolution "
+                                      f"(a scalar or one per joint), got {counts_per_rev!r}")
         self.counts_per_rev = counts_per_rev
         if cutoff_hz is not None and not (math.isfinite(cutoff_hz) and cutoff_hz > 0):
             raise SimulationError(f"cutoff_hz must be None or a positive frequency [Hz], got {cutoff_hz!r}")

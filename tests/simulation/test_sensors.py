@@ -112,3 +112,9 @@ def test_bad_sensor_settings():
         Sensor(100).measure(np.zeros(2), np.zeros(2))
     with pytest.raises(ShapeError, match="nq == nv"):
         Sensor(100).reset(np.zeros(7), np.zeros(6), DT)
+
+
+@pytest.mark.parametrize("bad", [0, -153600, float("nan"), [[1.0]], []])
+def test_bad_encoder_resolution_is_refused_at_construction(bad):
+    with pytest.raises(SimulationError, match="counts_per_rev"):
+        Sensor(bad)
