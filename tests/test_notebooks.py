@@ -18,12 +18,6 @@ pytest.importorskip("ipykernel")
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("*.ipynb"))
 CELL_TIMEOUT_S = 300
-#: experiment modules a notebook needs (a notebook whose experiment is not in the tree is skipped;
-#: one that is present but broken fails)
-REQUIRES = {"02_siso_backstepping": "arc_pin.experiments.fig_3",
-            "03_mimo_arc": "arc_pin.experiments.fig_6",
-            "04_scara_table_7_1": "arc_pin.experiments.table_7_1",
-            "05_your_own_arm": "arc_pin.experiments.run_arm"}
 
 
 def _viz_servers_of(parent_pid: int) -> list[int]:
@@ -50,11 +44,6 @@ def test_there_are_notebooks():
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs_top_to_bottom(path, tmp_path, monkeypatch):
-    import importlib.util
-
-    need = REQUIRES.get(path.stem)
-    if need and importlib.util.find_spec(need) is None:
-        pytest.skip(f"{path.name} needs {need}, which is not in this tree")
     book = nbformat.read(path, as_version=4)
     # committed without outputs
     assert all(not c.get("outputs") and c.get("execution_count") is None

@@ -24,7 +24,9 @@ from arc_pin.errors import FrameError, NonFiniteError, ShapeError, TimingError, 
 from arc_pin.viz import CHROMIUM_FLAGS, Viewer, find_chromium, serve_results
 
 CHROMIUM = find_chromium()
-needs_chromium = pytest.mark.skipif(CHROMIUM is None,
+# Skipped on a developer machine without chromium; under CI (CI=true, where .ci/run installs it) the
+# browser check must run, so a missing browser fails there instead of passing silently.
+needs_chromium = pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"),
                                     reason="no chromium executable (apt-get install chromium)")
 
 
@@ -256,7 +258,7 @@ endsolid t
 @needs_chromium
 def test_user_urdf_with_package_meshes_in_a_ros_layout_is_drawn(tmp_path):
     """<ws>/mypkg/urdf/arm.urdf referencing package://mypkg/meshes/link.stl (a user's own arm)."""
-    load_robot = pytest.importorskip("arc_pin.robot").load_robot
+    from arc_pin.robot import load_robot
     (tmp_path / "mypkg" / "urdf").mkdir(parents=True)
     (tmp_path / "mypkg" / "meshes").mkdir()
     (tmp_path / "mypkg" / "meshes" / "link.stl").write_text(_STL)
@@ -432,7 +434,6 @@ def test_server_exits_when_its_owner_dies_without_close():
 def test_robot_of_a_result_comes_from_its_meta():
     from arc_pin.viz import _robot_of
 
-    pytest.importorskip("arc_pin.robot")
     assert _robot_of(SimpleNamespace(meta={"robot": "ucb_nsk_scara"})).model.nq == 2
     with pytest.raises(ViewerError, match="cannot tell which robot"):
         _robot_of(SimpleNamespace(meta={}))
