@@ -13,6 +13,11 @@ load hits both alike.
 
 Goals on the Panda (issue 3): ASMC ≤ 3× one regressor call, DCARC ≤ 1.5×, p99 ≤ 250 µs (25 % of a
 1 ms period). Nothing here is asserted in tests.
+
+Each row says which path ran (``path``: ``"numba"`` — the compiled kernel of
+:mod:`arc_pin.control._kernels`, installed with the ``fast`` extra — or ``"numpy"``; set
+``ARC_PIN_NO_NUMBA=1`` to time the NumPy path). The kernel is compiled (or loaded from numba's
+on-disk cache) when the controller is built, before any timing.
 """
 
 from __future__ import annotations
@@ -62,7 +67,8 @@ def _time_preset(name, robot, uncertain, traj, n_steps, dt, rng):
         ref[k] = t1 - t0
         st[k] = t2 - t1
     warm = min(50, n_steps // 10)
-    return st[warm:] * 1e-3, ref[warm:] * 1e-3, ctrl.p
+    return st[warm:] * 1e-3, ref[warm:] * 1e-3, ctrl.p, ("numba" if getattr(ctrl, "uses_kernel", False)
+                                                          else "numpy")
 
 
 def run(quick: bool = False, progress: bool = True) -> list[dict]:
@@ -79,13 +85,13 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
         rng = np.random.default_rng(0)
         ref_all = []
         for name in PRESET_NAMES:
-            st, ref, p = _time_preset(name, robot, uncertain, traj, n_steps, dt, rng)
+            st, ref, p, path = _time_preset(name, robot, uncertain, traj, n_steps, dt, rng)
             ref_all.append(ref)
             p50, p99, r50 = float(np.percentile(st, 50)), float(np.percentile(st, 99)), float(np.median(ref))
             row = {"name": f"controller step {name}", "robot": robot_name, "us_p50": p50, "us_p99": p99,
-                   "ratio": p50 / r50, "uncertain": uncertain, "p": int(p), "ref_us_p50": r50}
+                   "ratio": p50 / r50, "uncertain": uncertain, "p": int(p), "ref_us_p50": r50, "path": path}
             goal = GOALS.get((robot_name, name))
-            notes = [f"uncertain={uncertain} p={p}"]
+            notes = [f"uncertain={uncertain} p={p} path={path}"]
             if goal is not None:
                 row["goal"] = goal
                 notes.append(f"goal ratio <= {goal}: {'met' if p50 / r50 <= goal else 'NOT met'}")
@@ -95,7 +101,7 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
             rows.append(row)
             if progress:
                 print(f"  {robot_name:14s} {name:9s} p50 {p50:7.1f} us  p99 {p99:7.1f} us  "
-                      f"ratio {p50 / r50:5.2f}", flush=True)
+                      f"ratio {p50 / r50:5.2f}  ({path})", flush=True)
         ref = np.concatenate(ref_all)
         rows.append({"name": "pin.computeJointTorqueRegressor (reference)", "robot": robot_name,
                      "us_p50": float(np.percentile(ref, 50)), "us_p99": float(np.percentile(ref, 99)),

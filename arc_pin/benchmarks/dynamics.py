@@ -1,4 +1,4 @@
-"""Regressor benchmark: µs per Slotine–Li / parameter-space regressor call vs one standard call.
+r"""Regressor benchmark: µs per Slotine–Li / parameter-space regressor call vs one standard call.
 
 For each robot (the bundled SCARA, the UR5, the 7-DoF Panda) this times, in the same run and
 interleaved batch by batch (so that machine load hits every candidate alike):
@@ -11,7 +11,9 @@ interleaved batch by batch (so that machine load hits every candidate alike):
 
 ``ratio`` is the median over batches of (time of the candidate) / (time of the standard call in the
 neighbouring batch). Goal (issue 2): Slotine–Li on the Panda ≤ 2.5× one standard call. Nothing here
-is asserted in tests.
+is asserted in tests. With numba installed (the ``fast`` extra) the polarization
+:math:`u = (\dot q + \dot q_r)/2, w = u - \dot q_r` is one compiled call (the note says
+``polarize=numba``); ``ARC_PIN_NO_NUMBA=1`` times the NumPy expressions.
 """
 
 from __future__ import annotations
@@ -92,13 +94,18 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
                 t_ref = _batch_us(std, states, batch)
                 times[k][r] = _batch_us(fn, states, batch)
                 ratios[k][r] = times[k][r] / t_ref
+        from arc_pin.dynamics import _CACHE_ATTR
+
+        entry = getattr(model, _CACHE_ATTR, None)
+        pol = "numba" if entry is not None and entry[4] is not None else "numpy"
         for k in cands:
             row = {"name": k, "robot": f"{name} ({model.nv})", "us_p50": float(np.percentile(times[k], 50)),
                    "us_p99": float(np.percentile(times[k], 99)), "ratio": float(np.median(ratios[k])),
                    "note": ""}
             if k == "slotine_li_regressor":
                 row["goal"] = SL_GOAL
+                row["note"] = f"polarize={pol}"
                 if name == "panda":
-                    row["note"] = f"goal <= {SL_GOAL}x: {'met' if row['ratio'] <= SL_GOAL else 'NOT met'}"
+                    row["note"] += f"; goal <= {SL_GOAL}x: {'met' if row['ratio'] <= SL_GOAL else 'NOT met'}"
             rows.append(row)
     return rows

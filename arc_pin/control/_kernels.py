@@ -23,9 +23,10 @@ controller, except that sums of products (matrix-vector products, norms) are acc
 plain loop instead of BLAS's blocked order: the two paths agree to rounding
 (``tests/control/test_kernels.py`` checks 1e-12 on rollouts of every preset).
 
-Everything lives in two flat arrays built by :func:`build` from a configured controller: ``ws``
-(float64: constants, states, scratch) and ``ic`` (int64: sizes, switches, offsets), so that a call
-unboxes few arguments (numba's dispatch costs about 0.07 µs per array argument).
+Everything lives in one flat float64 array built by :func:`build` from a configured controller:
+``ws`` = [int64 header ``ic`` (sizes, switches, offsets, stored bit for bit), constants, states,
+scratch], so that a call unboxes few arguments (numba's dispatch costs about 0.07 µs per array
+argument).
 
 This module imports numba; :mod:`arc_pin.control.controller` imports it only when numba is
 installed (the ``fast`` extra) and the environment variable ``ARC_PIN_NO_NUMBA`` is not set to a
@@ -154,33 +155,28 @@ def _actual_model(ws, ic, Ya, Yb, sub, u):
     f0 = _v(ws, ic, OTMP, n)
     tau = _v(ws, ic, OTAU, p)
     thm = _v(ws, ic, OTHM, p)
+    # one pass over Y: the row sums Y θπ and |Y| θ_M, and τ = Yᵀσ accumulated row by row
+    for j in range(p):
+        tau[j] = 0.0
     h2 = 0.0
     for i in range(n):
         s = 0.0
         h = 0.0
+        si = y[i]
         if sub:
             for j in range(p):
                 yij = Ya[i, j] - Yb[i, j]
                 s += yij * th[j]
                 h += abs(yij) * thm[j]
+                tau[j] += yij * si
         else:
             for j in range(p):
                 yij = Ya[i, j]
                 s += yij * th[j]
                 h += abs(yij) * thm[j]
+                tau[j] += yij * si
         u[i] = (s + f0[i]) - y[n + i]
         h2 += h * h
-    if ic[ADAPT] != 0:
-        for j in range(p):
-            tau[j] = 0.0
-        for i in range(n):
-            si = y[i]
-            if sub:
-                for j in range(p):
-                    tau[j] += (Ya[i, j] - Yb[i, j]) * si
-            else:
-                for j in range(p):
-                    tau[j] += Ya[i, j] * si
     return math.sqrt(h2) if ic[HAS_ROBUST] else 0.0
 
 
@@ -405,20 +401,27 @@ def _rest(ws, ic, dq, tr, h_th, u):
 
 
 @njit(cache=True, nogil=True, fastmath=_FM)
-def prologue(ws, ic, q, dq, tr):
+def _ic(ws):
+    """The int64 header of ws (sizes, switches, offsets), stored bit for bit in its first slots."""
+    return ws[:N_IC].view(np.int64)
+
+
+@njit(cache=True, nogil=True, fastmath=_FM)
+def prologue(ws, q, dq, tr):
     """First half of an ``"actual"``-compensation step: w, y = H w, q̇r, q̈r and the polarization.
 
     Returns 0, or 1 for a non-finite q or q̇.
     """
-    return _prologue_impl(ws, ic, q, dq, tr)
+    return _prologue_impl(ws, _ic(ws), q, dq, tr)
 
 
 @njit(cache=True, nogil=True, fastmath=_FM)
-def finish_fused(ws, ic, dq, Ya, Yb, u):
+def finish_fused(ws, dq, Ya, Yb, u):
     """Second half of an ``"actual"`` step from the two Pinocchio regressors of the polarization.
 
     Fills ``u``; returns 0, or 2 for a non-finite torque.
     """
+    ic = _ic(ws)
     Y = _fused_regressor(ws, ic, dq, Ya, Yb)
     if ic[REGMODE] == REG_IDENTITY:
         h_th = _actual_model(ws, ic, Ya, Yb, True, u)
@@ -428,8 +431,9 @@ def finish_fused(ws, ic, dq, Ya, Yb, u):
 
 
 @njit(cache=True, nogil=True, fastmath=_FM)
-def finish_generic(ws, ic, dq, f0, Y, u):
+def finish_generic(ws, dq, f0, Y, u):
     """Second half of an ``"actual"`` step given any regressor's ``(f0, Y)``; fills ``u``."""
+    ic = _ic(ws)
     ft = _v(ws, ic, OTMP, ic[N])
     for i in range(ic[N]):
         ft[i] = f0[i]
@@ -438,8 +442,9 @@ def finish_generic(ws, ic, dq, f0, Y, u):
 
 
 @njit(cache=True, nogil=True, fastmath=_FM)
-def step(ws, ic, q, dq, tr, u):
+def step(ws, q, dq, tr, u):
     """A whole ``"none"`` / ``"desired"``-compensation step; fills ``u``. Returns 0, 1 or 2."""
+    ic = _ic(ws)
     st = _prologue_impl(ws, ic, q, dq, tr)
     if st != 0:
         return st
@@ -508,8 +513,8 @@ def build(ctrl, fused=None) -> tuple[np.ndarray, np.ndarray]:
     m = 2 * n + nc
     H = ctrl._H
     ic = np.zeros(N_IC, dtype=np.int64)
-    chunks: list[np.ndarray] = []
-    size = [0]
+    chunks: list[np.ndarray] = [np.zeros(N_IC)]      # the int64 header (filled at the end)
+    size = [N_IC]
 
     def put(slot, arr):
         a = np.ascontiguousarray(np.asarray(arr, dtype=float).reshape(-1))
@@ -602,5 +607,6 @@ def build(ctrl, fused=None) -> tuple[np.ndarray, np.ndarray]:
     put(OTHP, np.zeros(p))
     put(OTAU, np.zeros(p))
     put(OGX, ga._x if ga is not None else np.zeros(1))   # the gain law's state (rebound to ws)
-    ws = np.concatenate(chunks) if chunks else np.zeros(0)
-    return ws, ic
+    ws = np.concatenate(chunks)
+    ws[:N_IC] = ic.view(np.float64)
+    return ws, ws[:N_IC].view(np.int64)

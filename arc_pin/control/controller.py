@@ -46,6 +46,16 @@ with the measured :math:`q, \dot q` and the current states, then the states are 
 step followed by the clip onto :math:`\bar\Omega_\theta` (the discrete (7.28),
 :meth:`~arc_pin.control.projection.BoxProjection.step`), the gains by forward Euler. At
 :meth:`ARCController.reset` the compensator starts from (7.12), so :math:`\sigma(t_0) = 0`.
+
+Speed. With numba installed (``pip install arc_pin[fast]``) :meth:`ARCController.step` runs the
+arithmetic of one period in a compiled kernel (:mod:`arc_pin.control._kernels`, compiled or loaded
+from numba's on-disk cache when the controller is built, never in ``step``); with ``"actual"``
+compensation on a :class:`~arc_pin.parameters.ParameterSpace` regressor the step makes the two
+Pinocchio calls of :func:`~arc_pin.dynamics.slotine_li_regressor` itself and the kernel forms
+:math:`Y`, :math:`f_0`. Without numba, or with the environment variable ``ARC_PIN_NO_NUMBA=1`` at
+construction, the NumPy code below runs; both give the same torques and estimates to rounding
+(:attr:`ARCController.uses_kernel` tells which). Parameters are read at construction: change gains
+by building a new controller.
 """
 
 from __future__ import annotations
@@ -71,6 +81,8 @@ COMPENSATIONS = ("none", "actual", "desired")
 
 _torque_regressor = pin.computeJointTorqueRegressor
 _F64 = np.dtype(np.float64)
+_ND = np.ndarray
+_S8 = (8,)
 _KERNELS: list = []
 
 
@@ -306,7 +318,15 @@ class ARCController:
         self._sigma = np.zeros(n)
         self._h_s = 0.0
         self._kern = self._fused = None
-        self._setup_kernel()
+        self._shape = (n,)
+        try:
+            self._setup_kernel()
+        except Exception as exc:  # a numba/LLVM problem must not take the controller down
+            import warnings
+
+            self._kern = self._fused = None
+            warnings.warn(f"{name}: the compiled kernel is not used ({type(exc).__name__}: {exc}); "
+                          "running the NumPy path", RuntimeWarning, stacklevel=2)
 
     # --- optional compiled kernel ------------------------------------------------------------------
     @property
@@ -351,18 +371,18 @@ class ARCController:
         tr = np.zeros(3 * n + (n * (p + 1) + 1 + p * n if self.compensation == "desired" else 0))
         z = tr[:n].copy()
         if self.compensation == "actual":
-            self._k_pro = K.compiled(K.prologue, ws.copy(), ic, z, z, tr)
+            self._k_pro = K.compiled(K.prologue, ws.copy(), z, z, tr)
             if fused:
-                self._k_fin = K.compiled(K.finish_fused, ws.copy(), ic, z, np.zeros((n, nk)),
-                                         np.zeros((n, nk)), np.empty(n))
+                self._k_fin = K.compiled(K.finish_fused, ws.copy(), z, np.zeros((n, nk)), np.zeros((n, nk)),
+                                         np.empty(n))
             else:
-                self._k_fin = K.compiled(K.finish_generic, ws.copy(), ic, z, np.zeros(n), np.zeros((n, p)),
+                self._k_fin = K.compiled(K.finish_generic, ws.copy(), z, np.zeros(n), np.zeros((n, p)),
                                          np.empty(n))
         else:
-            self._k_step = K.compiled(K.step, ws.copy(), ic, z, z, tr, np.empty(n))
+            self._k_step = K.compiled(K.step, ws.copy(), z, z, tr, np.empty(n))
         if fused:
             model, data, m0, d0, zeros = fused["pin"]
-            self._fused = (ws, ic, self._k_pro, self._k_fin, model, data, m0, d0, zeros, self._uh,
+            self._fused = (ws, self._k_pro, self._k_fin, model, data, m0, d0, zeros, self._uh,
                            self._ddqr, self._wh)
         self._kern = K
 
@@ -431,9 +451,6 @@ class ARCController:
 
     def _step_kernel(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """:meth:`step` through the compiled kernel (same law; sums accumulated in another order)."""
-        if not (q.flags.c_contiguous and dq.flags.c_contiguous):
-            q = np.ascontiguousarray(q)
-            dq = np.ascontiguousarray(dq)
         kf = (t - self._t0) / self.control_dt       # the grid lookup of _at, inlined
         k = round(kf)
         if abs(kf - k) < 1e-6:
@@ -444,23 +461,32 @@ class ARCController:
         else:
             tr = self._eval_traj(t)[6]
         u = np.empty(self.nv)
-        ws, ic = self._ws, self._ic
+        ws = self._ws
         if self.compensation == "actual":
-            st = self._k_pro(ws, ic, q, dq, tr)
+            st = self._k_pro(ws, q, dq, tr)
             if not st:
                 f0, Y = self._call_regressor(q, dq, self._dqr.copy(), self._ddqr.copy())
                 n = self.nv
                 if Y.shape != (n, self.p) or f0.shape != (n,):
                     raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got "
                                      f"{f0.shape}, {Y.shape}")
-                st = self._k_fin(ws, ic, dq, np.ascontiguousarray(f0), np.ascontiguousarray(Y), u)
+                st = self._k_fin(ws, dq, np.ascontiguousarray(f0), np.ascontiguousarray(Y), u)
         else:
-            st = self._k_step(ws, ic, q, dq, tr, u)
+            st = self._k_step(ws, q, dq, tr, u)
         if st == 1:
             raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
         if st:
             self._raise_nonfinite_torque(t)
         return u
+
+    def _vectors(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
+        """q, dq as float64 C-contiguous (n,) arrays; ShapeError otherwise (finiteness: the kernel)."""
+        q = np.ascontiguousarray(q, dtype=float)
+        dq = np.ascontiguousarray(dq, dtype=float)
+        n = self.nv
+        if q.shape != (n,) or dq.shape != (n,):
+            raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")
+        return q, dq
 
     def _raise_nonfinite_torque(self, t: float):
         raise NonFiniteError(f"{self.name}: the control law produced a non-finite torque at t={t} "
@@ -652,24 +678,25 @@ class ARCController:
         """
         if self._t0 is None:
             raise NotResetError(f"{self.name}: call reset(t0, q, dq) before step")
-        fz = self._fused
-        if fz is not None:      # compiled kernel + the Slotine-Li regressor's two Pinocchio calls
-            if type(q) is not np.ndarray or type(dq) is not np.ndarray or q.dtype != _F64 \
-                    or dq.dtype != _F64 or not (q.flags.c_contiguous and dq.flags.c_contiguous):
-                q = np.ascontiguousarray(q, dtype=float)
-                dq = np.ascontiguousarray(dq, dtype=float)
-            n = self.nv
-            if q.shape != (n,) or dq.shape != (n,):
-                raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")
+        if self._kern is not None:
+            # float64 C-contiguous (n,) vectors (the compiled signature), else converted and checked
+            shp = self._shape
+            if type(q) is not _ND or type(dq) is not _ND or q.dtype is not _F64 or dq.dtype is not _F64 \
+                    or q.strides != _S8 or dq.strides != _S8 or q.shape != shp or dq.shape != shp:
+                q, dq = self._vectors(q, dq)
+            fz = self._fused
+            if fz is None:
+                return self._step_kernel(t, q, dq)
+            # compiled kernel + the Slotine-Li regressor's two Pinocchio calls
             kf = (t - self._t0) / self.control_dt       # the grid lookup of _at, inlined
             k = round(kf)
             tr = self._cache.get(k) if abs(kf - k) < 1e-6 else None
             tr = tr[6] if tr is not None else self._at(t)[6]
-            ws, ic, pro, fin, model, data, m0, d0, zeros, uh, ddqr, wh = fz
-            u = np.empty(n)
-            if pro(ws, ic, q, dq, tr):
+            ws, pro, fin, model, data, m0, d0, zeros, uh, ddqr, wh = fz
+            u = np.empty(self.nv)
+            if pro(ws, q, dq, tr):
                 raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
-            if fin(ws, ic, dq, _torque_regressor(model, data, q, uh, ddqr),
+            if fin(ws, dq, _torque_regressor(model, data, q, uh, ddqr),
                    _torque_regressor(m0, d0, q, wh, zeros), u):
                 self._raise_nonfinite_torque(t)
             return u
@@ -680,8 +707,6 @@ class ARCController:
         n = self.nv
         if q.shape != (n,) or dq.shape != (n,):
             raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")
-        if self._kern is not None:
-            return self._step_kernel(t, q, dq)
         qd, dqd, ddqd, Yf, h_th, YG, _ = self._at(t)
         w = self._w
         nc = self.compensator.nc
