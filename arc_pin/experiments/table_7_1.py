@@ -267,26 +267,42 @@ def _check(label: str, ok: bool, detail: str) -> dict:
 
 
 def conclusions(rows: dict, payload_final: dict, gains_final: dict) -> list[dict]:
-    r"""Check §7.4.3 (a)–(d) and the fairness claim on the simulated indexes (PASS/FAIL with numbers)."""
+    r"""Check §7.4.3 (a)–(d) and the fairness claim on the simulated indexes (PASS/FAIL with numbers).
+
+    Each check encodes the dissertation's own claim, with its own factor where it states one:
+    (a) adaptation reduces the final and average errors "by about 2x" (checked: at least x1.5) and
+    gives a better transient too, and the estimates converge to the true payload (checked: within
+    0.5 kg of 1 kg at Tf); (b) the integrator improves every index "by more than 2x"; (c) desired
+    compensation improves every index, with less chattering; (d) gain adaptation gives a poorer
+    transient and gains that rise to end slightly above the fixed ones; fairness: the same effort and
+    the same degree of chattering for all ten (checked: max/min below 1.25 for L[u1] and 1.5 for cu;
+    the paper's cu spans 0.40-0.55, a ratio of 1.4).
+    """
     out = []
 
-    def better(a, b, keys=("eM", "eF", "Lef", "L2e")):
-        return all(rows[a][k] < rows[b][k] for k in keys), ", ".join(
+    def ratios(a, b, keys, factor=1.0):
+        ok = all(rows[b][k] > factor * rows[a][k] for k in keys)
+        return ok, ", ".join(
             f"{k} {rows[a][k]:.4f} vs {rows[b][k]:.4f} (x{rows[b][k] / max(rows[a][k], 1e-12):.2f})"
             for k in keys)
 
     for a, b in (("DCARC", "DCRC(I)"), ("DCAL", "DCRC(NI)")):
-        ok, d = better(a, b, ("eF", "Lef", "L2e"))
-        out.append(_check(f"(a) adaptation improves final/average accuracy: {a} < {b}", ok, d))
-    ok = all(abs(payload_final[n] - TRUE_PAYLOAD) < 0.25 * abs(THETA0 - TRUE_PAYLOAD) for n in ADAPTIVE)
-    out.append(_check("(a) payload estimates move from 9 kg to within 2 kg of the true 1 kg at Tf", ok,
+        ok, d = ratios(a, b, ("eF", "Lef", "L2e"), 1.5)
+        out.append(_check(f"(a) adaptation reduces final/average errors (paper: ~x2; checked >= x1.5): "
+                          f"{a} vs {b}", ok, d))
+        ok, d = ratios(a, b, ("eM",))
+        out.append(_check(f"(a) adaptation gives a better transient too: {a} vs {b}", ok, d))
+    ok = all(abs(payload_final[n] - TRUE_PAYLOAD) < 0.5 for n in ADAPTIVE)
+    out.append(_check("(a) payload estimates converge from 9 kg to the true 1 kg (within 0.5 kg at Tf)", ok,
                       ", ".join(f"{n} {payload_final[n]:.2f} kg" for n in ADAPTIVE)))
     for a, b in (("DCRC(I)", "DCRC(NI)"), ("NPID(I)", "NPID(NI)")):
-        ok, d = better(a, b)
-        out.append(_check(f"(b) the integrator improves all error indexes: {a} < {b}", ok, d))
+        ok, d = ratios(a, b, ("eM", "eF", "Lef", "L2e"), 2.0)
+        out.append(_check(f"(b) the integrator improves every error index by more than x2: {a} vs {b}",
+                          ok, d))
     for a, b in (("DCARC", "ASMC"), ("DCAL", "SLAC")):
-        ok, d = better(a, b)
-        out.append(_check(f"(c) desired compensation improves all error indexes: {a} < {b}", ok, d))
+        ok, d = ratios(a, b, ("eM", "eF", "Lef", "L2e", "cu"))
+        out.append(_check(f"(c) desired compensation improves every error index, with less chattering "
+                          f"(cu): {a} vs {b}", ok, d))
     for a, (b, fixed) in FIXED_GAINS.items():
         ok = rows[a]["eM"] > rows[b]["eM"]
         out.append(_check(f"(d) gain adaptation gives a poorer transient: eM {a} > {b}", ok,
@@ -305,9 +321,11 @@ def conclusions(rows: dict, payload_final: dict, gains_final: dict) -> list[dict
                           f"(ratio {np.round(ratio, 2).tolist()}; band 0.75-1.5)"))
     lu1 = [r["Lu1"] for r in rows.values()]
     cu = [r["cu"] for r in rows.values()]
-    ok = max(lu1) / min(lu1) < 1.25
-    out.append(_check("fair comparison: similar effort L[u1] across controllers (max/min < 1.25)", ok,
-                      f"L[u1] in [{min(lu1):.1f}, {max(lu1):.1f}] N·m, cu in [{min(cu):.2f}, {max(cu):.2f}]"))
+    out.append(_check("fair comparison: similar effort L[u1] for all ten (max/min < 1.25)",
+                      max(lu1) / min(lu1) < 1.25, f"L[u1] in [{min(lu1):.1f}, {max(lu1):.1f}] N·m"))
+    out.append(_check("fair comparison: similar degree of chattering cu for all ten (max/min < 1.5)",
+                      max(cu) / max(min(cu), 1e-12) < 1.5, f"cu in [{min(cu):.2f}, {max(cu):.2f}] "
+                      "(paper: 0.40-0.55)"))
     return out
 
 
