@@ -201,12 +201,15 @@ def slotine_li_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *,
             pol(dq, dqr, u, w)      # u = (dq + dqr) / 2, w = u - dqr, into the cached buffers
         except TypeError:           # not float64 C-contiguous vectors: the NumPy expressions
             pol = None
-    if pol is None:
-        u = dq + dqr
-        u *= halves
-        w = u - dqr  # (dq - dqr) / 2
+        else:
+            Y = _torque_regressor(model, data, q, u, ddqr)
+            Y -= _torque_regressor(m0, d0, q, w, zeros)
+            return Y
+    u = dq + dqr
+    u *= halves
     Y = _torque_regressor(model, data, q, u, ddqr)
-    Y -= _torque_regressor(m0, d0, q, w, zeros)
+    u -= dqr  # now w = (dq - dqr) / 2
+    Y -= _torque_regressor(m0, d0, q, u, zeros)
     return Y
 
 
