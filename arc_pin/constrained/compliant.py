@@ -34,15 +34,16 @@ noise) — :math:`\dot f_n` is not measured. Contact loss is allowed; it is coun
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
 
+from arc_pin.constrained.checks import as_vectors
+from arc_pin.constrained.loop import make_result, run_sampled, sample_grid, torque_limits
 from arc_pin.constrained.model import TaskSpace, friction_direction
 from arc_pin.constrained.surface import Surface
-from arc_pin.errors import DivergenceError, NonFiniteError, ParameterError, ShapeError, TimingError
+from arc_pin.errors import DivergenceError, NonFiniteError, ParameterError
 from arc_pin.simulation.result import Result
 
 __all__ = ["CompliantPlant", "simulate_compliant"]
@@ -128,18 +129,8 @@ class CompliantPlant:
         return v
 
     def _check(self, q, dq, u=None):
-        out = []
-        items = [(q, self.model.nq, "q"), (dq, self.nv, "dq")]
-        if u is not None:
-            items.append((u, self.nv, "u"))
-        for v, n, what in items:
-            a = np.asarray(v, dtype=float)
-            if a.shape != (n,):
-                raise ShapeError(f"{what} must have shape ({n},); got {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise NonFiniteError(f"{what} must be finite; got {a}")
-            out.append(a)
-        return out
+        items = [(q, self.model.nq, "q"), (dq, self.nv, "dq")] + ([] if u is None else [(u, self.nv, "u")])
+        return as_vectors(*items)
 
     def contact(self, t: float, q, dq) -> dict:
         r"""Contact quantities at :math:`(q, \dot q)`.
@@ -281,51 +272,22 @@ def simulate_compliant(
         TimingError: if ``physics_dt`` does not divide ``control_dt``.
         DivergenceError: if the state or the torque becomes non-finite.
     """
-    if not (control_dt > 0 and physics_dt > 0 and t_final > 0):
-        raise TimingError(
-            f"control_dt, physics_dt and t_final must be > 0 [s]; got {control_dt}, {physics_dt}, {t_final}"
-        )
-    nsub = int(round(control_dt / physics_dt))
-    if nsub < 1 or abs(nsub * physics_dt - control_dt) > 1e-9 * control_dt:
-        raise TimingError(f"physics_dt = {physics_dt} s must divide control_dt = {control_dt} s exactly")
+    ts, nsub = sample_grid(t_final, control_dt, physics_dt, strict_horizon=True)
     n = plant.nv
     q = np.array(q0, dtype=float)
     dq = np.zeros(n) if dq0 is None else np.array(dq0, dtype=float)
     plant._check(q, dq)
-    limit = np.asarray(plant.robot.effort_limit, dtype=float)
-    limit = np.where(np.isfinite(limit) & (limit > 0), limit, np.inf)
-    N = int(round(t_final / control_dt)) + 1
-    ts = np.arange(N) * control_dt
+    limit = torque_limits([plant.robot])
     traj = controller.trajectory
-    keys = (
-        "q",
-        "dq",
-        "u",
-        "u_cmd",
-        "theta_hat",
-        "qd",
-        "dqd",
-        "f_n",
-        "f_n_true",
-        "f_nd",
-        "e_f",
-        "e_p",
-        "r_f",
-        "r_fe",
-        "r",
-        "dr",
-        "in_contact",
-    )
-    rec: dict[str, list] = {k: [] for k in keys}
-    internal: dict[str, list] = {}
     f_meas = plant.measure_force(0.0, q, dq)
     controller.reset(0.0, q, dq, f_meas)
     qd = q.copy()
     lost = 0
     first_loss = None
-    for k, t in enumerate(ts):
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
-            raise DivergenceError(f"non-finite state at t = {t:.4f} s", t=t, signal="state")
+
+    def sample(k, t, state, u_held):
+        nonlocal qd, lost, first_loss, f_meas
+        q, dq = state
         c = plant.contact(t, q, dq)
         if k > 0:
             f_meas = c["f_n"] + plant._noise()
@@ -349,63 +311,40 @@ def simulate_compliant(
             dqd = sd.Jq_inv @ np.concatenate(([0.0], dr_pd))
         except ParameterError:
             dqd = np.full(n, np.nan)
-        for key, val in (
-            ("q", q),
-            ("dq", dq),
-            ("u", u),
-            ("u_cmd", u_cmd),
-            ("theta_hat", controller.theta_hat),
-            ("qd", qd),
-            ("dqd", dqd),
-            ("f_n", [f_meas]),
-            ("f_n_true", [c["f_n"]]),
-            ("f_nd", [f_nd]),
-            ("e_f", [c["f_n"] - f_nd]),
-            ("e_p", s.r[1:] - r_pd),
-            ("r_f", [c["r_f"]]),
-            ("r_fe", [c["r_fe"]]),
-            ("r", s.r),
-            ("dr", s.dr),
-            ("in_contact", [float(c["in_contact"])]),
-        ):
-            rec[key].append(np.array(val, dtype=float, copy=True))
-        for key, val in controller.state().items():
-            internal.setdefault(key, []).append(np.array(val, dtype=float, copy=True))
-        if k == N - 1:
-            break
-        for i in range(nsub):
-            q, dq = plant.step(t + i * physics_dt, q, dq, u, physics_dt)
-        if progress and k % max(1, N // 20) == 0:
-            print(f"\r  t = {t:6.3f} / {t_final:g} s", end="", file=sys.stderr)
-    if progress:
-        print(file=sys.stderr)
-    arr = {k: np.array(v) for k, v in rec.items()}
-    inner = {k: arr[k] for k in keys[7:]}
-    inner.update({k: np.array(v) for k, v in internal.items()})
-    return Result(
-        t=ts,
-        q=arr["q"],
-        dq=arr["dq"],
-        q_meas=arr["q"],
-        dq_meas=arr["dq"],
-        qd=arr["qd"],
-        dqd=arr["dqd"],
-        u=arr["u"],
-        u_cmd=arr["u_cmd"],
-        theta_hat=arr["theta_hat"].reshape(N, -1),
-        internal=inner,
-        meta={
-            "experiment": "compliant",
-            "robot": getattr(plant.robot, "name", ""),
-            "control_dt": control_dt,
-            "physics_dt": physics_dt,
-            "stiffness": plant.stiffness,
-            "mu": plant.mu,
-            "friction_smoothing": plant.friction_smoothing,
-            "force_noise_std": plant.force_noise_std,
-            "saturate": bool(saturate),
-            "t_final": t_final,
-            "contact_lost_samples": int(lost),
-            "first_contact_loss_t": first_loss,
-        },
+        row = {
+            "qd": qd,
+            "dqd": dqd,
+            "f_n": [f_meas],
+            "f_n_true": [c["f_n"]],
+            "f_nd": [f_nd],
+            "e_f": [c["f_n"] - f_nd],
+            "e_p": s.r[1:] - r_pd,
+            "r_f": [c["r_f"]],
+            "r_fe": [c["r_fe"]],
+            "r": s.r,
+            "dr": s.dr,
+            "in_contact": [float(c["in_contact"])],
+        }
+        return u_cmd, u, row
+
+    def advance(t, state, u):
+        return plant.step(t, state[0], state[1], u, physics_dt)
+
+    rec, internal = run_sampled(
+        controller, ts, nsub, physics_dt, (q, dq), sample, advance, u_init=np.zeros(n), progress=progress
     )
+    meta = {
+        "experiment": "compliant",
+        "robot": getattr(plant.robot, "name", ""),
+        "control_dt": control_dt,
+        "physics_dt": physics_dt,
+        "stiffness": plant.stiffness,
+        "mu": plant.mu,
+        "friction_smoothing": plant.friction_smoothing,
+        "force_noise_std": plant.force_noise_std,
+        "saturate": bool(saturate),
+        "t_final": t_final,
+        "contact_lost_samples": int(lost),
+        "first_contact_loss_t": first_loss,
+    }
+    return make_result(ts, rec, internal, meta)

@@ -54,6 +54,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from arc_pin.constrained.checks import as_gain_matrix, as_vector, gain_diagonal, gain_scalar
 from arc_pin.constrained.model import ConstrainedModel
 from arc_pin.control.projection import BoxProjection, SmoothProjection
 from arc_pin.control.robust import ModifiedBoundaryLayer
@@ -74,34 +75,6 @@ class MotionForceTrajectory:
 
     motion: Callable[[float], tuple]
     force: Callable[[float], np.ndarray]
-
-
-def _scalar_pos(name: str, v, *, strict: bool) -> float:
-    a = np.asarray(v, dtype=float)
-    if a.size != 1:
-        raise GainError(f"{name} must be a scalar for a single surface (m = 1); got shape {a.shape}")
-    x = float(a.reshape(-1)[0])
-    if not np.isfinite(x) or (x <= 0 if strict else x < 0):
-        raise GainError(f"{name} must be finite and {'>' if strict else '>='} 0; got {x}")
-    return x
-
-
-def _spd(name: str, v, n: int) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.ndim == 0:
-        a = float(a) * np.eye(n)
-    elif a.ndim == 1:
-        a = np.diag(a)
-    if a.shape != (n, n) or not np.all(np.isfinite(a)):
-        raise GainError(
-            f"{name} must be a finite ({n}, {n}) matrix, a diagonal ({n},) or a scalar; got {a.shape}"
-        )
-    if not np.allclose(a, a.T) or np.linalg.eigvalsh(0.5 * (a + a.T)).min() <= 0:
-        raise GainError(
-            f"{name} must be symmetric positive definite; eigenvalues "
-            f"{np.linalg.eigvalsh(0.5 * (a + a.T)).tolist()}"
-        )
-    return a
 
 
 class ConstrainedARC:
@@ -161,9 +134,9 @@ class ConstrainedARC:
         if not isinstance(compensator, DynamicCompensator) or compensator.nv != n - 1:
             raise GainError(f"compensator must be a DynamicCompensator with nv = n - 1 = {n - 1}")
         self.comp = compensator
-        self.A_f = _scalar_pos("A_f", A_f, strict=True)
-        self.C_f = _scalar_pos("C_f", C_f, strict=False)
-        self.D_f = _scalar_pos("D_f", D_f, strict=False)
+        self.A_f = gain_scalar("A_f", A_f, strict=True)
+        self.C_f = gain_scalar("C_f", C_f, strict=False)
+        self.D_f = gain_scalar("D_f", D_f, strict=False)
         K_f = float(model.K_f[0])
         if abs(self.C_f * self.A_f + self.D_f - K_f) > 1e-9 * K_f:
             raise GainError(
@@ -172,12 +145,12 @@ class ConstrainedARC:
                 f"K_f = {K_f}"
             )
         self.K_f = K_f
-        self.K_sigma = _spd("K_sigma", K_sigma, n)
+        self.K_sigma = as_gain_matrix("K_sigma", K_sigma, n)
         if friction not in ("adaptive", "measured"):
             raise GainError(f"friction must be 'adaptive' (Case 3) or 'measured' (Case 2); got {friction!r}")
         self.friction = friction
         p = model.p if friction == "adaptive" else model.p - 1
-        self.theta_c0 = self._vec(theta_c0, p, "theta_c0")
+        self.theta_c0 = as_vector(theta_c0, p, "theta_c0")
         if projection == "smooth":
             self.proj = SmoothProjection(lower, upper, eps_theta)
             margin = self.proj.eps
@@ -194,12 +167,9 @@ class ConstrainedARC:
         if self.proj.lower.shape != (p,):
             raise ShapeError(f"bounds must have shape ({p},) = [theta; mu]; got {self.proj.lower.shape}")
         self.theta_cM = float(np.linalg.norm(self.proj.upper - self.proj.lower + margin))
-        g = np.broadcast_to(np.asarray(gamma, dtype=float), (p,)).copy()
-        if not np.all(np.isfinite(g)) or np.any(g <= 0):
-            raise GainError(f"adaptation rates gamma must be finite and > 0; got {g}")
-        self.gamma = g
-        self.delta_p = _scalar_pos("delta_p", delta_p, strict=False)
-        self.delta_lam = _scalar_pos("delta_lam", delta_lam, strict=False)
+        self.gamma = gain_diagonal("adaptation rates gamma", gamma, p)
+        self.delta_p = gain_scalar("delta_p", delta_p, strict=False)
+        self.delta_lam = gain_scalar("delta_lam", delta_lam, strict=False)
         self.robust = (
             robust if robust is not None else ModifiedBoundaryLayer(np.full(n, 100.0), 20.0, 1.0, 0.5)
         )
@@ -212,15 +182,6 @@ class ConstrainedARC:
         self._ready = False
         self.theta_hat = self.theta_c0.copy()
         self._last: dict[str, np.ndarray] = {}
-
-    @staticmethod
-    def _vec(x, n, what):
-        a = np.asarray(x, dtype=float).reshape(-1) if np.ndim(x) <= 1 else np.asarray(x, dtype=float)
-        if a.shape != (n,):
-            raise ShapeError(f"{what} must have shape ({n},); got {np.shape(x)}")
-        if not np.all(np.isfinite(a)):
-            raise NonFiniteError(f"{what} must be finite; got {a}")
-        return a
 
     @property
     def theta_hat_pi(self) -> np.ndarray:
@@ -237,9 +198,9 @@ class ConstrainedARC:
         :math:`\sigma_f(0) = 0`), :math:`\hat\theta_c = \hat\theta_c(0)`. ``lam`` [N] is checked only.
         """
         n = self.nv
-        q = self._vec(q, self.model.model.nq, "q")
-        dq = self._vec(dq, n, "dq")
-        self._vec(lam, 1, "lambda")
+        q = as_vector(q, self.model.model.nq, "q")
+        dq = as_vector(dq, n, "dq")
+        as_vector(lam, 1, "lambda")
         s = self.model.kin.evaluate(q, dq)
         r_pd, dr_pd, _ = self.trajectory.motion(float(t0))
         e_p = s.r[1:] - np.atleast_1d(r_pd)
@@ -255,13 +216,13 @@ class ConstrainedARC:
         if not self._ready:
             raise NotResetError("ConstrainedARC.step called before reset(t0, q, dq, lam)")
         n = self.nv
-        q = self._vec(q, self.model.model.nq, "q")
-        dq = self._vec(dq, n, "dq")
-        lam_v = self._vec(lam, 1, "lambda")
+        q = as_vector(q, self.model.model.nq, "q")
+        dq = as_vector(dq, n, "dq")
+        lam_v = as_vector(lam, 1, "lambda")
         if self.friction == "measured":
             if F_t is None:
                 raise ShapeError("friction='measured' (Case 2) needs the measured tangential force F_t=")
-            F_t = self._vec(F_t, self.model.kin.surface.dim, "F_t")
+            F_t = as_vector(F_t, self.model.kin.surface.dim, "F_t")
         if not np.isfinite(t):
             raise NonFiniteError(f"t must be finite; got {t}")
         s = self.model.kin.evaluate(q, dq, check=False)

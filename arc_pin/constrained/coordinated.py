@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from arc_pin.constrained.checks import as_gain_matrix, as_vector, as_vectors, gain_diagonal
 from arc_pin.constrained.multiarm import MultiArmSystem
 from arc_pin.control.projection import SmoothProjection
 from arc_pin.control.robust import ModifiedBoundaryLayer
@@ -51,13 +52,6 @@ class ObjectTrajectory:
     force: Callable[[float], np.ndarray]
 
 
-def _diag(name, v, m, *, strict):
-    a = np.broadcast_to(np.asarray(v, dtype=float), (m,)).copy()
-    if not np.all(np.isfinite(a)) or np.any(a <= 0 if strict else a < 0):
-        raise GainError(f"{name} must be finite and {'>' if strict else '>='} 0 (scalar or ({m},)); got {v}")
-    return a
-
-
 class CoordinatedARC:
     r"""The coordinated motion/internal-force ARC law (8.86)–(8.87); ``adapt=False`` gives the DRC.
 
@@ -66,7 +60,7 @@ class CoordinatedARC:
         trajectory: an :class:`ObjectTrajectory`.
         compensator: object-motion sliding mode, ``DynamicCompensator`` with ``nv = n0``.
         K_f, A_f, C_f, D_f, G_f: force-loop gains (scalars or (m,)), :math:`C_fA_f + D_f = K_f`.
-        K_sigma: :math:`K_\sigma` (scalar or (n_s,) diagonal) [N·s/m].
+        K_sigma: :math:`K_\sigma` (scalar, (n_s,) diagonal or (n_s, n_s) s.p.d.) [N·s/m].
         theta0, lower, upper: initial estimate and bounds of θ (p,).
         eps_theta: smooth-projection margin.
         gamma: adaptation rates (scalar or (p,)).
@@ -109,29 +103,27 @@ class CoordinatedARC:
         if not isinstance(compensator, DynamicCompensator) or compensator.nv != system.n0:
             raise GainError(f"compensator must be a DynamicCompensator with nv = n0 = {system.n0}")
         self.comp = compensator
-        self.K_f = _diag("K_f", K_f, m, strict=True)
-        self.A_f = _diag("A_f", A_f, m, strict=True)
-        self.C_f = _diag("C_f", C_f, m, strict=False)
-        self.D_f = _diag("D_f", D_f, m, strict=False)
-        self.G_f = _diag("G_f", G_f, m, strict=False)
+        self.K_f = gain_diagonal("K_f", K_f, m, strict=True)
+        self.A_f = gain_diagonal("A_f", A_f, m, strict=True)
+        self.C_f = gain_diagonal("C_f", C_f, m, strict=False)
+        self.D_f = gain_diagonal("D_f", D_f, m, strict=False)
+        self.G_f = gain_diagonal("G_f", G_f, m, strict=False)
         if np.any(np.abs(self.C_f * self.A_f + self.D_f - self.K_f) > 1e-9 * self.K_f):
             raise GainError(
                 f"force sliding mode (8.19) needs C_f A_f + D_f = K_f; got {self.C_f * self.A_f + self.D_f}"
                 f" != {self.K_f}"
             )
-        self.K_sigma = np.diag(_diag("K_sigma", K_sigma, ns, strict=True))
+        self.K_sigma = as_gain_matrix("K_sigma", K_sigma, ns)
         p = system.p
         self.proj = SmoothProjection(lower, upper, eps_theta)
         if self.proj.lower.shape != (p,):
             raise ShapeError(
                 f"bounds must have shape ({p},) = [theta_1..theta_k; m0]; got {self.proj.lower.shape}"
             )
-        self.theta0 = np.asarray(theta0, dtype=float).reshape(-1)
-        if self.theta0.shape != (p,) or not np.all(np.isfinite(self.theta0)):
-            raise ShapeError(f"theta0 must be a finite ({p},) vector; got {np.shape(theta0)}")
+        self.theta0 = as_vector(theta0, p, "theta0")
         self.theta_M = float(np.linalg.norm(self.proj.upper - self.proj.lower + self.proj.eps))
-        self.gamma = _diag("gamma", gamma, p, strict=True)
-        self.delta_p = float(_diag("delta_p", delta_p, 1, strict=False)[0])
+        self.gamma = gain_diagonal("gamma", gamma, p, strict=True)
+        self.delta_p = float(gain_diagonal("delta_p", delta_p, 1, strict=False)[0])
         self.robust = (
             robust if robust is not None else ModifiedBoundaryLayer(np.full(ns, 100.0), 2.0, 1.0, 0.5)
         )
@@ -146,15 +138,7 @@ class CoordinatedARC:
         self._last: dict[str, np.ndarray] = {}
 
     def _check(self, q, dq, f):
-        out = []
-        for v, n, what in ((q, self.ns, "q"), (dq, self.ns, "dq"), (f, self.m, "f_int")):
-            a = np.asarray(v, dtype=float).reshape(-1)
-            if a.shape != (n,):
-                raise ShapeError(f"{what} must have shape ({n},); got {np.shape(v)}")
-            if not np.all(np.isfinite(a)):
-                raise NonFiniteError(f"{what} must be finite; got {a}")
-            out.append(a)
-        return out
+        return as_vectors((q, self.ns, "q"), (dq, self.ns, "dq"), (f, self.m, "f_int"))
 
     def reset(self, t0: float, q, dq, f_int) -> None:
         r"""Initial states: :math:`z_p(0)` from (8.17), :math:`z_f = I_f = 0` (so :math:`\sigma_f(0) = 0`)."""

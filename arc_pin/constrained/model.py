@@ -49,20 +49,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from arc_pin.constrained.checks import as_vector, gain_scalar
 from arc_pin.constrained.surface import Surface
-from arc_pin.errors import FrameError, GainError, NonFiniteError, ParameterError, ShapeError
+from arc_pin.errors import FrameError, ParameterError, ShapeError
 from arc_pin.parameters import ParameterSpace
 
 __all__ = ["TaskState", "TaskSpace", "ConstrainedModel", "friction_direction", "robot_with_parameters"]
-
-
-def _vec(x, n: int, what: str) -> np.ndarray:
-    a = np.asarray(x, dtype=float).reshape(-1) if np.ndim(x) <= 1 else np.asarray(x, dtype=float)
-    if a.shape != (n,):
-        raise ShapeError(f"{what} must have shape ({n},); got {np.shape(x)}")
-    if not np.all(np.isfinite(a)):
-        raise NonFiniteError(f"{what} must be finite; got {a}")
-    return a
 
 
 def friction_direction(v_t: np.ndarray, smoothing: float = 0.0) -> np.ndarray:
@@ -175,15 +167,15 @@ class TaskSpace:
 
     def position(self, q) -> np.ndarray:
         """End-effector position x(q) [m] in the surface's axes."""
-        q = _vec(q, self.model.nq, "q")
+        q = as_vector(q, self.model.nq, "q")
         pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self.fid].translation[list(self.axes)].copy()
 
     def evaluate(self, q, dq, *, check: bool = True) -> TaskState:
         r"""All the kinematic quantities of (8.5)–(8.7) at :math:`(q, \dot q)`."""
         if check:
-            q = _vec(q, self.model.nq, "q")
-            dq = _vec(dq, self.nv, "dq")
+            q = as_vector(q, self.model.nq, "q")
+            dq = as_vector(dq, self.nv, "dq")
         m, d, ax = self.model, self.data, list(self.axes)
         pin.computeJointJacobiansTimeVariation(m, d, q, dq)  # also forward kinematics at (q, dq)
         pin.updateFramePlacements(m, d)
@@ -236,7 +228,7 @@ class TaskSpace:
     def configuration(self, r_p, q_guess, *, tol: float = 1e-12, max_iter: int = 50) -> np.ndarray:
         r"""Joint positions with the end-effector on the surface at :math:`r_p` (Newton on :math:`x(q)`)."""
         target = self.surface.point(r_p)
-        q = _vec(q_guess, self.model.nq, "q_guess").copy()
+        q = as_vector(q_guess, self.model.nq, "q_guess").copy()
         for _ in range(max_iter):
             err = self.position(q) - target
             if np.linalg.norm(err) < tol:
@@ -284,12 +276,8 @@ class ConstrainedModel:
         self.data = self.model.createData()
         self.nv = self.model.nv
         self.space = space
-        self.K_f = np.atleast_1d(np.asarray(K_f, dtype=float))
-        self.G_f = np.atleast_1d(np.asarray(G_f, dtype=float))
-        if self.K_f.shape != (1,) or not np.isfinite(self.K_f).all() or np.any(self.K_f <= 0):
-            raise GainError(f"K_f must be a positive scalar (m = 1 surface) [m/(N·s)] (8.11); got {K_f}")
-        if self.G_f.shape != (1,) or not np.isfinite(self.G_f).all() or np.any(self.G_f < 0):
-            raise GainError(f"G_f must be a non-negative scalar (m = 1 surface) (8.11); got {G_f}")
+        self.K_f = np.array([gain_scalar("K_f [m/(N·s)] (8.11)", K_f)])
+        self.G_f = np.array([gain_scalar("G_f (8.11)", G_f, strict=False)])
         if not (np.isfinite(friction_smoothing) and friction_smoothing >= 0):
             raise ParameterError(f"friction_smoothing must be >= 0 [m/s]; got {friction_smoothing}")
         self.friction_smoothing = float(friction_smoothing)
@@ -357,9 +345,9 @@ class ConstrainedModel:
             raise ParameterError("regressor needs the parameter space (ConstrainedModel(..., space=...))")
         s = state if state is not None else self.kin.evaluate(q, dq)
         n = self.nv
-        z_r = _vec(z_r, n, "z_r")
-        z_v = _vec(z_v, n, "z_v")
-        lam = _vec(lam, 1, "lambda")
+        z_r = as_vector(z_r, n, "z_r")
+        z_v = as_vector(z_v, n, "z_v")
+        lam = as_vector(lam, 1, "lambda")
         Kf = self.K_f
         Ji, JiT = s.Jq_inv, s.Jq_inv.T
 

@@ -34,20 +34,14 @@ force sensor measures them.
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from arc_pin.errors import (
-    DivergenceError,
-    FrameError,
-    NonFiniteError,
-    ParameterError,
-    ShapeError,
-    TimingError,
-)
+from arc_pin.constrained.checks import as_vector
+from arc_pin.constrained.loop import make_result, run_sampled, sample_grid, torque_limits
+from arc_pin.errors import FrameError, ParameterError, ShapeError
 from arc_pin.simulation.result import Result
 
 __all__ = ["MultiArmState", "MultiArmSystem", "MultiArmPlant", "simulate_multiarm", "grasp_matrices"]
@@ -177,7 +171,7 @@ class MultiArmSystem:
     def evaluate(self, q, dq, *, check: bool = True) -> MultiArmState:
         r"""Kinematics of (8.73)–(8.82) at :math:`(q, \dot q)`."""
         if check:
-            q, dq = _vec(q, self.ns, "q"), _vec(dq, self.ns, "dq")
+            q, dq = as_vector(q, self.ns, "q"), as_vector(dq, self.ns, "dq")
         kin = self.arm_kinematics(q, dq)
         n0, k, ns = self.n0, self.k, self.ns
         Je = np.zeros((n0 * k, ns))
@@ -285,8 +279,8 @@ class MultiArmSystem:
 
     def configuration(self, x, q_guess, *, tol: float = 1e-12) -> np.ndarray:
         """Joint positions with every grasp point at the object position ``x`` (n0,) [m] (Newton)."""
-        x = _vec(x, self.n0, "x")
-        q = _vec(q_guess, self.ns, "q_guess").copy()
+        x = as_vector(x, self.n0, "x")
+        q = as_vector(q_guess, self.ns, "q_guess").copy()
         for _ in range(50):
             s = self.evaluate(q, np.zeros(self.ns), check=False)
             err = s.x_e - self.A @ x
@@ -296,15 +290,6 @@ class MultiArmSystem:
         raise ParameterError(
             f"inverse kinematics did not converge to x = {x.tolist()} (residual {np.linalg.norm(err):.3g} m)"
         )
-
-
-def _vec(x, n: int, what: str) -> np.ndarray:
-    a = np.asarray(x, dtype=float).reshape(-1)
-    if a.shape != (n,):
-        raise ShapeError(f"{what} must have shape ({n},); got {np.shape(x)}")
-    if not np.all(np.isfinite(a)):
-        raise NonFiniteError(f"{what} must be finite; got {a}")
-    return a
 
 
 class MultiArmPlant:
@@ -433,37 +418,19 @@ def simulate_multiarm(
         a :class:`Result`; ``internal`` holds ``f_int``, ``f_intd``, ``e_f`` (m,) [N], ``e_p`` (n0,) [m],
         ``x`` (object, n0) [m], ``grasp_gap`` (max grasp-point mismatch [m]) and the controller's state.
     """
-    nsub = int(round(control_dt / physics_dt))
-    if (
-        control_dt <= 0
-        or physics_dt <= 0
-        or nsub < 1
-        or abs(nsub * physics_dt - control_dt) > 1e-9 * control_dt
-    ):
-        raise TimingError(f"physics_dt = {physics_dt} s must be > 0 and divide control_dt = {control_dt} s")
+    ts, nsub = sample_grid(t_final, control_dt, physics_dt)
     sy = plant.system
-    q = _vec(q0, sy.ns, "q0").copy()
+    q = as_vector(q0, sy.ns, "q0").copy()
     dq = np.zeros(sy.ns)
     s0 = sy.evaluate(q, dq)
     x = sy.A_pinv @ s0.x_e
     dx = np.zeros(sy.n0)
-    limit = np.concatenate(
-        [
-            np.where(np.isfinite(r.effort_limit) & (r.effort_limit > 0), r.effort_limit, np.inf)
-            for r in sy.robots
-        ]
-    )
-    N = int(round(t_final / control_dt)) + 1
-    ts = np.arange(N) * control_dt
-    u = np.zeros(sy.ns)
-    keys = ("q", "dq", "u", "u_cmd", "theta_hat", "f_int", "f_intd", "e_f", "e_p", "x", "grasp_gap")
-    rec: dict[str, list] = {k_: [] for k_ in keys}
-    internal: dict[str, list] = {}
+    limit = torque_limits(sy.robots)
     traj = controller.trajectory
-    for k, t in enumerate(ts):
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
-            raise DivergenceError(f"non-finite state at t = {t:.4f} s", t=t, signal="state")
-        ev = plant.evaluate(q, dq, x, dx, u)
+
+    def sample(k, t, state, u_held):
+        q, dq, x, dx = state
+        ev = plant.evaluate(q, dq, x, dx, u_held)
         f_int = sy.W.T @ plant.measure(ev["f_e"])
         if k == 0:
             controller.reset(0.0, q, dq, f_int)
@@ -472,52 +439,30 @@ def simulate_multiarm(
         r_pd = np.atleast_1d(traj.motion(t)[0])
         f_d = np.atleast_1d(traj.force(t))
         x_obj = sy.A_pinv @ ev["x_e"]
-        for key, val in (
-            ("q", q),
-            ("dq", dq),
-            ("u", u),
-            ("u_cmd", u_cmd),
-            ("theta_hat", controller.theta_hat),
-            ("f_int", f_int),
-            ("f_intd", f_d),
-            ("e_f", f_int - f_d),
-            ("e_p", x_obj - r_pd),
-            ("x", x),
-            ("grasp_gap", [np.abs(ev["x_e"] - sy.A @ x).max()]),
-        ):
-            rec[key].append(np.array(val, dtype=float, copy=True))
-        for key, val in controller.state().items():
-            internal.setdefault(key, []).append(np.array(val, dtype=float, copy=True))
-        if k == N - 1:
-            break
-        for _ in range(nsub):
-            q, dq, x, dx = plant.step(q, dq, x, dx, u, physics_dt)
-        if progress and k % max(1, N // 20) == 0:
-            print(f"\r  t = {t:6.3f} / {t_final:g} s", end="", file=sys.stderr)
-    if progress:
-        print(file=sys.stderr)
-    arr = {k_: np.array(v) for k_, v in rec.items()}
-    inner = {k_: arr[k_] for k_ in keys[5:]}
-    inner.update({k_: np.array(v) for k_, v in internal.items()})
-    return Result(
-        t=ts,
-        q=arr["q"],
-        dq=arr["dq"],
-        q_meas=arr["q"],
-        dq_meas=arr["dq"],
-        qd=np.full_like(arr["q"], np.nan),
-        dqd=np.full_like(arr["dq"], np.nan),
-        u=arr["u"],
-        u_cmd=arr["u_cmd"],
-        theta_hat=arr["theta_hat"].reshape(N, -1),
-        internal=inner,
-        meta={
-            "experiment": "multiarm",
-            "control_dt": control_dt,
-            "physics_dt": physics_dt,
-            "object_mass": sy.object_mass,
-            "baumgarte": plant.baumgarte,
-            "t_final": t_final,
-            "k": sy.k,
-        },
+        row = {
+            "f_int": f_int,
+            "f_intd": f_d,
+            "e_f": f_int - f_d,
+            "e_p": x_obj - r_pd,
+            "x": x,
+            "grasp_gap": [np.abs(ev["x_e"] - sy.A @ x).max()],
+        }
+        return u_cmd, u, row
+
+    def advance(t, state, u):
+        return plant.step(*state, u, physics_dt)
+
+    state0 = (q, dq, x, dx)
+    rec, internal = run_sampled(
+        controller, ts, nsub, physics_dt, state0, sample, advance, u_init=np.zeros(sy.ns), progress=progress
     )
+    meta = {
+        "experiment": "multiarm",
+        "control_dt": control_dt,
+        "physics_dt": physics_dt,
+        "object_mass": sy.object_mass,
+        "baumgarte": plant.baumgarte,
+        "t_final": t_final,
+        "k": sy.k,
+    }
+    return make_result(ts, rec, internal, meta)

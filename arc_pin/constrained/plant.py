@@ -35,14 +35,15 @@ before the new sample, as a force sensor would).
 from __future__ import annotations
 
 import math
-import sys
 
 import numpy as np
 import pinocchio as pin
 
+from arc_pin.constrained.checks import as_vectors
+from arc_pin.constrained.loop import make_result, run_sampled, sample_grid, torque_limits
 from arc_pin.constrained.model import TaskSpace, friction_direction
 from arc_pin.constrained.surface import Surface
-from arc_pin.errors import DivergenceError, NonFiniteError, ParameterError, ShapeError, TimingError
+from arc_pin.errors import DivergenceError, NonFiniteError, ParameterError
 from arc_pin.simulation.result import Result
 
 __all__ = ["ConstrainedPlant", "simulate_constrained", "static_preload"]
@@ -94,15 +95,7 @@ class ConstrainedPlant:
         self.joint_friction = bool(joint_friction)
 
     def _check(self, q, dq, u):
-        out = []
-        for v, n, what in ((q, self.model.nq, "q"), (dq, self.nv, "dq"), (u, self.nv, "u")):
-            a = np.asarray(v, dtype=float)
-            if a.shape != (n,):
-                raise ShapeError(f"{what} must have shape ({n},); got {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise NonFiniteError(f"{what} must be finite; got {a}")
-            out.append(a)
-        return out
+        return as_vectors((q, self.model.nq, "q"), (dq, self.nv, "dq"), (u, self.nv, "u"))
 
     def evaluate(self, t: float, q, dq, u) -> dict:
         r"""Acceleration, multiplier and forces at one state.
@@ -239,49 +232,25 @@ def simulate_constrained(
         TimingError: if ``physics_dt`` does not divide ``control_dt``.
         DivergenceError: if the state becomes non-finite or leaves the contact (|Φ| > 1 cm).
     """
-    if not (control_dt > 0 and physics_dt > 0):
-        raise TimingError(f"control_dt and physics_dt must be > 0 [s]; got {control_dt}, {physics_dt}")
-    nsub = int(round(control_dt / physics_dt))
-    if nsub < 1 or abs(nsub * physics_dt - control_dt) > 1e-9 * control_dt:
-        raise TimingError(f"physics_dt = {physics_dt} s must divide control_dt = {control_dt} s exactly")
+    ts, nsub = sample_grid(t_final, control_dt, physics_dt)
     n = plant.nv
     q = np.array(q0, dtype=float)
     dq = np.zeros(n) if dq0 is None else np.array(dq0, dtype=float)
     u_prev = np.zeros(n) if u_init is None else np.array(u_init, dtype=float)
-    limit = np.asarray(plant.robot.effort_limit, dtype=float)
-    limit = np.where(np.isfinite(limit) & (limit > 0), limit, np.inf)
-    N = int(round(t_final / control_dt)) + 1
-    ts = np.arange(N) * control_dt
+    limit = torque_limits([plant.robot])
     traj = controller.trajectory
-    rec = {
-        k: []
-        for k in (
-            "q",
-            "dq",
-            "u",
-            "u_cmd",
-            "theta_hat",
-            "qd",
-            "dqd",
-            "lam",
-            "lam_d",
-            "e_p",
-            "e_f",
-            "phi",
-            "r",
-            "dr",
-            "friction",
-        )
-    }
-    internal: dict[str, list] = {}
     lam = plant.contact_force(0.0, q, dq, u_prev)
     controller.reset(0.0, q, dq, lam)
     qd = q.copy()
-    for k, t in enumerate(ts):
-        ev = plant.evaluate(t, q, dq, u_prev)
+    measured_friction = getattr(controller, "friction", None) == "measured"
+
+    def sample(k, t, state, u_held):
+        nonlocal qd
+        q, dq = state
+        ev = plant.evaluate(t, q, dq, u_held)
         lam = ev["lam"]
         s = ev["state"]
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq)) and math.isfinite(lam)):
+        if not math.isfinite(lam):
             raise DivergenceError(f"non-finite state at t = {t:.4f} s", t=t, signal="state")
         if abs(s.phi) > 1e-2:
             raise DivergenceError(
@@ -289,7 +258,7 @@ def simulate_constrained(
                 t=t,
                 signal="phi",
             )
-        if getattr(controller, "friction", None) == "measured":
+        if measured_friction:
             u_cmd = np.asarray(controller.step(t, q, dq, lam, F_t=ev["F_t"]), dtype=float)
         else:
             u_cmd = np.asarray(controller.step(t, q, dq, lam), dtype=float)
@@ -302,58 +271,34 @@ def simulate_constrained(
         # friction force on the robot along the motion coordinate direction (unit tangent of r_p)
         t_unit = np.linalg.solve(s.Jx, np.eye(n)[:, 1])
         t_unit = t_unit / np.linalg.norm(t_unit)
-        for key, val in (
-            ("q", q),
-            ("dq", dq),
-            ("u", u),
-            ("u_cmd", u_cmd),
-            ("theta_hat", controller.theta_hat),
-            ("qd", qd),
-            ("dqd", dqd),
-            ("lam", [lam]),
-            ("lam_d", np.atleast_1d(lam_d)),
-            ("e_p", s.r[1:] - r_pd),
-            ("e_f", [lam - float(np.atleast_1d(lam_d)[0])]),
-            ("phi", [s.phi]),
-            ("r", s.r),
-            ("dr", s.dr),
-            ("friction", [-float(ev["F_t"] @ t_unit)]),
-        ):
-            rec[key].append(np.array(val, dtype=float, copy=True))
-        for key, val in controller.state().items():
-            internal.setdefault(key, []).append(np.array(val, dtype=float, copy=True))
-        if k == N - 1:
-            break
-        for i in range(nsub):
-            q, dq = plant.step(t + i * physics_dt, q, dq, u, physics_dt)
-        u_prev = u
-        if progress and k % max(1, N // 20) == 0:
-            print(f"\r  t = {t:6.3f} / {t_final:g} s", end="", file=sys.stderr)
-    if progress:
-        print(file=sys.stderr)
-    arr = {k: np.array(v) for k, v in rec.items()}
-    inner = {k: arr[k] for k in ("lam", "lam_d", "e_p", "e_f", "phi", "r", "dr", "friction")}
-    inner.update({k: np.array(v) for k, v in internal.items()})
-    return Result(
-        t=ts,
-        q=arr["q"],
-        dq=arr["dq"],
-        q_meas=arr["q"],
-        dq_meas=arr["dq"],
-        qd=arr["qd"],
-        dqd=arr["dqd"],
-        u=arr["u"],
-        u_cmd=arr["u_cmd"],
-        theta_hat=arr["theta_hat"].reshape(N, -1),
-        internal=inner,
-        meta={
-            "experiment": "constrained",
-            "control_dt": control_dt,
-            "physics_dt": physics_dt,
-            "mu": plant.mu,
-            "baumgarte": plant.baumgarte,
-            "friction_smoothing": plant.friction_smoothing,
-            "saturate": bool(saturate),
-            "t_final": t_final,
-        },
+        row = {
+            "qd": qd,
+            "dqd": dqd,
+            "lam": [lam],
+            "lam_d": np.atleast_1d(lam_d),
+            "e_p": s.r[1:] - r_pd,
+            "e_f": [lam - float(np.atleast_1d(lam_d)[0])],
+            "phi": [s.phi],
+            "r": s.r,
+            "dr": s.dr,
+            "friction": [-float(ev["F_t"] @ t_unit)],
+        }
+        return u_cmd, u, row
+
+    def advance(t, state, u):
+        return plant.step(t, state[0], state[1], u, physics_dt)
+
+    rec, internal = run_sampled(
+        controller, ts, nsub, physics_dt, (q, dq), sample, advance, u_init=u_prev, progress=progress
     )
+    meta = {
+        "experiment": "constrained",
+        "control_dt": control_dt,
+        "physics_dt": physics_dt,
+        "mu": plant.mu,
+        "baumgarte": plant.baumgarte,
+        "friction_smoothing": plant.friction_smoothing,
+        "saturate": bool(saturate),
+        "t_final": t_final,
+    }
+    return make_result(ts, rec, internal, meta)

@@ -92,6 +92,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from arc_pin.constrained.checks import as_gain_matrix, as_vector, gain_diagonal, gain_scalar
 from arc_pin.constrained.model import ConstrainedModel, TaskState
 from arc_pin.control.projection import BoxProjection, SmoothProjection
 from arc_pin.control.robust import ModifiedBoundaryLayer
@@ -184,32 +185,6 @@ def lyapunov_V(sigma_f, x_sigma_p, z2, *, K_f: float, w_f: float, P_sigma_p, M_r
     return float(0.5 * w_f * K_f * float(sigma_f) ** 2 + 0.5 * x @ P_sigma_p @ x + 0.5 * z @ M_r @ z)
 
 
-def _pos(name: str, v, *, strict: bool = True) -> float:
-    a = np.asarray(v, dtype=float)
-    if a.size != 1:
-        raise GainError(f"{name} must be a scalar (m = 1 contact direction); got shape {a.shape}")
-    x = float(a.reshape(-1)[0])
-    if not math.isfinite(x) or (x <= 0 if strict else x < 0):
-        raise GainError(f"{name} must be finite and {'>' if strict else '>='} 0; got {x}")
-    return x
-
-
-def _vec(x, n: int, what: str) -> np.ndarray:
-    a = np.asarray(x, dtype=float).reshape(-1) if np.ndim(x) <= 1 else np.asarray(x, dtype=float)
-    if a.shape != (n,):
-        raise ShapeError(f"{what} must have shape ({n},); got {np.shape(x)}")
-    if not np.all(np.isfinite(a)):
-        raise NonFiniteError(f"{what} must be finite; got {a}")
-    return a
-
-
-def _rates(name: str, g, p: int) -> np.ndarray:
-    a = np.broadcast_to(np.asarray(g, dtype=float), (p,)).copy() if p else np.zeros(0)
-    if not np.all(np.isfinite(a)) or np.any(a < 0):
-        raise GainError(f"{name} must be finite and >= 0 (diagonal of the adaptation rate); got {a}")
-    return a
-
-
 class StiffnessARC:
     r"""ARC motion and force tracking on an unknown-stiffness environment (8.103)–(8.142), :math:`m = 1`.
 
@@ -290,15 +265,15 @@ class StiffnessARC:
                 f"got {stiffness_bounds}"
             )
         self.stiffness_bounds = (float(kb[0]), float(kb[1]))
-        k0 = _pos("stiffness0 [N/m]", stiffness0)
+        k0 = gain_scalar("stiffness0 [N/m]", stiffness0)
         if not (kb[0] <= k0 <= kb[1]):
             raise BoundsError(f"stiffness0 = {k0} N/m must lie in stiffness_bounds {kb.tolist()}")
         self.known_stiffness = (
-            None if known_stiffness is None else _pos("known_stiffness [N/m]", known_stiffness)
+            None if known_stiffness is None else gain_scalar("known_stiffness [N/m]", known_stiffness)
         )
         # theta_f = K_f = 1/K_e
         tf_lo, tf_hi = 1.0 / kb[1], 1.0 / kb[0]
-        e_tf = 0.02 * (tf_hi - tf_lo) if eps_theta_f is None else _pos("eps_theta_f", eps_theta_f)
+        e_tf = 0.02 * (tf_hi - tf_lo) if eps_theta_f is None else gain_scalar("eps_theta_f", eps_theta_f)
         self.proj_f = SmoothProjection([tf_lo], [tf_hi], e_tf)
         self.theta_fM = float(tf_hi - tf_lo + 2.0 * e_tf)
         self.theta_f0 = 1.0 / (self.known_stiffness if self.known_stiffness is not None else k0)
@@ -308,12 +283,12 @@ class StiffnessARC:
         self.proj_th = BoxProjection(theta_lower, theta_upper)
         if self.proj_th.lower.shape != (p,):
             raise ShapeError(f"theta bounds must have shape ({p},); got {self.proj_th.lower.shape}")
-        self.theta0 = _vec(theta0, p, "theta0")
+        self.theta0 = as_vector(theta0, p, "theta0")
         if not self.proj_th.contains(self.theta0):
             raise BoundsError(f"theta0 = {self.theta0.tolist()} must lie inside the theta bounds")
-        mu_max = _pos("mu_max", mu_max)
+        mu_max = gain_scalar("mu_max", mu_max)
         self.proj_mu = BoxProjection([0.0], [mu_max])
-        self.mu0 = np.array([_pos("mu0", mu0, strict=False)])
+        self.mu0 = np.array([gain_scalar("mu0", mu0, strict=False)])
         if self.mu0[0] > mu_max:
             raise BoundsError(f"mu0 = {self.mu0[0]} must lie in [0, mu_max = {mu_max}]")
         lo, hi = self.proj_th.lower, self.proj_th.upper
@@ -328,25 +303,25 @@ class StiffnessARC:
         self.mu_M = mu_max
         self.vartheta_M = float(np.linalg.norm(v_hi - v_lo))
         # gains
-        self.D1 = _pos("D1 [1/s]", D1)
-        self.D2 = _pos("D2 [m/(N s)]", D2)
-        self.w_f = _pos("w_f", w_f)
-        self.eps_f = _pos("eps_f [N m/s]", eps_f)
-        self.delta_f = _pos("delta_f [m/s]", delta_f, strict=False)
-        self.delta_z = _pos("delta_z [N]", delta_z, strict=False)
-        self.K_z = self._spd("K_z", K_z, n)
+        self.D1 = gain_scalar("D1 [1/s]", D1)
+        self.D2 = gain_scalar("D2 [m/(N s)]", D2)
+        self.w_f = gain_scalar("w_f", w_f)
+        self.eps_f = gain_scalar("eps_f [N m/s]", eps_f)
+        self.delta_f = gain_scalar("delta_f [m/s]", delta_f, strict=False)
+        self.delta_z = gain_scalar("delta_z [N]", delta_z, strict=False)
+        self.K_z = as_gain_matrix("K_z", K_z, n)
         Q = np.eye(compensator.nc + n - 1) if Q_sigma_p is None else Q_sigma_p
-        self.P_sigma_p = compensator.lyapunov(self._spd("Q_sigma_p", Q, compensator.nc + n - 1))
+        self.P_sigma_p = compensator.lyapunov(as_gain_matrix("Q_sigma_p", Q, compensator.nc + n - 1))
         self.Kx_p = compensator.B_sigma.T @ self.P_sigma_p
         self.robust = (
             robust if robust is not None else ModifiedBoundaryLayer(np.full(n, 100.0), 2.0, 1.0, 0.5)
         )
-        self.gamma_f = _pos("gamma_f", gamma_f, strict=False)
-        self.gamma_theta = _rates("gamma_theta", gamma_theta, p)
-        self.gamma_mu = _rates("gamma_mu", gamma_mu, 1)
-        self.gamma_vartheta = _rates("gamma_vartheta", gamma_vartheta, p + 1)
+        self.gamma_f = gain_scalar("gamma_f", gamma_f, strict=False)
+        self.gamma_theta = gain_diagonal("gamma_theta", gamma_theta, p, strict=False)
+        self.gamma_mu = gain_diagonal("gamma_mu", gamma_mu, 1, strict=False)
+        self.gamma_vartheta = gain_diagonal("gamma_vartheta", gamma_vartheta, p + 1, strict=False)
         self.adapt = bool(adapt)
-        self.tau_c = _pos("tau_c [s]", tau_c)
+        self.tau_c = gain_scalar("tau_c [s]", tau_c)
         if not (np.isfinite(control_dt) and control_dt > 0):
             raise TimingError(f"control_dt must be > 0 [s]; got {control_dt}")
         self.control_dt = float(control_dt)
@@ -357,16 +332,6 @@ class StiffnessARC:
         self.z_p = np.zeros(compensator.nc)
         self.I_f = 0.0
         self._set_estimates()
-
-    @staticmethod
-    def _spd(name, v, n):
-        a = np.asarray(v, dtype=float)
-        a = float(a) * np.eye(n) if a.ndim == 0 else (np.diag(a) if a.ndim == 1 else a)
-        if a.shape != (n, n) or not np.all(np.isfinite(a)):
-            raise GainError(f"{name} must be a finite ({n}, {n}) matrix, a diagonal ({n},) or a scalar")
-        if not np.allclose(a, a.T) or np.linalg.eigvalsh(0.5 * (a + a.T)).min() <= 0:
-            raise GainError(f"{name} must be symmetric positive definite")
-        return a
 
     def _set_estimates(self):
         self.theta_f = self.theta_f0
@@ -419,9 +384,9 @@ class StiffnessARC:
         (8.126) (so that :math:`\sigma_f(0) = 0` and :math:`z_2(0) = 0`), estimates at their initial values.
         """
         n = self.nv
-        q = _vec(q, self.model.model.nq, "q")
-        dq = _vec(dq, n, "dq")
-        f_n = float(_vec(f_n, 1, "f_n")[0])
+        q = as_vector(q, self.model.model.nq, "q")
+        dq = as_vector(dq, n, "dq")
+        f_n = float(as_vector(f_n, 1, "f_n")[0])
         self._t0 = float(t0)
         self._dp = np.zeros(n - 1)
         self._df = 0.0
@@ -539,9 +504,9 @@ class StiffnessARC:
         r"""Torque :math:`u = J_q^Tu_r` (8.137) [N·m] at the measured state and force; advances the states."""
         if not self._ready:
             raise NotResetError("StiffnessARC.step called before reset(t0, q, dq, f_n)")
-        q = _vec(q, self.model.model.nq, "q")
-        dq = _vec(dq, self.nv, "dq")
-        f_n = float(_vec(f_n, 1, "f_n")[0])
+        q = as_vector(q, self.model.model.nq, "q")
+        dq = as_vector(dq, self.nv, "dq")
+        f_n = float(as_vector(f_n, 1, "f_n")[0])
         if not math.isfinite(t):
             raise NonFiniteError(f"t must be finite; got {t}")
         c = self.compute(t, q, dq, f_n)
