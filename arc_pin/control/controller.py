@@ -317,14 +317,14 @@ class ARCController:
         self._t0: float | None = None
         self._sigma = np.zeros(n)
         self._h_s = 0.0
-        self._kern = self._fused = None
+        self._kern = self._fused = self._fz = None
         self._shape = (n,)
         try:
             self._setup_kernel()
         except Exception as exc:  # a numba/LLVM problem must not take the controller down
             import warnings
 
-            self._kern = self._fused = None
+            self._kern = self._fused = self._fz = None
             warnings.warn(f"{name}: the compiled kernel is not used ({type(exc).__name__}: {exc}); "
                           "running the NumPy path", RuntimeWarning, stacklevel=2)
 
@@ -382,8 +382,8 @@ class ARCController:
             self._k_step = K.compiled(K.step, ws.copy(), z, z, tr, np.empty(n))
         if fused:
             model, data, m0, d0, zeros = fused["pin"]
-            self._fused = (ws, self._k_pro, self._k_fin, model, data, m0, d0, zeros, self._uh,
-                           self._ddqr, self._wh)
+            self._fused = (ws, self._k_pro, self._k_fin, _torque_regressor, model, data, m0, d0, zeros,
+                           self._uh, self._ddqr, self._wh)
         self._kern = K
 
     def _fused_regressor(self, K) -> dict | None:
@@ -616,6 +616,9 @@ class ARCController:
             self._ws_sigma[:] = 0.0
             self._ws[self._o_hs] = 0.0
             self._sigma = self._ws_sigma
+        if self._fused is not None:
+            self._fz = self._fused + (self._shape, self._t0, self.control_dt, self._cache, np.empty, _ND,
+                                      _F64, _S8)
 
     def _check_state(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
         q = np.asarray(q, dtype=float)
@@ -676,6 +679,24 @@ class ARCController:
             ShapeError, NonFiniteError: for a q or q̇ of the wrong shape or with NaN/inf.
             TrajectoryError: if the trajectory returns a wrong shape or non-finite values.
         """
+        fz = self._fz
+        if fz is not None:      # compiled kernel + the Slotine-Li regressor's two Pinocchio calls
+            ws, pro, fin, reg, model, data, m0, d0, zeros, uh, ddqr, wh, shp, t0, dt, cache, empty, nd, \
+                f64, s8 = fz   # everything as locals (set at reset)
+            # float64 C-contiguous (n,) vectors (the compiled signature), else converted and checked
+            if type(q) is not nd or type(dq) is not nd or q.dtype is not f64 or dq.dtype is not f64 \
+                    or q.strides != s8 or dq.strides != s8 or q.shape != shp or dq.shape != shp:
+                q, dq = self._vectors(q, dq)
+            kf = (t - t0) / dt                           # the grid lookup of _at, inlined
+            k = round(kf)
+            tr = cache.get(k) if abs(kf - k) < 1e-6 else None
+            tr = tr[6] if tr is not None else self._at(t)[6]
+            u = empty(shp)
+            if pro(ws, q, dq, tr):
+                raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
+            if fin(ws, dq, reg(model, data, q, uh, ddqr), reg(m0, d0, q, wh, zeros), u):
+                self._raise_nonfinite_torque(t)
+            return u
         if self._t0 is None:
             raise NotResetError(f"{self.name}: call reset(t0, q, dq) before step")
         if self._kern is not None:
@@ -684,22 +705,7 @@ class ARCController:
             if type(q) is not _ND or type(dq) is not _ND or q.dtype is not _F64 or dq.dtype is not _F64 \
                     or q.strides != _S8 or dq.strides != _S8 or q.shape != shp or dq.shape != shp:
                 q, dq = self._vectors(q, dq)
-            fz = self._fused
-            if fz is None:
-                return self._step_kernel(t, q, dq)
-            # compiled kernel + the Slotine-Li regressor's two Pinocchio calls
-            kf = (t - self._t0) / self.control_dt       # the grid lookup of _at, inlined
-            k = round(kf)
-            tr = self._cache.get(k) if abs(kf - k) < 1e-6 else None
-            tr = tr[6] if tr is not None else self._at(t)[6]
-            ws, pro, fin, model, data, m0, d0, zeros, uh, ddqr, wh = fz
-            u = np.empty(self.nv)
-            if pro(ws, q, dq, tr):
-                raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
-            if fin(ws, dq, _torque_regressor(model, data, q, uh, ddqr),
-                   _torque_regressor(m0, d0, q, wh, zeros), u):
-                self._raise_nonfinite_torque(t)
-            return u
+            return self._step_kernel(t, q, dq)
         if type(q) is not np.ndarray or type(dq) is not np.ndarray or q.dtype != np.float64 \
                 or dq.dtype != np.float64:
             q = np.asarray(q, dtype=float)
