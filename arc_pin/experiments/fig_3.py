@@ -102,8 +102,45 @@ def run_all(eta: float = ETA_DEFAULT, t_final: float = T_FINAL, progress: bool =
     return data, results
 
 
-def check_claims(data: dict) -> list[tuple[str, bool, str]]:
-    """The dissertation's claims of §3.5, each as (claim, passed, numbers)."""
+#: 4th element of a claim tuple: the claim is about the long-horizon behaviour (see :func:`judge`)
+FULL_HORIZON = "full horizon"
+
+
+def judge(claims, quick_horizon: float | None, full_horizon: float) -> list[tuple[str, bool | None, str]]:
+    """Verdicts of ``(claim, ok, detail[, FULL_HORIZON])`` tuples as ``(claim, passed, detail)``.
+
+    On a quick run (``quick_horizon`` [s] not ``None``) a claim marked :data:`FULL_HORIZON` (final
+    accuracy, convergence of the estimates, divergence) is not judged: ``passed`` is ``None`` and the
+    detail says so, followed by the numbers measured on the short run.
+    """
+    out = []
+    for claim, ok, detail, *mark in claims:
+        if quick_horizon is not None and FULL_HORIZON in mark:
+            out.append((claim, None, f"n/a (quick run: horizon {quick_horizon:g} s; claim needs the full "
+                                     f"horizon {full_horizon:g} s); measured: {detail}"))
+        else:
+            out.append((claim, bool(ok), detail))
+    return out
+
+
+def verdict(passed: bool | None) -> str:
+    """``"PASS"``, ``"FAIL"`` or ``"n/a"`` (not judged)."""
+    return "n/a" if passed is None else ("PASS" if passed else "FAIL")
+
+
+def claim_records(claims) -> list[dict]:
+    """The JSON list of claims: ``{"claim", "pass" (bool or None), "status", "detail"}``."""
+    return [{"claim": c, "pass": ok, "status": verdict(ok).lower(), "detail": d} for c, ok, d in claims]
+
+
+def check_claims(data: dict, quick_horizon: float | None = None) -> list[tuple[str, bool | None, str]]:
+    """The dissertation's claims of §3.5, each as (claim, passed, numbers) (:func:`judge`).
+
+    Args:
+        data: the metrics of :func:`run_all`.
+        quick_horizon: horizon [s] of a quick run (the claims about the final accuracy and the
+            convergence of the estimates are then ``None``), or ``None`` for the full runs.
+    """
     out = []
 
     def g(c, m, k):
@@ -111,23 +148,24 @@ def check_claims(data: dict) -> list[tuple[str, bool, str]]:
 
     a, d_, c = (g("0", m, "final_error") for m in CONTROLLERS)
     out.append(("d=0: ARC has a much better final accuracy than DRC (ARC < DRC/2)", a < 0.5 * d_,
-                f"final |z1|: ARC {a:.3g}, DRC {d_:.3g}"))
+                f"final |z1|: ARC {a:.3g}, DRC {d_:.3g}", FULL_HORIZON))
     th, th0 = np.array(THETA_TRUE), np.zeros(2)
     tf = np.array(g("0", "ARC", "theta_final"))
     out.append(("d=0: ARC's estimates approach the true values (each error at least halved)",
                 bool(np.all(np.abs(tf - th) <= 0.5 * np.abs(th0 - th))),
-                f"ARC theta_final {np.round(tf, 3).tolist()} from {th0.tolist()}, true {list(THETA_TRUE)}"))
+                f"ARC theta_final {np.round(tf, 3).tolist()} from {th0.tolist()}, true {list(THETA_TRUE)}",
+                FULL_HORIZON))
     a, c = g("0", "ARC", "max_error"), g("0", "AC", "max_error")
     out.append(("d=0: ARC has a better transient than AC (max |z1|)", a < c, f"ARC {a:.3g}, AC {c:.3g}"))
     c0, c1 = g("0", "AC", "final_error"), g("0.02", "AC", "final_error")
     out.append(("d=0.02: AC's accuracy degrades a lot (final error x3 or more)", c1 > 3 * c0,
-                f"AC final |z1|: d=0 {c0:.3g} -> d=0.02 {c1:.3g}"))
+                f"AC final |z1|: d=0 {c0:.3g} -> d=0.02 {c1:.3g}", FULL_HORIZON))
     d0, d1 = g("0", "DRC", "max_error"), g("0.02", "DRC", "max_error")
     out.append(("d=0.02: DRC roughly unchanged (within 20 %)", abs(d1 - d0) <= 0.2 * d0,
                 f"DRC max |z1|: {d0:.3g} -> {d1:.3g}"))
     vals = {m: g("0.02", m, "final_error") for m in CONTROLLERS}
     out.append(("d=0.02: ARC still the best (final error)", vals["ARC"] <= min(vals["DRC"], vals["AC"]),
-                ", ".join(f"{m} {v:.3g}" for m, v in vals.items())))
+                ", ".join(f"{m} {v:.3g}" for m, v in vals.items()), FULL_HORIZON))
     a, d_ = g("2", "ARC", "max_error"), g("2", "DRC", "max_error")
     out.append(("d=2: ARC about the same tracking as DRC (within 20 %)", abs(a - d_) <= 0.2 * d_,
                 f"max |z1|: ARC {a:.3g}, DRC {d_:.3g}"))
@@ -142,7 +180,7 @@ def check_claims(data: dict) -> list[tuple[str, bool, str]]:
     ch = {f"{m}@{c}": g(c, m, "chatter") for c in CASES for m in ("ARC", "DRC")}
     out.append(("ARC and DRC inputs do not chatter (sign changes of du in < 5 % of samples)",
                 max(ch.values()) < 0.05, f"max index {max(ch.values()):.3g}"))
-    return out
+    return judge(out, quick_horizon, T_FINAL)
 
 
 def _table(data: dict) -> str:
@@ -189,7 +227,8 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
 
     Args:
         out_dir: folder for the PNG figures (``None``: no figures).
-        quick: 1 s horizon instead of 4 s (claims about final accuracy are then indicative only).
+        quick: 1 s horizon instead of 4 s; the claims about the final accuracy and the convergence
+            of the estimates are then reported ``n/a`` (``"pass": None``, ``"status": "n/a"``).
         progress: print progress lines.
         eta: reading of the lost factor of :math:`\\varepsilon_i` (U1).
         sensitivity: repeat the claims with the alternative reading :math:`\\eta = 0.4` (default: on
@@ -199,24 +238,25 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         sensitivity = not quick
     tf = T_QUICK if quick else T_FINAL
     data, results = run_all(eta, tf, progress)
-    claims = check_claims(data)
+    qh = tf if quick else None
+    claims = check_claims(data, qh)
     text = [f"fig-3 (Sec. 3.5), horizon {tf} s, eps = (0.5*eta, eta) with eta = {eta:.4g}", _table(data),
             "", "Claims of the dissertation:"]
-    text += [f"  [{'PASS' if ok else 'FAIL'}] {c}: {d}" for c, ok, d in claims]
+    text += [f"  [{verdict(ok)}] {c}: {d}" for c, ok, d in claims]
     out = {c: data[c] for c in CASES}
     out["readings"] = {"eps": [0.5 * eta, eta], "eta": eta, "x0": [0.0, 0.0], "d1M": 2.0, "d2M": 2.0,
                        "t_final": tf, "dt": 1e-3, "substeps": 4}
-    out["claims"] = [{"claim": c, "pass": ok, "detail": d} for c, ok, d in claims]
+    out["claims"] = claim_records(claims)
     if sensitivity:
         alt = ETA_ALTERNATIVE if eta != ETA_ALTERNATIVE else ETA_DEFAULT
         data2, _ = run_all(alt, tf, False)
-        claims2 = check_claims(data2)
+        claims2 = check_claims(data2, qh)
         same = [ok1 == ok2 for (_, ok1, _), (_, ok2, _) in zip(claims, claims2, strict=True)]
         text += ["", f"Sensitivity to the reading of U1: eta = {alt:.4g} instead of {eta:.4g}:"]
-        text += [f"  [{'PASS' if ok else 'FAIL'}] {c}: {d}" for c, ok, d in claims2]
+        text += [f"  [{verdict(ok)}] {c}: {d}" for c, ok, d in claims2]
         text.append(f"  same verdicts for {sum(same)}/{len(same)} claims")
         out["sensitivity"] = {"eta": alt, "cases": {c: data2[c] for c in CASES},
-                              "claims": [{"claim": c, "pass": ok, "detail": d} for c, ok, d in claims2],
+                              "claims": claim_records(claims2),
                               "same_verdicts": int(sum(same)), "n_claims": len(same)}
     figures = write_figures(results, out_dir) if out_dir is not None else []
     flat = {f"{c}/{m}": results[c][m] for c in CASES for m in CONTROLLERS}

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from arc_pin.experiments.fig_3 import chatter_index
+from arc_pin.experiments.fig_3 import FULL_HORIZON, chatter_index, claim_records, judge, verdict
 from arc_pin.experiments.report import Report
 from arc_pin.theory.mimo import MimoController, section_6_3_disturbance, section_6_3_system
 from arc_pin.theory.sampled import SampledResult, simulate_sampled
@@ -111,8 +111,14 @@ def _run_data(t_final: float, reading: dict) -> dict:
     return run_all(t_final, reading, False)[0]
 
 
-def check_claims(data: dict) -> list[tuple[str, bool, str]]:
-    """The claims of §6.3, each as (claim, passed, numbers)."""
+def check_claims(data: dict, quick_horizon: float | None = None) -> list[tuple[str, bool | None, str]]:
+    """The claims of §6.3, each as (claim, passed, numbers) (:func:`~arc_pin.experiments.fig_3.judge`).
+
+    Args:
+        data: the metrics of :func:`run_all`.
+        quick_horizon: horizon [s] of a quick run (the claims about the final accuracy, the
+            convergence of the estimates and divergence are then ``None``), or ``None``.
+    """
     out = []
 
     def g(c, m, k):
@@ -130,41 +136,44 @@ def check_claims(data: dict) -> list[tuple[str, bool, str]]:
     out.append(("d=0: ARC and AC estimates approach the true values (error at least halved)",
                 approach("0", "ARC") and approach("0", "AC"),
                 ", ".join(f"{m} {np.round(g('0', m, 'theta_final'), 3).tolist()}" for m in ("ARC", "AC"))
-                + f" from {th0.tolist()}, true {list(THETA_TRUE)}"))
+                + f" from {th0.tolist()}, true {list(THETA_TRUE)}", FULL_HORIZON))
     a, d_ = g("0", "ARC", "transient_error"), g("0", "DRC", "transient_error")
     out.append(("d=0: ARC has a better transient than DRC (max ||e|| in the first second)", a < d_,
                 f"ARC {a:.3g}, DRC {d_:.3g}"))
     a, d_ = g("0", "ARC", "final_error"), g("0", "DRC", "final_error")
     out.append(("d=0: ARC has a much better final accuracy than DRC (< DRC/2)", a < 0.5 * d_,
-                f"ARC {a:.3g}, DRC {d_:.3g}"))
+                f"ARC {a:.3g}, DRC {d_:.3g}", FULL_HORIZON))
     tr = {m: g("0", m, "transient_error") for m in CONTROLLERS}
     out.append(("d=0: AC has the worst transient", tr["AC"] >= max(tr["ARC"], tr["DRC"]),
                 ", ".join(f"{m} {v:.3g}" for m, v in tr.items())))
     c, d_ = g("0", "AC", "final_error"), g("0", "DRC", "final_error")
-    out.append(("d=0: AC has a good final accuracy (< DRC/2)", c < 0.5 * d_, f"AC {c:.3g}, DRC {d_:.3g}"))
+    out.append(("d=0: AC has a good final accuracy (< DRC/2)", c < 0.5 * d_, f"AC {c:.3g}, DRC {d_:.3g}",
+                FULL_HORIZON))
     fe = {m: g("2", m, "final_error") for m in CONTROLLERS}
     me = {m: g("2", m, "max_error") for m in CONTROLLERS}
     out.append(("d=2: ARC still achieves the best tracking (max and final ||e||)",
                 me["ARC"] <= min(me["DRC"], me["AC"]) and fe["ARC"] <= min(fe["DRC"], fe["AC"]),
                 "max " + ", ".join(f"{m} {v:.3g}" for m, v in me.items()) + "; final "
-                + ", ".join(f"{m} {v:.3g}" for m, v in fe.items())))
+                + ", ".join(f"{m} {v:.3g}" for m, v in fe.items()), FULL_HORIZON))
     dv = g("2", "AC", "diverged_at")
     out.append(("d=2: AC has a very large, diverging error (diverges, or error > 3x ARC's)",
                 dv is not None or me["AC"] > 3 * me["ARC"],
-                f"AC diverged at {dv} s; max ||e|| AC {me['AC']:.3g}, ARC {me['ARC']:.3g}"))
+                f"AC diverged at {dv} s; max ||e|| AC {me['AC']:.3g}, ARC {me['ARC']:.3g}", FULL_HORIZON))
     ch = max(g(c, m, "chatter") for c in CASES for m in CONTROLLERS if g(c, m, "diverged_at") is None)
     out.append(("inputs are smooth (sign changes of du in < 5 % of samples)", ch < 0.05,
                 f"max index {ch:.3g}"))
     fa = g("exp", "ARC", "final_error")
     out.append(("less rich yd: ARC still tracks (final ||e|| < 0.01) with good estimates (error halved)",
                 fa < 0.01 and approach("exp", "ARC"),
-                f"final ||e|| {fa:.3g}; theta_final {np.round(g('exp', 'ARC', 'theta_final'), 3).tolist()}"))
+                f"final ||e|| {fa:.3g}; theta_final {np.round(g('exp', 'ARC', 'theta_final'), 3).tolist()}",
+                FULL_HORIZON))
     dv = g("exp", "AC", "diverged_at")
     out.append(("less rich yd: AC diverges quickly in the initial transient (sampling only)", dv is not None,
                 f"AC diverged at {dv} s" if dv is not None else
                 f"AC did not diverge within {g('exp', 'AC', 't_end'):.3g} s (max ||e|| "
-                f"{g('exp', 'AC', 'max_error'):.3g}, final {g('exp', 'AC', 'final_error'):.3g})"))
-    return out
+                f"{g('exp', 'AC', 'max_error'):.3g}, final {g('exp', 'AC', 'final_error'):.3g})",
+                FULL_HORIZON))
+    return judge(out, quick_horizon, T_FINAL)
 
 
 def _table(data: dict) -> str:
@@ -218,7 +227,8 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
 
     Args:
         out_dir: folder for the PNG figures (``None``: no figures).
-        quick: 1 s horizon instead of 8 s (final-accuracy claims are then indicative only).
+        quick: 1 s horizon instead of 8 s; the claims about the final accuracy, the convergence of
+            the estimates and divergence are then reported ``n/a`` (``"pass": None``, ``"status": "n/a"``).
         progress: print progress lines.
         sensitivity: repeat with the alternative readings of U6 on a 4 s horizon (1 s when quick),
             in a second process when possible, and compare the verdicts with the first 4 s of the main runs
@@ -239,15 +249,16 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         except (ValueError, OSError):
             pool = job = None
     data, results = run_all(tf, None, progress)
-    claims = check_claims(data)
+    qh = tf if quick else None
+    claims = check_claims(data, qh)
     text = [f"fig-6 (Sec. 6.3), horizon {tf} s; errors e = [z1, z2,2]", _table(data), "",
             "Claims of the dissertation:"]
-    text += [f"  [{'PASS' if ok else 'FAIL'}] {c}: {d}" for c, ok, d in claims]
+    text += [f"  [{verdict(ok)}] {c}: {d}" for c, ok, d in claims]
     out = {c: data[c] for c in CASES}
     out["readings"] = {**READINGS["default"], "x0": [0.0, 0.0, 0.0], "kz": [0.1, 0.1], "eps_e": [2.5, 2.5],
                        "disturbance": "Delta1 = d1 sin(r1 x2,1), Delta2 = d2 cos(r2 x1 x2,1)",
                        "t_final": tf, "dt": 1e-3, "substeps": 2}
-    out["claims"] = [{"claim": c, "pass": ok, "detail": d} for c, ok, d in claims]
+    out["claims"] = claim_records(claims)
     if sensitivity:
         if job is not None:
             data2 = job.get()
@@ -257,17 +268,18 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
             data2 = run_all(ts, READINGS["alternative"], False)[0]
         data1 = {"_theta_hat0": data["_theta_hat0"]}
         data1.update({c: {m: metrics(results[c][m].until(ts)) for m in CONTROLLERS} for c in CASES})
-        c1, c2 = check_claims(data1), check_claims(data2)
+        c1, c2 = check_claims(data1, qh), check_claims(data2, qh)
         same = [a[1] == b[1] for a, b in zip(c1, c2, strict=True)]
         text += ["", f"Sensitivity to the readings of U6 ({ts} s horizon): {READINGS['alternative']} "
                  f"instead of {READINGS['default']}:"]
-        text += [f"  [{'PASS' if ok1 else 'FAIL'} -> {'PASS' if ok2 else 'FAIL'}] {c}: {d}"
+        text += [f"  [{verdict(ok1)} -> {verdict(ok2)}] {c}: {d}"
                  for (c, ok1, _), (_, ok2, d) in zip(c1, c2, strict=True)]
         text.append(f"  same verdicts for {sum(same)}/{len(same)} claims")
         out["sensitivity"] = {"reading": READINGS["alternative"], "t_final": ts,
                               "cases": {c: data2[c] for c in CASES},
-                              "claims_default": [{"claim": c, "pass": ok} for c, ok, _ in c1],
-                              "claims": [{"claim": c, "pass": ok, "detail": d} for c, ok, d in c2],
+                              "claims_default": [{k: v for k, v in r.items() if k != "detail"}
+                                                 for r in claim_records(c1)],
+                              "claims": claim_records(c2),
                               "same_verdicts": int(sum(same)), "n_claims": len(same)}
     figures = write_figures(results, out_dir) if out_dir is not None else []
     flat = {f"{c}/{m}": results[c][m] for c in CASES for m in CONTROLLERS}

@@ -169,6 +169,8 @@ def run(
 # metrics, checks, figures
 # --------------------------------------------------------------------------------------------
 REVERSALS = (2.0, 4.0, 6.0)
+#: how a check's ``status`` is printed
+VERDICT_LABEL = {"pass": "PASS", "fail": "FAIL", "n/a": "n/a"}
 
 
 def metrics(res) -> dict:
@@ -254,11 +256,14 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
 
     Args:
         out_dir: directory for the PNG figures (None: no figures).
-        quick: 0.5 s horizon instead of 8 s (tests, notebooks).
+        quick: 0.5 s horizon instead of 8 s (tests, notebooks). The checks about the long-horizon
+            behaviour (ARC vs DRC over the second half, the jumps at the reversals, robustness to the
+            slow disturbance) are then reported ``n/a`` (``"pass": None``, ``"status": "n/a"``).
         progress: print one line per run.
 
     Returns:
-        the :class:`Report` (``data["runs"][case][controller]`` metrics, ``data["checks"]``).
+        the :class:`Report` (``data["runs"][case][controller]`` metrics, ``data["checks"]``: a list of
+        ``{"check", "pass" (bool or None), "status" ("pass", "fail" or "n/a"), "detail"}``).
     """
     t_final = 0.5 if quick else T_FINAL
     jobs = [(c, d, t_final, CONTROL_DT) for d in (False, True) for c in ("ARC", "DRC")]
@@ -282,9 +287,19 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     wbar = _wbar(results["nominal/ARC"])
 
     checks = []
+    na = f"n/a (quick run: horizon {t_final:g} s; claim needs the full horizon {T_FINAL:g} s)"
 
-    def check(name, ok, detail):
-        checks.append({"check": name, "pass": bool(ok), "detail": detail})
+    def check(name, ok, detail, *, full_horizon=False):
+        """Record a check; one about the long-horizon behaviour is not judged on a quick run."""
+        judged = not (quick and full_horizon)
+        checks.append(
+            {
+                "check": name,
+                "pass": bool(ok) if judged else None,
+                "status": ("pass" if ok else "fail") if judged else "n/a",
+                "detail": detail if judged else f"{na}; measured: {detail}",
+            }
+        )
 
     all_m = [runs[case][c] for case in runs for c in runs[case]]
     check(
@@ -305,21 +320,25 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
             f"ARC better than DRC in motion ({case}, RMS e_p over the second half)",
             a["late_rms_e_p"] < d["late_rms_e_p"],
             f"ARC {a['late_rms_e_p']:.3g} m vs DRC {d['late_rms_e_p']:.3g} m",
+            full_horizon=True,
         )
         check(
             f"ARC better than DRC in force ({case}, RMS e_f over the second half)",
             a["late_rms_e_f"] < d["late_rms_e_f"],
             f"ARC {a['late_rms_e_f']:.3g} N vs DRC {d['late_rms_e_f']:.3g} N",
+            full_horizon=True,
         )
-    if jumps:
+    if jumps or quick:
         check(
             "friction-induced jumps at the motion reversals t = 2, 4, 6 s",
-            all(j["friction_flips"] and j["ratio"] > 2.0 for j in jumps),
+            bool(jumps) and all(j["friction_flips"] and j["ratio"] > 2.0 for j in jumps),
             "; ".join(
                 f"t={j['t']:g}: friction flips {j['friction_flips']}, peak |e_f| {j['peak_e_f']:.3g} N = "
                 f"{j['ratio']:.1f} x RMS elsewhere"
                 for j in jumps
-            ),
+            )
+            or "no reversal within the horizon",
+            full_horizon=True,
         )
     an, ad = runs["nominal"]["ARC"], runs["disturbed"]["ARC"]
     check(
@@ -329,6 +348,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         and ad["max_lambda"] < 0,
         f"max |e_p| {ad['max_e_p']:.3g} vs {an['max_e_p']:.3g} m, max |e_f| {ad['max_e_f']:.3g} vs "
         f"{an['max_e_f']:.3g} N, max lambda {ad['max_lambda']:.3g} N",
+        full_horizon=True,  # f_r is still < 1 N at 0.5 s; its 5 N peak comes at t = 2 pi s
     )
     check(
         "contact kept (lambda < 0) and |Phi| tiny in every run",
@@ -398,7 +418,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     lines.append("")
     lines.append("checks (DIGEST 14 item 5):")
     for ch in checks:
-        lines.append(f"  [{'PASS' if ch['pass'] else 'FAIL'}] {ch['check']}: {ch['detail']}")
+        lines.append(f"  [{VERDICT_LABEL[ch['status']]}] {ch['check']}: {ch['detail']}")
     lines.append("")
     lines.append(
         "readings: U12 bounds/initial estimate in the order [p1, p2, p3] = [6, 0.6, 0.6] / [1.8, 0.18, 0.18];"

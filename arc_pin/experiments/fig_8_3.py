@@ -55,6 +55,10 @@ R_FE_OMEGA = 2.0
 FORCE_NOISE_STD = 0.05
 T_FINAL = 6.0
 T_QUICK = 0.6
+#: checks about the behaviour at the end of the 6 s run, not judged on a quick run
+FULL_HORIZON_CHECKS = ("arc_final_force_error_below_drc", "a_disturbed_in_ball")
+#: how a check's status is printed
+VERDICT_LABEL = {"pass": "PASS", "fail": "FAIL", "n/a": "n/a"}
 CONTROL_DT = 1e-3
 PHYSICS_DT = 2.5e-4
 Q_GUESS = (-0.6, 1.6)
@@ -186,7 +190,13 @@ def summary(res, window: float = 1.0) -> dict:
 
 
 def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: bool = True) -> Report:
-    """Run ARC, DRC and the exact-stiffness reference; table, Theorem-18 checks and figures."""
+    """Run ARC, DRC and the exact-stiffness reference; table, Theorem-18 checks and figures.
+
+    ``data["checks"]`` maps each check to ``True``/``False``, or ``None`` when it is not judged:
+    with ``quick`` (0.6 s instead of 6 s) the checks of :data:`FULL_HORIZON_CHECKS` (final accuracy,
+    ultimate bound of the disturbed case) are ``None``; ``data["check_status"]`` gives ``"pass"``,
+    ``"fail"`` or ``"n/a"``.
+    """
     t_final = T_QUICK if quick else T_FINAL
     results = {}
     for case in ("ARC", "DRC", "exact", "ARC-disturbed"):
@@ -216,6 +226,10 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
             abs(np.log(rows["ARC"]["K_e_hat_final_N_per_m"] / K_E_TRUE)) < abs(np.log(K_E0 / K_E_TRUE))
         ),
     }
+    # on a quick run the claims about the final accuracy are not judged (None / "n/a")
+    skipped = [k for k in FULL_HORIZON_CHECKS if quick]
+    status = {k: "n/a" if k in skipped else ("pass" if v else "fail") for k, v in checks.items()}
+    checks = {k: None if k in skipped else v for k, v in checks.items()}
     lines = [
         f"{NAME}: {DESCRIPTION}",
         f"horizon {t_final} s, K_e true {K_E_TRUE:g} N/m, K_e_hat(0) {K_E0:g} N/m",
@@ -229,9 +243,12 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
             f"{r['final_window_max_e_p_mm']:14.4f} {r['K_e_hat_final_N_per_m']:12.1f} "
             f"{r['max_abs_u_Nm']:10.3f}"
         )
-    lines.append(
-        "Theorem 18 checks: " + ", ".join(f"{k}={'PASS' if v else 'FAIL'}" for k, v in checks.items())
-    )
+    lines.append("Theorem 18 checks: " + ", ".join(f"{k}={VERDICT_LABEL[v]}" for k, v in status.items()))
+    if skipped:
+        lines.append(
+            f"n/a (quick run: horizon {t_final:g} s; claim needs the full horizon {T_FINAL:g} s): "
+            + ", ".join(skipped)
+        )
     figures = []
     if out_dir is not None:
         from arc_pin.plots.chapter8_3 import all_figures
@@ -243,6 +260,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         "t_final": t_final,
         "table": rows,
         "checks": checks,
+        "check_status": status,
         "setup": {
             "K_e_true": K_E_TRUE,
             "K_e_bounds": K_E_BOUNDS,

@@ -45,6 +45,10 @@ X_ERR0 = (0.01, -0.01)
 Q_GUESS = (0.2, 1.2, 2.9, -1.2)
 T_FINAL = 4.0
 T_QUICK = 0.5
+#: checks about the behaviour at the end of the 4 s run, not judged on a quick run
+FULL_HORIZON_CHECKS = ("arc_final_errors_below_drc",)
+#: how a check's status is printed
+VERDICT_LABEL = {"pass": "PASS", "fail": "FAIL", "n/a": "n/a"}
 CONTROL_DT = 1e-3
 PHYSICS_DT = 5e-4
 
@@ -119,7 +123,12 @@ def summary(res, window: float = 1.0) -> dict:
 
 
 def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: bool = True) -> Report:
-    """Run ARC and DRC; table, the Theorem-17-type checks (as §8.2 claims) and figures."""
+    """Run ARC and DRC; table, the Theorem-17-type checks (as §8.2 claims) and figures.
+
+    ``data["checks"]`` maps each check to ``True``/``False``, or ``None`` when it is not judged:
+    with ``quick`` (0.5 s instead of 4 s) the checks of :data:`FULL_HORIZON_CHECKS` (final accuracy)
+    are ``None``; ``data["check_status"]`` gives ``"pass"``, ``"fail"`` or ``"n/a"``.
+    """
     t_final = T_QUICK if quick else T_FINAL
     results = {}
     for case in ("ARC", "DRC"):
@@ -138,6 +147,10 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
             and rows["ARC"]["final_window_max_norm_e_p_mm"] <= rows["DRC"]["final_window_max_norm_e_p_mm"]
         ),
     }
+    # on a quick run the claims about the final accuracy are not judged (None / "n/a")
+    skipped = [k for k in FULL_HORIZON_CHECKS if quick]
+    status = {k: "n/a" if k in skipped else ("pass" if v else "fail") for k, v in checks.items()}
+    checks = {k: None if k in skipped else v for k, v in checks.items()}
     lines = [
         f"{NAME}: {DESCRIPTION}",
         f"horizon {t_final} s; object mass {OBJECT_MASS} kg (estimated from {THETA0[-1]} kg)",
@@ -150,7 +163,12 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
             f"{r['max_norm_e_p_mm']:12.4f} {r['final_window_max_norm_e_p_mm']:14.4f} "
             f"{r['max_abs_u_Nm']:10.3f}"
         )
-    lines.append("checks: " + ", ".join(f"{k}={'PASS' if v else 'FAIL'}" for k, v in checks.items()))
+    lines.append("checks: " + ", ".join(f"{k}={VERDICT_LABEL[v]}" for k, v in status.items()))
+    if skipped:
+        lines.append(
+            f"n/a (quick run: horizon {t_final:g} s; claim needs the full horizon {T_FINAL:g} s): "
+            + ", ".join(skipped)
+        )
     figures = []
     if out_dir is not None:
         from arc_pin.plots.common import LINESTYLES, new_figure, savefig
@@ -179,6 +197,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         "t_final": t_final,
         "table": rows,
         "checks": checks,
+        "check_status": status,
         "theta_hat_final_ARC": arc.theta_hat[-1].tolist(),
     }
     return Report(name=NAME, text="\n".join(lines), data=data, figures=figures, results=results)

@@ -59,3 +59,27 @@ def test_conclusions_do_not_hinge_on_the_reading_of_eps(eta):
     v = data["0"]
     assert v["ARC"]["final_error"] < 0.5 * v["DRC"]["final_error"]
     assert v["ARC"]["max_error"] < v["AC"]["max_error"]
+
+
+def test_quick_run_does_not_judge_long_horizon_claims(report):
+    claims = {c["claim"]: c for c in report.data["claims"]}
+    na = {k for k, c in claims.items() if c["status"] == "n/a"}
+    assert len(na) == 4 and all("claim needs the full horizon 4 s" in claims[k]["detail"] for k in na)
+    assert all("final" in k or "estimates approach" in k for k in na)
+    judged = [c for k, c in claims.items() if k not in na]
+    assert all(isinstance(c["pass"], bool) and c["status"] == ("pass" if c["pass"] else "fail")
+               for c in judged)
+    assert "[n/a] d=0: ARC's estimates approach the true values" in report.text
+    # the same data judged as a full run: every claim gets a boolean verdict
+    data = {c: report.data[c] for c in fig_3.CASES}
+    assert all(isinstance(ok, bool) for _, ok, _ in fig_3.check_claims(data))
+
+
+def test_judge():
+    claims = [("bound", True, "x"), ("final", False, "y", fig_3.FULL_HORIZON)]
+    assert fig_3.judge(claims, None, 4.0) == [("bound", True, "x"), ("final", False, "y")]
+    quick = fig_3.judge(claims, 1.0, 4.0)
+    assert quick[0] == ("bound", True, "x")
+    assert quick[1][1] is None and quick[1][2].startswith("n/a (quick run: horizon 1 s;")
+    assert quick[1][2].endswith("measured: y")
+    assert [fig_3.verdict(v) for v in (True, False, None)] == ["PASS", "FAIL", "n/a"]

@@ -27,7 +27,8 @@ def test_json_keys_and_figures(report):
     assert report.data["0"]["DRC"]["theta_final"] == [0.0, 12.5]
     assert sorted(p.name for p in report.figures) == sorted(f"fig_6_{i}.png" for i in range(1, 14))
     assert report.data["readings"]["dM"] == 2.0
-    assert all(isinstance(c["pass"], bool) and c["detail"] for c in report.data["claims"])
+    assert all(c["detail"] and c["status"] in ("pass", "fail", "n/a") for c in report.data["claims"])
+    assert all((c["pass"] is None) == (c["status"] == "n/a") for c in report.data["claims"])
     assert "PASS" in report.text or "FAIL" in report.text
 
 
@@ -48,3 +49,18 @@ def test_conclusions_do_not_hinge_on_the_lost_values(reading):
     data, _ = fig_6.run_all(1.0, fig_6.READINGS[reading], cases={"2": ("sin", 2.0)})
     assert data["2"]["ARC"]["max_error"] < data["2"]["DRC"]["max_error"]
     assert data["2"]["ARC"]["diverged_at"] is None
+
+
+def test_quick_run_does_not_judge_long_horizon_claims(report):
+    claims = {c["claim"]: c for c in report.data["claims"]}
+    na = [k for k, c in claims.items() if c["status"] == "n/a"]
+    assert len(na) == 7 and all("claim needs the full horizon 8 s" in claims[k]["detail"] for k in na)
+    for key in ("final accuracy", "estimates approach", "diverg"):
+        assert all(claims[k]["status"] == "n/a" for k in claims if key in k)
+    # transient, tracking bound and smoothness claims are judged on the 1 s run
+    for key in ("all three track well", "better transient than DRC", "inputs are smooth"):
+        (k,) = [k for k in claims if key in k]
+        assert claims[k]["pass"] is True
+    # the same data judged as a full run: every claim gets a boolean verdict
+    data = {c: report.data[c] for c in fig_6.CASES}
+    assert all(isinstance(ok, bool) for _, ok, _ in fig_6.check_claims(data))

@@ -55,3 +55,22 @@ def test_contact_kept_and_arc_force_error_converges(report):
 def test_drc_does_not_adapt(report):
     r = report.results["nominal/DRC"]
     np.testing.assert_array_equal(r.theta_hat[-1], np.array(fig_8_1.THETA_C0))
+
+
+def test_quick_run_does_not_judge_long_horizon_claims(report):
+    checks = {c["check"]: c for c in report.data["checks"]}
+    assert all(c["status"] in ("pass", "fail", "n/a") for c in checks.values())
+    for c in checks.values():
+        assert (c["pass"] is None) == (c["status"] == "n/a")
+        assert c["pass"] is None or c["status"] == ("pass" if c["pass"] else "fail")
+    na = {name for name, c in checks.items() if c["status"] == "n/a"}
+    # ARC vs DRC over the second half (x4), the jumps at t = 2, 4, 6 s, the slow disturbance
+    assert len(na) == 6
+    prefixes = ("ARC better than DRC", "friction-induced jumps", "robust to f_r")
+    assert all(name.startswith(prefixes) for name in na)
+    assert all("claim needs the full horizon 8 s" in checks[name]["detail"] for name in na)
+    # the bounds that a short run can violate are judged, and hold
+    judged = [c for c in checks.values() if c["status"] != "n/a"]
+    assert len(judged) == 5 and all(c["pass"] is True for c in judged)
+    assert "[n/a] ARC better than DRC in motion (nominal" in report.text
+    assert "FAIL" not in report.text

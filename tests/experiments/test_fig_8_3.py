@@ -53,3 +53,17 @@ def test_drc_keeps_its_stiffness_and_arc_adapts(report):
     k = arc.internal["K_e_hat"][:, 0]
     assert k[0] == pytest.approx(fig_8_3.K_E0)
     assert k[-1] > k[0]  # moves from the 4x-too-soft start toward the true stiffness
+
+
+def test_quick_run_judges_only_the_short_horizon_checks(report):
+    checks, status = report.data["checks"], report.data["check_status"]
+    assert set(status) == set(checks)
+    for key in fig_8_3.FULL_HORIZON_CHECKS:  # final accuracy / ultimate bound: need the 6 s run
+        assert checks[key] is None and status[key] == "n/a"
+    judged = {k: v for k, v in checks.items() if k not in fig_8_3.FULL_HORIZON_CHECKS}
+    assert judged and all(isinstance(v, bool) for v in judged.values())
+    assert all(status[k] == ("pass" if v else "fail") for k, v in judged.items())
+    # what the short run does show: finite torques, contact kept, the initial errors decay
+    assert judged["a_torque_bounded_finite"] and judged["a_contact_kept"]
+    assert judged["b_arc_force_error_decays"] and judged["b_arc_position_error_decays"]
+    assert "n/a (quick run: horizon 0.6 s; claim needs the full horizon 6 s)" in report.text
