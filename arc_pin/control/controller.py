@@ -65,7 +65,6 @@ import os
 from collections.abc import Callable
 
 import numpy as np
-import pinocchio as pin
 
 from arc_pin.control.gains import GainAdaptation
 from arc_pin.control.projection import BoxProjection, SmoothProjection
@@ -78,8 +77,8 @@ from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError
 Regressor = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 COMPENSATIONS = ("none", "actual", "desired")
+ADAPTATIONS = ("off", "projection", "smooth", "gradient")
 
-_torque_regressor = pin.computeJointTorqueRegressor
 _F64 = np.dtype(np.float64)
 _ND = np.ndarray
 _S8 = (8,)
@@ -101,7 +100,6 @@ def kernels_module():
             _kernels = None
         _KERNELS.append(_kernels)
     return _KERNELS[0]
-ADAPTATIONS = ("off", "projection", "smooth", "gradient")
 
 
 def as_gain_matrix(name: str, value, n: int, *, allow_zero: bool = False) -> np.ndarray:
@@ -381,9 +379,11 @@ class ARCController:
         else:
             self._k_step = K.compiled(K.step, ws.copy(), z, z, tr, np.empty(n))
         if fused:
+            import pinocchio as pin
+
             model, data, m0, d0, zeros = fused["pin"]
-            self._fused = (ws, self._k_pro, self._k_fin, _torque_regressor, model, data, m0, d0, zeros,
-                           self._uh, self._ddqr, self._wh)
+            self._fused = (ws, self._k_pro, self._k_fin, pin.computeJointTorqueRegressor, model, data, m0,
+                           d0, zeros, self._uh, self._ddqr, self._wh)
         self._kern = K
 
     def _fused_regressor(self, K) -> dict | None:
@@ -391,7 +391,7 @@ class ARCController:
 
         ``make_controller``'s regressor is ``space.regressor(model, data, ...)``; when the space maps
         θ onto the rigid-body columns of the Slotine–Li regressor (``"links"``: identity;
-        ``"payload"``: a contiguous block times P) and its friction/armature parts are fixed, the
+        ``"payload"``: some columns times P) and its friction/armature parts are fixed, the
         step calls the two Pinocchio regressors of :func:`~arc_pin.dynamics.slotine_li_regressor`
         itself and the kernel forms :math:`Y_{SL}`, :math:`Y` and :math:`f_0` (no Python in
         between). Checked once here against the regressor at a seeded random state.
