@@ -18,10 +18,15 @@ compiled calls:
 * the state update: exact ZOH of the compensator, forward Euler of :math:`\hat\theta` with the clip
   onto :math:`\bar\Omega_\theta` (the discrete (7.28)), forward Euler of the gains.
 
-The kernels perform the same floating-point operations in the same order as the NumPy path of the
-controller, except that sums of products (matrix-vector products, norms) are accumulated in a
-plain loop instead of BLAS's blocked order: the two paths agree to rounding
-(``tests/control/test_kernels.py`` checks 1e-12 on rollouts of every preset).
+The kernels write the same formulas as the NumPy path of the controller, term by term, but sums
+of products (matrix-vector products, norms) are accumulated in another order than BLAS's, and
+LLVM may reassociate floating-point sums (``fastmath={"reassoc"}``, which lets it vectorize them;
+NaN and inf are not assumed away, so the finiteness checks hold). The two paths therefore agree
+to rounding, not bit for bit: ``tests/control/test_kernels.py`` checks 1e-12 on rollouts of every
+preset (the differences seen are 1e-13 and below, relative).
+
+Hot loops index *views* (``_v``) with ``range`` indices: indexing the flat array with a computed
+offset makes numba emit a negative-index fix-up that keeps LLVM from vectorizing (3× slower).
 
 Everything lives in one flat float64 array built by :func:`build` from a configured controller:
 ``ws`` = [int64 header ``ic`` (sizes, switches, offsets, stored bit for bit), constants, states,
