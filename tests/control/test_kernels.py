@@ -204,3 +204,19 @@ def test_slotine_li_polarization_kernel_is_exact(monkeypatch, panda):
         Ys = slotine_li_regressor(model, data, q, strided, dqr, ddqr, check=False)
         np.testing.assert_array_equal(Ys, Y)
     clear_cache(model)
+
+
+@pytest.mark.parametrize("name", PRESET_NAMES)
+def test_kernel_equals_numpy_in_closed_loop(monkeypatch, scara, name):
+    """simulate() with the true plant (payload, friction, saturation): same torques and estimates."""
+    pytest.importorskip("numba")
+    from arc_pin.simulation import simulate
+
+    traj = chapter7_trajectory()
+    nominal = load_robot("ucb_nsk_scara", geometry=False, viscous=0.0, coulomb=0.0)
+    plant = scara.with_payload_mass(1.0)
+    a, b = _pair(monkeypatch, lambda: make_controller(name, nominal, traj, "payload"))
+    ra, rb = simulate(plant, a, 0.25), simulate(plant, b, 0.25)
+    np.testing.assert_allclose(rb.u, ra.u, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(rb.theta_hat, ra.theta_hat, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(rb.q, ra.q, rtol=1e-12, atol=1e-12)
