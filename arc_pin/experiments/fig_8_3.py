@@ -29,6 +29,7 @@ from arc_pin.constrained.model import ConstrainedModel, robot_with_parameters
 from arc_pin.constrained.stiffness import CompliantTrajectory, StiffnessARC
 from arc_pin.constrained.surface import Plane
 from arc_pin.control.sliding import DynamicCompensator
+from arc_pin.experiments.fig_8_1 import judge_checks
 from arc_pin.experiments.report import Report
 from arc_pin.parameters import make_parameter_space
 from arc_pin.robot import load_robot
@@ -57,8 +58,6 @@ T_FINAL = 6.0
 T_QUICK = 0.6
 #: checks about the behaviour at the end of the 6 s run, not judged on a quick run
 FULL_HORIZON_CHECKS = ("arc_final_force_error_below_drc", "a_disturbed_in_ball")
-#: how a check's status is printed
-VERDICT_LABEL = {"pass": "PASS", "fail": "FAIL", "n/a": "n/a"}
 CONTROL_DT = 1e-3
 PHYSICS_DT = 2.5e-4
 Q_GUESS = (-0.6, 1.6)
@@ -227,9 +226,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         ),
     }
     # on a quick run the claims about the final accuracy are not judged (None / "n/a")
-    skipped = [k for k in FULL_HORIZON_CHECKS if quick]
-    status = {k: "n/a" if k in skipped else ("pass" if v else "fail") for k, v in checks.items()}
-    checks = {k: None if k in skipped else v for k, v in checks.items()}
+    checks, status, verdicts = judge_checks(checks, FULL_HORIZON_CHECKS, t_final if quick else None, T_FINAL)
     lines = [
         f"{NAME}: {DESCRIPTION}",
         f"horizon {t_final} s, K_e true {K_E_TRUE:g} N/m, K_e_hat(0) {K_E0:g} N/m",
@@ -243,12 +240,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
             f"{r['final_window_max_e_p_mm']:14.4f} {r['K_e_hat_final_N_per_m']:12.1f} "
             f"{r['max_abs_u_Nm']:10.3f}"
         )
-    lines.append("Theorem 18 checks: " + ", ".join(f"{k}={VERDICT_LABEL[v]}" for k, v in status.items()))
-    if skipped:
-        lines.append(
-            f"n/a (quick run: horizon {t_final:g} s; claim needs the full horizon {T_FINAL:g} s): "
-            + ", ".join(skipped)
-        )
+    lines.append("Theorem 18 checks: " + verdicts)
     figures = []
     if out_dir is not None:
         from arc_pin.plots.chapter8_3 import all_figures

@@ -26,6 +26,7 @@ from arc_pin.constrained.model import robot_with_parameters
 from arc_pin.constrained.multiarm import MultiArmPlant, MultiArmSystem, simulate_multiarm
 from arc_pin.control.robust import ModifiedBoundaryLayer
 from arc_pin.control.sliding import DynamicCompensator
+from arc_pin.experiments.fig_8_1 import judge_checks
 from arc_pin.experiments.report import Report
 from arc_pin.parameters import make_parameter_space
 from arc_pin.robot import load_robot
@@ -47,8 +48,6 @@ T_FINAL = 4.0
 T_QUICK = 0.5
 #: checks about the behaviour at the end of the 4 s run, not judged on a quick run
 FULL_HORIZON_CHECKS = ("arc_final_errors_below_drc",)
-#: how a check's status is printed
-VERDICT_LABEL = {"pass": "PASS", "fail": "FAIL", "n/a": "n/a"}
 CONTROL_DT = 1e-3
 PHYSICS_DT = 5e-4
 
@@ -148,9 +147,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         ),
     }
     # on a quick run the claims about the final accuracy are not judged (None / "n/a")
-    skipped = [k for k in FULL_HORIZON_CHECKS if quick]
-    status = {k: "n/a" if k in skipped else ("pass" if v else "fail") for k, v in checks.items()}
-    checks = {k: None if k in skipped else v for k, v in checks.items()}
+    checks, status, verdicts = judge_checks(checks, FULL_HORIZON_CHECKS, t_final if quick else None, T_FINAL)
     lines = [
         f"{NAME}: {DESCRIPTION}",
         f"horizon {t_final} s; object mass {OBJECT_MASS} kg (estimated from {THETA0[-1]} kg)",
@@ -163,12 +160,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
             f"{r['max_norm_e_p_mm']:12.4f} {r['final_window_max_norm_e_p_mm']:14.4f} "
             f"{r['max_abs_u_Nm']:10.3f}"
         )
-    lines.append("checks: " + ", ".join(f"{k}={VERDICT_LABEL[v]}" for k, v in status.items()))
-    if skipped:
-        lines.append(
-            f"n/a (quick run: horizon {t_final:g} s; claim needs the full horizon {T_FINAL:g} s): "
-            + ", ".join(skipped)
-        )
+    lines.append("checks: " + verdicts)
     figures = []
     if out_dir is not None:
         from arc_pin.plots.common import LINESTYLES, new_figure, savefig
