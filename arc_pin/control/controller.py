@@ -305,9 +305,10 @@ class ARCController:
         self._theta_a[-1] = 1.0
         self._fc = self.f_c if (self.f_c is not None and np.any(self.f_c)) else None
         self._dtGamma = self.control_dt * self.Gamma
-        # with finite (checked) inputs the torque can only become non-finite through estimates that
-        # are not kept in a box: unprojected parameters or adapted gains
-        self._check_out = adaptation in ("gradient", "smooth") or gain_adaptation is not None
+        # the torque is always checked before any state advances (one dot product): besides unbounded
+        # estimates (unprojected parameters, adapted gains), a user's regressor or an overflow can make
+        # it non-finite, and a NaN must never reach the plant or the estimates
+        self._check_out = True
         self._cache: dict[int, tuple] = {}
         #: memory bound of the desired-trajectory cache [MB]
         self.cache_mb = 64.0
@@ -403,10 +404,7 @@ class ARCController:
 
         reg = self.regressor
         space = getattr(reg, "space", None)
-        model = getattr(reg, "model", None)
-        if model is None and getattr(reg, "__closure__", None):
-            cells = dict(zip(reg.__code__.co_freevars, reg.__closure__, strict=True))
-            model = cells["model"].cell_contents if "model" in cells else None
+        model = getattr(reg, "model", None)   # make_regressor attaches its space and model
         if not isinstance(space, ParameterSpace) or not isinstance(model, pin.Model):
             return None
         n, p = self.nv, self.p

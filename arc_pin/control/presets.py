@@ -168,6 +168,7 @@ def make_regressor(space, model):
         return space.regressor(model, data, q, dq, dqr, ddqr, check=False)
 
     regressor.space = space
+    regressor.model = model
     return regressor
 
 

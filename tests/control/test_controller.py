@@ -276,3 +276,27 @@ def test_cache_is_bounded():
     assert len(ctrl._cache) == 1000 and min(ctrl._cache) == 1501
     u = ctrl.step(0.0, *traj(0.0)[:2])        # an evicted point is recomputed, same value
     assert np.all(np.isfinite(u))
+
+
+def test_a_regressor_returning_nan_is_a_named_error_not_a_nan_torque():
+    """Actual-state compensation with a user's regressor that breaks: NonFiniteError, estimates untouched."""
+    from arc_pin.control.controller import ARCController
+    from arc_pin.control.sliding import DynamicCompensator
+    from arc_pin.trajectories import chapter7_trajectory
+
+    calls = {"n": 0}
+
+    def regressor(q, dq, dqr, ddqr):
+        calls["n"] += 1
+        bad = calls["n"] > 1          # the second step gets NaN
+        return np.zeros(2), np.full((2, 1), np.nan if bad else 0.1)
+
+    ctrl = ARCController(2, chapter7_trajectory(), DynamicCompensator.integrator(2, 40.0, 400.0),
+                         np.diag([40.0, 5.0]), compensation="actual", regressor=regressor,
+                         adaptation="projection", theta0=[9.0], lower=[-1e-5], upper=[10.00001], Gamma=10.0)
+    ctrl.reset(0.0, np.zeros(2), np.zeros(2))
+    ctrl.step(0.0, np.zeros(2), np.zeros(2))
+    theta_before = ctrl.theta_hat.copy()
+    with pytest.raises(NonFiniteError):
+        ctrl.step(1e-3, np.full(2, 1e-3), np.full(2, 0.1))
+    np.testing.assert_array_equal(ctrl.theta_hat, theta_before)
