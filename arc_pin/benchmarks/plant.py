@@ -100,7 +100,7 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
             row = {"name": f"plant step {integ} dt=1ms", "robot": rname, "us_p50": p50,
                    "us_p99": float(np.percentile(times, 99)), "ratio": p50 / ref50, "rtf": rtf,
                    "note": f"{rtf:.0f}x real time"}
-            if integ == "rk4":
+            if integ == "rk4" and rname == "panda":   # the goal is stated for the 7-DoF Panda
                 row["goal"] = f">= {RTF_GOAL:.0f}x real time"
                 row["goal_met"] = bool(rtf >= RTF_GOAL)
                 row["note"] += f" (goal >= {RTF_GOAL:.0f}x: {'met' if rtf >= RTF_GOAL else 'NOT met'})"
