@@ -72,7 +72,7 @@ def _cmd_run(args) -> int:
 def _cmd_bench(args) -> int:
     from arc_pin import benchmarks as bench
 
-    data = bench.run_all(quick=args.quick, progress=not args.no_progress)
+    data = bench.run_all(quick=args.quick, progress=not args.no_progress, only=args.only or None)
     print(data["text"])
     if args.json:
         write_json(args.json, data)
@@ -113,6 +113,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("bench", help="timings of regressors, plant steps and controller steps")
     s.add_argument("--json", metavar="FILE")
     s.add_argument("--quick", action="store_true")
+    s.add_argument("--only", nargs="+", metavar="PART", choices=("dynamics", "plant", "controllers"),
+                   help="run only these parts (dynamics, plant, controllers)")
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=_cmd_bench)
     return p

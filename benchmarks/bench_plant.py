@@ -1,25 +1,12 @@
 """Plant-step benchmark (µs per step, real-time factor).
 
-Usage: ``python benchmarks/bench_plant.py [--quick] [--json FILE]``.
+Usage: ``python benchmarks/bench_plant.py [--quick] [--json FILE]``,
+the same as ``arc-pin bench --only plant``.
 """
 
-import argparse
-import json
-import platform
+import sys
 
-from arc_pin.benchmarks.plant import run
-from arc_pin.io import write_json
+from arc_pin.cli import main
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--json", default=None)
-    args = ap.parse_args()
-    rows = run(quick=args.quick, progress=True)
-    for r in rows:
-        print(f"{r['name']:44s} {r['robot']:14s} {r['us_p50']:9.2f} us  p99 {r['us_p99']:9.2f}  "
-              f"ratio {r['ratio']:6.2f}  {r.get('note', '')}")
-    if args.json:
-        write_json(args.json, {"rows": rows, "machine": {"python": platform.python_version(),
-                                                          "machine": platform.machine()}})
-        print(json.dumps({"written": args.json}))
+    sys.exit(main(["bench", "--only", "plant", *sys.argv[1:]]))

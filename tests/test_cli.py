@@ -22,7 +22,7 @@ def test_list_json_names_controllers_robots_experiments(capsys):
 def test_parser_knows_every_subcommand():
     p = build_parser()
     for argv in (["list"], ["reproduce", "table-7.1", "--json", "x.json", "--out", "d"],
-                 ["run", "--robot", "panda"], ["bench", "--json", "b.json"]):
+                 ["run", "--robot", "panda"], ["bench", "--json", "b.json"], ["bench", "--only", "plant"]):
         assert p.parse_args(argv).cmd == argv[0]
 
 

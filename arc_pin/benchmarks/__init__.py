@@ -12,13 +12,22 @@ from __future__ import annotations
 import importlib
 import platform
 
+from arc_pin.errors import ParameterError
+
 MODULES = ("dynamics", "plant", "controllers")
 
 
-def run_all(*, quick: bool = False, progress: bool = True) -> dict:
-    """Run every benchmark module and return ``{"rows": [...], "text": table, "machine": ...}``."""
+def run_all(*, quick: bool = False, progress: bool = True, only: tuple[str, ...] | None = None) -> dict:
+    """Run the benchmark modules (all, or those named in ``only``).
+
+    Returns:
+        ``{"rows": [...], "text": table, "machine": ...}``.
+    """
+    unknown = sorted(set(only or ()) - set(MODULES))
+    if unknown:
+        raise ParameterError(f"unknown benchmark {unknown}; expected some of {list(MODULES)}")
     rows: list[dict] = []
-    for name in MODULES:
+    for name in only or MODULES:
         mod = importlib.import_module(f"{__name__}.{name}")
         rows.extend(mod.run(quick=quick, progress=progress))
     head = f"{'benchmark':44s} {'robot':14s} {'p50 [us]':>10s} {'p99 [us]':>10s} {'ratio':>8s}  note"
