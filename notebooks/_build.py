@@ -392,12 +392,188 @@ viewer.display(dcarc.q[-1])'''),
     code('''viewer.close()'''),
 ]
 
+# ------------------------------------------------------------------------------------------------
+FORCE = [
+    md(r"""
+# 6 · Force control: contact, two arms, unknown stiffness (chapter 8)
+
+Chapter 8 carries ARC from free motion to contact. On a rigid frictional surface
+$\Phi(x) = 0$ (§8.1) the task coordinates are $r = [r_f; r_p]$: the normal direction, where the
+multiplier $\lambda$ (the normal force, $<0$ when pushing) is controlled, and the tangent
+coordinate $r_p$ along the surface, where the motion is controlled. What ARC adds over a plain
+hybrid force/motion controller:
+
+* **a force sliding mode** (8.18)–(8.20) with filtered and integral action on
+  $e_f = \lambda - \lambda_d$,
+  $$\dot z_f = -\alpha_f z_f + \alpha_f e_f,\quad I_f = \int_0^t e_f\,d\nu,\quad
+    \sigma_f = C_f z_f + D_f I_f,\quad C_f\alpha_f + D_f = K_f ,$$
+  so that the force loop is a PI-type loop with a *low* proportional gain
+  ($K_f = 0.02$, $G_f = 0$ in §8.1.3). The force/input relation is static and, as the
+  dissertation notes after (8.53), a sampled implementation needs $\lambda_{max}(G_f) < 1$ whatever
+  the sampling rate; the integral part removes the steady force error;
+* **one adaptation law driven by motion *and* force errors**: $\sigma = [\sigma_f; \sigma_p]$
+  enters $\dot{\hat\theta}_c = -\Gamma Y_c^T\sigma$ (8.44), with $\theta_c = [\theta; \mu]$ the
+  robot parameters *and* the friction coefficient (Property 6, (8.13));
+* **the robust term and the projection of chapter 7**, so the guaranteed transient and final
+  accuracy hold whatever the estimates do; switching adaptation off leaves the DRC used for comparison.
+
+§8.2 applies the same law to two arms holding an object (the internal force is the force channel,
+the object mass joins $\theta$); §8.3 replaces the rigid surface by a wall of unknown stiffness
+$f_n = K_e(r_f - r_{fe})$ and adapts the compliance $1/K_e$ in a backstepping design.
+The dissertation simulates §8.1 only; `sec-8.2` and `fig-8.3` are demonstrations designed in
+`arc_pin` (see `docs/chapter8_2.md`, `docs/chapter8_3.md`).
+
+With `ARC_PIN_QUICK=1` (the test suite) every run is short (0.5–0.6 s instead of 4–8 s), so the
+claims about the long-horizon behaviour are reported `n/a`, not judged; set `QUICK = False` for the
+full runs (about 1.5 min on two cores).
+"""),
+    code(SETUP + """
+
+from arc_pin import experiments
+from arc_pin.constrained import Circle
+from arc_pin.plots.common import new_figure
+from arc_pin.viz import Viewer
+
+
+def show_files(report, *stems):
+    \"\"\"Display the report's figures whose file names start with one of ``stems``.\"\"\"
+    for f in report.figures:
+        if f.stem.startswith(stems):
+            display(Image(filename=str(f)))"""),
+    md(r"""
+## §8.1.3 · The SCARA sliding on a rigid semicircle (fig-8.1)
+
+The UCB/NSK SCARA (true $[p_1, p_2, p_3] = [3.694, 0.353, 0.363]$, estimates starting at about
+half) slides along the circle of radius 0.2 m centred at (0.5, 0) m with Coulomb friction
+$\mu = 0.2$ (estimated from $\hat\mu(0) = 0$), tracking $r_{pd} = -(\pi R/6)(1+\cos 0.5\pi t)$ and
+$\lambda_d = -15 + 5\cos\pi t$ N, sampled at 5 ms, without and with the task-space disturbance
+$\tilde f_r = [5\sin 0.25t;\ 2.5\sin 0.4t]$ N.
+"""),
+    code("""fig81 = experiments.get("fig-8.1")
+report81 = fig81.reproduce(FIG_DIR / "fig-8.1", quick=QUICK, progress=False)
+print(report81.text)"""),
+    md(r"""
+Over the 0.5 s of a quick run the estimates have hardly moved from their initial values, so DRC's
+error can be the smaller one there; the comparison is a claim about the second half of the 8 s run
+(`n/a` above). The full run (`QUICK = False`, numbers in `docs/chapter8.md`) gives ARC a late RMS
+$e_p$ about 5× and $e_f$ about 1.6× smaller than DRC's without disturbance.
+
+ARC vs DRC: position error $e_p$ (Fig. 8.2), force error $e_f$ (Fig. 8.3), the interaction and
+friction forces (Fig. 8.4) and ARC's projected estimates (Fig. 8.5), all without disturbance:
+"""),
+    code("""show_files(report81, "fig_8_2", "fig_8_3", "fig_8_4", "fig_8_5")"""),
+    md(r"""
+### The friction-reversal spikes
+
+At each motion reversal ($t = 2, 4, 6$ s) the Coulomb friction $\mu|\lambda|$ changes sign. The
+law sees the sign of $\dot r_p$ only at the 5 ms samples, so the force error jumps there, for ARC
+and DRC alike (adaptation does not anticipate a discontinuity). The quick run above ends before the
+first reversal, so in quick mode ARC and DRC are run here to $t = 2.4$ s; the full run is used as is.
+`jump_evidence` compares the peak $|e_f|$ within 0.25 s of a reversal with its RMS elsewhere.
+"""),
+    code("""if QUICK:
+    spikes = {c: fig81.run(c, disturbance=False, t_final=2.4) for c in ("ARC", "DRC")}
+else:
+    spikes = {c: report81.results[f"nominal/{c}"] for c in ("ARC", "DRC")}
+for c, r in spikes.items():
+    for j in fig81.jump_evidence(r):
+        print(f"{c}: t = {j['t']:g} s  friction flips: {j['friction_flips']}  "
+              f"peak |e_f| = {j['peak_e_f']:.2f} N = {j['ratio']:.0f} x the RMS elsewhere "
+              f"({j['rms_e_f_elsewhere']:.3f} N)")
+
+fig, axes = new_figure(2, 1, figsize=(9, 5.2))
+for (c, r), ls in zip(spikes.items(), ("-", "--")):
+    axes[0, 0].plot(r.t, r.internal["e_f"][:, 0], ls, label=c)
+    axes[1, 0].plot(r.t, r.internal["friction"][:, 0], ls, label=c)
+for ax, ylabel in zip(axes[:, 0], ("force error e_f [N]", "friction force [N]")):
+    for tr in fig81.REVERSALS:
+        if tr <= spikes["ARC"].t[-1]:
+            ax.axvline(tr, color="k", lw=0.6, ls=":")
+    ax.set(ylabel=ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend()
+axes[1, 0].set(xlabel="t [s]")
+axes[0, 0].set(title="force error and friction force around the motion reversals (dotted)")
+show(fig)"""),
+    md(r"""
+## §8.3 · Force tracking on a wall of unknown stiffness (fig-8.3)
+
+The SCARA pushes on the wall $x = 0.45$ m of true stiffness $K_e = 2\cdot10^4$ N/m while its
+estimate starts 4× too soft ($\hat K_e(0) = 5\cdot10^3$ N/m); the robot parameters and the contact
+friction are unknown too. Four cases: ARC, DRC (no adaptation), the exact stiffness, and ARC with a
+moving wall and force-sensor noise ("ARC-disturbed").
+"""),
+    code("""fig83 = experiments.get("fig-8.3")
+report83 = fig83.reproduce(FIG_DIR / "fig-8.3", quick=QUICK, progress=False)
+print(report83.text)"""),
+    md("The stiffness estimate moving towards the true value, and the force error:"),
+    code("""show_files(report83, "fig_8_3_stiffness", "fig_8_3_force_error")"""),
+    md(r"""
+## §8.2 · Two arms holding an object (sec-8.2)
+
+Two SCARAs (bases 0.8 m apart) carry a 2 kg object along a figure-eight while squeezing it with
+about 10 N; the controlled force is the internal force $f_{int} = (f_{e1} - f_{e2})/\sqrt2$, and
+$\theta$ holds both arms' parameters and the object mass (estimated from 0.5 kg).
+"""),
+    code("""sec82 = experiments.get("sec-8.2")
+report82 = sec82.reproduce(FIG_DIR / "sec-8.2", quick=QUICK, progress=False)
+print(report82.text)
+show_files(report82, "sec_8_2")"""),
+    md(r"""
+## Verdicts
+
+Every claim each experiment checks, with its status (`n/a`: not judged on a quick run because it is
+about the long-horizon behaviour):
+"""),
+    code("""verdicts = [("fig-8.1", ch["check"], ch["status"]) for ch in report81.data["checks"]]
+for rep in (report83, report82):
+    verdicts += [(rep.name, k, s) for k, s in rep.data["check_status"].items()]
+for name, claim, status in verdicts:
+    print(f"{name:8s} {status.upper():5s} {claim}")
+counts = {s: sum(v[2] == s for v in verdicts) for s in ("pass", "fail", "n/a")}
+print(counts)"""),
+    md(r"""
+## 3D: the SCARA on its semicircle, with the measured normal force
+
+The §8.1 ARC run at its force spike (the motion reversal at $t = 2$ s): the blue line is the half
+of the circle the tip slides on (drawn at the tip's height), the red line the tip's path, the red
+arrow the normal force the tip applies to the surface, $F_n = \lambda\,\nabla\Phi$ ($\lambda<0$:
+pointing into the circle), and the blue arrow the desired one, $\lambda_d\nabla\Phi$ (same scale,
+2 cm per N). The camera looks down on the plane of motion.
+"""),
+    code("""arc_run = spikes["ARC"]
+surface = Circle(fig81.CENTER, fig81.R)
+viewer = Viewer("ucb_nsk_scara")
+tip = viewer.robot.tip_frame
+path = viewer.ee_positions(arc_run.q[::10])       # tip positions (world) [m]
+theta = np.linspace(-np.pi / 2, np.pi / 2, 91)     # the half of the circle the tip slides on
+circle = np.array([[*surface.point([fig81.R * th]), path[0, 2]] for th in theta])
+viewer.show_path(circle, name="surface", color=0x1E6EE0, linewidth=4.0)
+viewer.show_path(path, name="tip")
+
+e_f = arc_run.internal["e_f"][:, 0]
+k = int(np.argmax(np.where(arc_run.t > 1.0, np.abs(e_f), 0.0)))   # the force spike at the reversal
+x_tip = viewer.ee_positions(arc_run.q[[k]])[0]
+normal = surface.gradient(x_tip[:2])              # outward unit normal of the circle
+lam, lam_d = arc_run.internal["lam"][k, 0], arc_run.internal["lam_d"][k, 0]
+viewer.display(arc_run.q[k])
+viewer.frame_camera(direction=(0.1, -0.25, 1.0), target=(0.35, 0.1, path[0, 2]), distance=0.8)
+viewer.add_force_arrow(tip, [*(lam * normal), 0.0], name="measured", scale=0.02)     # 2 cm per N
+viewer.add_force_arrow(tip, [*(lam_d * normal), 0.0], name="desired", scale=0.02, color=0x1E6EE0)
+print(f"t = {arc_run.t[k]:.2f} s: lambda = {lam:.2f} N (desired {lam_d:.2f} N), "
+      f"|Phi| = {abs(surface.phi(x_tip[:2])):.1e} m; viewer at {viewer.url}")
+viewer.jupyter_cell()"""),
+    md("Close the viewer when done (this ends its Meshcat server):"),
+    code("""viewer.close()"""),
+]
+
 NOTEBOOKS = {
     "01_first_order_arc.ipynb": FIRST_ORDER,
     "02_siso_backstepping.ipynb": BACKSTEPPING,
     "03_mimo_arc.ipynb": MIMO,
     "04_scara_table_7_1.ipynb": SCARA,
     "05_your_own_arm.ipynb": OWN_ARM,
+    "06_force_control.ipynb": FORCE,
 }
 
 

@@ -39,7 +39,7 @@ def _viz_servers_of(parent_pid: int) -> list[int]:
 def test_there_are_notebooks():
     names = {p.name for p in NOTEBOOKS}
     assert {"01_first_order_arc.ipynb", "02_siso_backstepping.ipynb", "04_scara_table_7_1.ipynb",
-            "05_your_own_arm.ipynb"} <= names, names
+            "05_your_own_arm.ipynb", "06_force_control.ipynb"} <= names, names
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
