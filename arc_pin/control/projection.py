@@ -189,3 +189,114 @@ class BoxProjection:
         """True when ``theta_hat`` lies in the closed box (up to ``tol``)."""
         th = np.asarray(theta_hat, dtype=float)
         return bool(np.all(th >= self.lower - tol) and np.all(th <= self.upper + tol))
+
+
+def _smoothstep(k: int) -> np.polynomial.Polynomial:
+    r"""The smoothstep polynomial :math:`S_k` of degree 2k+1, rising from 0 to 1 on [0, 1].
+
+    :math:`S_k^{(j)}(0) = S_k^{(j)}(1) = 0` for j = 1..k, and
+    :math:`S_k(x) = x^{k+1}\sum_{j=0}^{k}\binom{k+j}{j}\binom{2k+1}{k-j}(-x)^j`.
+    """
+    from math import comb
+
+    coef = np.zeros(2 * k + 2)
+    for j in range(k + 1):
+        coef[k + 1 + j] = comb(k + j, j) * comb(2 * k + 1, k - j) * (-1) ** j
+    return np.polynomial.Polynomial(coef)
+
+
+class SmoothProjectionCk(SmoothProjection):
+    r"""A smooth projection with continuous derivatives up to any order ``k`` (for backstepping, (3.3)).
+
+    (3.3) asks for a :math:`\pi` whose derivatives up to order n-1 exist and are bounded; the map
+    (3.54) is only :math:`C^1` (its second derivative jumps at the bounds), so a backstepping ARC of
+    relative degree :math:`n \ge 3` needs another map. This one is the identity on
+    :math:`[\theta_{min}, \theta_{max}]` and, with
+    :math:`u = (\hat\theta_i - \theta_{i,max})/\varepsilon_{\theta i}` above the box (mirrored below it),
+
+    .. math::
+        \pi_i = \theta_{i,max} + \varepsilon_{\theta i}\,g(u), \qquad
+        g'(u) = 1 - S_k(u/2) \text{ on } [0, 2], \quad g(u) = 1 \text{ for } u \ge 2,
+
+    with :math:`S_k` the smoothstep polynomial of degree 2k+1. So :math:`g(0) = 0`, :math:`g'(0) = 1`,
+    every higher derivative of :math:`g` is 0 at both ends up to order k+1, :math:`0 \le g' \le 1`
+    (nondecreasing), and :math:`g(2) = 1`: the range is exactly
+    :math:`[\theta_{min} - \varepsilon_\theta, \theta_{max} + \varepsilon_\theta]` and :math:`\pi` is
+    :math:`C^{k+1}` with bounded derivatives. :meth:`derivative` gives any order.
+
+    Args:
+        lower, upper, eps: as :class:`SmoothProjection`.
+        k: smoothness order (>= 1); :math:`\pi \in C^{k+1}`.
+    """
+
+    def __init__(self, lower, upper, eps, k: int = 2):
+        super().__init__(lower, upper, eps)
+        if int(k) != k or k < 1:
+            raise ParameterError(f"smoothness order k must be an integer >= 1; got {k!r}")
+        self.k = int(k)
+        self.max_order = self.k + 1
+        dg = 1.0 - _smoothstep(self.k)(np.polynomial.Polynomial([0.0, 0.5]))   # g'(u) on [0, 2]
+        self._g = [dg.integ()]                                                  # g, g(0) = 0
+        self._g.append(dg)
+        for _ in range(self.max_order + 1):
+            self._g.append(self._g[-1].deriv())
+
+    def _g_of(self, u: np.ndarray, order: int) -> np.ndarray:
+        """:math:`g^{(order)}(u)` for u >= 0 (constant 1 / 0 beyond u = 2)."""
+        poly = self._g[order] if order < len(self._g) else np.polynomial.Polynomial([0.0])
+        out = poly(np.minimum(u, 2.0))
+        if order == 0:   # g rises monotonically to exactly 1; the clip removes polynomial rounding above 1
+            return np.where(u >= 2.0, 1.0, np.minimum(out, 1.0))
+        return np.where(u >= 2.0, 0.0, out)
+
+    def __call__(self, theta_hat) -> np.ndarray:
+        r""":math:`\hat\theta_\pi = \pi(\hat\theta)`."""
+        th = self._check(theta_hat)
+        out = th.copy()
+        hi, lo = th > self.upper, th < self.lower
+        e = self.eps
+        out[hi] = self.upper[hi] + e[hi] * self._g_of((th[hi] - self.upper[hi]) / e[hi], 0)
+        out[lo] = self.lower[lo] - e[lo] * self._g_of((self.lower[lo] - th[lo]) / e[lo], 0)
+        return out
+
+    def derivative(self, theta_hat, order: int = 1) -> np.ndarray:
+        r"""Componentwise :math:`\pi^{(j)}(\hat\theta)` for any order j >= 1 (continuous up to k+1)."""
+        th = self._check(theta_hat)
+        if int(order) != order or order < 1:
+            raise ParameterError(f"order must be an integer >= 1; got {order}")
+        d = np.full_like(th, 1.0 if order == 1 else 0.0)
+        hi, lo = th > self.upper, th < self.lower
+        e = self.eps
+        d[hi] = self._g_of((th[hi] - self.upper[hi]) / e[hi], order) / e[hi] ** (order - 1)
+        # below the box pi = lower - e g(-(x - lower)/e): the j-th derivative carries (-1)^(j+1)
+        d[lo] = (-1.0) ** (order + 1) * self._g_of((self.lower[lo] - th[lo]) / e[lo], order) \
+            / e[lo] ** (order - 1)
+        return d
+
+    def lyapunov(self, theta_hat, theta, gamma) -> float:
+        r""":math:`V_\theta` of (3.5) for this map, by Gauss–Legendre quadrature of (π(ν+θ) − θ)."""
+        th = self._check(theta_hat)
+        t = np.asarray(theta, dtype=float)
+        g = np.broadcast_to(np.asarray(gamma, dtype=float), th.shape)
+        x, w = np.polynomial.legendre.leggauss(32)
+        total = 0.0
+        for i in range(th.size):
+            # integrate piecewise: the integrand is a polynomial on each piece, so the rule is exact
+            knots = sorted({t[i], th[i], *(b for b in (self.lower[i], self.upper[i],
+                                                       self.upper[i] + 2 * self.eps[i],
+                                                       self.lower[i] - 2 * self.eps[i])
+                                          if min(t[i], th[i]) < b < max(t[i], th[i]))})
+            sign = 1.0 if th[i] >= t[i] else -1.0
+            for a, b in zip(knots[:-1], knots[1:], strict=False):
+                s = 0.5 * (b - a) * x + 0.5 * (a + b)
+                vals = np.array([self._component(i, v) for v in s]) - t[i]
+                total += sign * 0.5 * (b - a) * float(w @ vals) / g[i]
+        return float(total)
+
+    def _component(self, i: int, v: float) -> float:
+        lo, up, e = self.lower[i], self.upper[i], self.eps[i]
+        if v > up:
+            return float(up + e * self._g_of(np.array([(v - up) / e]), 0)[0])
+        if v < lo:
+            return float(lo - e * self._g_of(np.array([(lo - v) / e]), 0)[0])
+        return float(v)

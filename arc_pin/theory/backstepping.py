@@ -59,13 +59,11 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import sympy as sp
 
-from arc_pin.control.projection import SmoothProjection
+from arc_pin.control.projection import SmoothProjection, SmoothProjectionCk
 from arc_pin.control.robust import KAPPA
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, ShapeError, SystemDefinitionError
 
 MODES = ("ARC", "DRC", "AC")
-#: Highest derivative of the smooth projection available from :class:`SmoothProjection`.
-MAX_PI_DERIVATIVE = 2
 
 
 def _sympify_matrix(rows, n: int, p: int, name: str) -> list[list[sp.Expr]]:
@@ -208,7 +206,9 @@ class BacksteppingController:
         w: weights :math:`w_i > 0` (:math:`w_1 = 1`), shape (n,) (default ones).
         gamma: adaptation rates :math:`\Gamma = \mathrm{diag}(\gamma)`, shape (p,).
         theta_hat0: initial estimate, shape (p,).
-        eps_theta: smooth projection margin :math:`\varepsilon_\theta`, shape (p,) or scalar.
+        eps_theta: smooth projection margin :math:`\varepsilon_\theta`, shape (p,) or scalar. The map is
+            (3.54) for n <= 2 and :class:`~arc_pin.control.projection.SmoothProjectionCk` (C^n) for n >= 3,
+            because (3.54) is only C^1 and (3.3) needs :math:`\pi^{(n-1)}` continuous and bounded.
         filter_beta: coefficients :math:`\beta_1..\beta_n` of the reference filter (3.43)
             (:math:`s^n + \beta_1 s^{n-1} + \ldots + \beta_n` Hurwitz), or ``None`` to use
             :math:`x_{1d} = y_d` directly.
@@ -219,7 +219,7 @@ class BacksteppingController:
         dt: sampling period [s].
 
     Raises:
-        SystemDefinitionError: unknown mode, or ARC with :math:`n > 3` (needs :math:`\pi^{(n-1)}`).
+        SystemDefinitionError: unknown mode.
         GainError: non-positive gains, weights, accuracies or rates, or a non-Hurwitz filter.
         ShapeError: wrongly sized gains or estimates.
     """
@@ -231,11 +231,6 @@ class BacksteppingController:
         if mode not in MODES:
             raise SystemDefinitionError(f"mode must be one of {MODES}; got {mode!r}")
         n, p = system.n, system.p
-        if mode == "ARC" and n - 1 > MAX_PI_DERIVATIVE:
-            raise SystemDefinitionError(
-                f"relative degree n = {n} needs the projection derivatives up to order {n - 1}; the smooth "
-                f"projection (3.54) provides up to {MAX_PI_DERIVATIVE} "
-                f"(ARC supports n <= {MAX_PI_DERIVATIVE + 1})")
         self.system, self.mode, self.n, self.p = system, mode, n, p
         self.k = self._vec(k if k is not None else 1.0, n, "k")
         self.w = self._vec(w if w is not None else 1.0, n, "w")
@@ -263,7 +258,10 @@ class BacksteppingController:
             raise BoundsError(f"DRC freezes theta_hat0, which must lie in [{system.theta_min}, "
                               f"{system.theta_max}] for the bounds h_i to hold; got {th0}")
         self.theta_hat0 = th0
-        self.pi = SmoothProjection(system.theta_min, system.theta_max, eps_theta)
+        # (3.3) needs pi^(j) bounded (and, for a continuous control, continuous) up to j = n - 1. The map
+        # (3.54) of the dissertation's n = 2 example is C^1 only, so n >= 3 uses the C^n polynomial map.
+        self.pi = (SmoothProjection(system.theta_min, system.theta_max, eps_theta) if n <= 2 else
+                   SmoothProjectionCk(system.theta_min, system.theta_max, eps_theta, k=n - 1))
         self.theta_M = system.theta_max - system.theta_min + self.pi.eps
         if filter_beta is not None:
             fb = np.atleast_1d(np.asarray(filter_beta, dtype=float))

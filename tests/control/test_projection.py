@@ -135,3 +135,58 @@ def test_box_rate_dissipative(frac_true, frac_hat, raw, gamma):
     interior = (th_hat > LO) & (th_hat < UP)
     assert np.array_equal(proj[interior], raw_rate[interior])
     assert np.all((proj == raw_rate) | (proj == 0.0))
+
+
+# --- the C^k polynomial projection used by backstepping of relative degree n >= 3 -----------------
+from arc_pin.control.projection import SmoothProjectionCk  # noqa: E402
+
+PIK = SmoothProjectionCk(LO, UP, EPS, k=3)
+
+
+@settings(max_examples=200)
+@given(st.lists(finite, min_size=3, max_size=3), finite)
+def test_ck_range_identity_and_monotone(th, shift):
+    th = np.array(th)
+    out = PIK(th)
+    assert np.all(out >= LO - EPS) and np.all(out <= UP + EPS)
+    inside = (th >= LO) & (th <= UP)
+    assert np.array_equal(out[inside], th[inside])
+    assert np.all(PIK(th + abs(shift)) >= out - 1e-14)          # nondecreasing
+    assert np.all(PIK.derivative(th, 1) >= -1e-14) and np.all(PIK.derivative(th, 1) <= 1 + 1e-14)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
+def test_ck_derivatives_match_finite_differences_and_are_continuous_at_the_corners(order):
+    h = 1e-6
+    lower = PIK.derivative if order > 1 else None
+    for x in np.linspace(-6.0, 3.0, 37):
+        th = np.full(3, x)
+        f = (lambda v: PIK(v)) if order == 1 else (lambda v: lower(v, order - 1))
+        fd = (f(th + h) - f(th - h)) / (2 * h)
+        np.testing.assert_allclose(fd, PIK.derivative(th, order), atol=2e-4 * 10 ** order)
+    # continuity up to order k + 1 = 4: left and right limits agree at both corners
+    for corner in (LO, UP):
+        left, right = PIK.derivative(corner - 1e-9, order), PIK.derivative(corner + 1e-9, order)
+        np.testing.assert_allclose(left, right, atol=1e-5)
+
+
+def test_ck_lyapunov_is_the_integral_of_pi_minus_theta():
+    from scipy.integrate import quad
+
+    theta = np.array([-1.0, -2.0, 12.0])
+    gamma = np.array([2.0, 3.0, 0.5])
+    for th in (np.array([1.7, -4.3, 16.5]), np.array([-3.9, 0.4, 9.1]), theta):
+        V = PIK.lyapunov(th, theta, gamma)
+        ref = sum(quad(lambda v, i=i: PIK(np.where(np.arange(3) == i, v, LO))[i] - theta[i], theta[i], th[i],
+                       limit=200)[0] / gamma[i] for i in range(3))
+        assert V == pytest.approx(ref, rel=1e-9, abs=1e-12)
+        assert V >= 0.0
+
+
+def test_ck_bad_order():
+    from arc_pin.errors import ParameterError
+
+    with pytest.raises(ParameterError):
+        SmoothProjectionCk(LO, UP, EPS, k=0)
+    with pytest.raises(ParameterError):
+        PIK.derivative(np.zeros(3), 0)

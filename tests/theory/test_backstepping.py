@@ -155,11 +155,6 @@ def test_bad_input():
     # callable form
     S = SemiStrictFeedbackSystem([x1, x2], t, lambda x, tt: [[x[0] ** 2], [sp.sin(tt)]], 1, [0.0], [1.0])
     assert S.regressors([2.0, 0.0], 0.0).shape == (2, 1)
-    # relative degree 4 needs pi''' for ARC
-    xs = sp.symbols("y1:5")
-    S4 = SemiStrictFeedbackSystem(xs, t, [[xs[0]]] * 4, 1, [0.0], [1.0])
-    with pytest.raises(SystemDefinitionError, match="relative degree"):
-        BacksteppingController(S4, sp.sin(t), t_symbol=t, mode="ARC")
     with pytest.raises(GainError):
         BacksteppingController(S, sp.sin(t), t_symbol=t, k=[1, -1])
     with pytest.raises(GainError):
@@ -235,3 +230,35 @@ def test_n2_law_equals_the_explicit_section_3_5_controller(ctrl2):
         u = (-z1 / w2 - k2 * z2 - h2 * np.tanh(kap * h2 * z2 / e2) - P @ om2 + A * x2 + dadt
              + dadth @ (G * tau2))
         assert float(alpha2(x, th, R, t)) == pytest.approx(u, rel=1e-9, abs=1e-9)
+
+
+@pytest.fixture(scope="module")
+def ctrl4():
+    """Relative degree 4 (any n is supported: n >= 3 uses the C^n projection SmoothProjectionCk)."""
+    x = sp.symbols("x1:5", real=True)
+    t = sp.Symbol("t", real=True)
+    phi = [[x[0] ** 2, 0], [0, 0], [0, x[1]], [0, 0]]
+    S = SemiStrictFeedbackSystem(list(x), t, phi, 1, [-1.0, -1.0], [1.0, 1.0], [0.0] * 4)
+    return BacksteppingController(S, 0.3 * sp.sin(t), t_symbol=t, mode="ARC", k=[2, 2, 2, 2], eps=[1.0] * 4,
+                                  gamma=[2, 2], theta_hat0=[0.9, 0.9], eps_theta=0.2,
+                                  filter_beta=[20, 150, 500, 625])
+
+
+def test_relative_degree_four_lemma_2_and_lyapunov_decrease(ctrl4):
+    from arc_pin.control.projection import SmoothProjectionCk
+
+    c = ctrl4
+    assert isinstance(c.pi, SmoothProjectionCk) and c.pi.max_order >= 3
+    x0 = np.array([0.1, 0.2, -0.3, 0.4])
+    c.reset(0.3, x0)
+    assert np.allclose(c.control(0.3, x0)[1]["z"], 0.0, atol=1e-12)       # Lemma 2
+    theta = np.array([0.5, -0.7])
+    c.initialize = False
+    try:
+        r = simulate_sampled(c.system.plant(theta), c, [0.2, -0.1, 0.3, 0.0], 3.0, substeps=2)
+    finally:
+        c.initialize = True
+    assert np.any(np.abs(r.theta_hat) > 1.0)     # the estimate leaves the box: pi', pi'', pi''' are used
+    V = np.array([c.lyapunov(z, th, theta) for z, th in zip(r.z, r.theta_hat, strict=True)])
+    assert np.max(np.diff(V)) <= 1e-5 * V[0]
+    assert V[-1] < 0.5 * V[0]
