@@ -425,7 +425,7 @@ The dissertation simulates §8.1 only; `sec-8.2` and `fig-8.3` are demonstration
 
 With `ARC_PIN_QUICK=1` (the test suite) every run is short (0.5–0.6 s instead of 4–8 s), so the
 claims about the long-horizon behaviour are reported `n/a`, not judged; set `QUICK = False` for the
-full runs (about 1.5 min on two cores).
+full runs (about 2 min on two cores).
 """),
     code(SETUP + """
 
@@ -535,7 +535,7 @@ print(counts)"""),
     md(r"""
 ## 3D: the SCARA on its semicircle, with the measured normal force
 
-The §8.1 ARC run at its force spike (the motion reversal at $t = 2$ s): the blue line is the half
+The §8.1 ARC run at its largest force spike (a motion reversal): the blue line is the half
 of the circle the tip slides on (drawn at the tip's height), the red line the tip's path, the red
 arrow the normal force the tip applies to the surface, $F_n = \lambda\,\nabla\Phi$ ($\lambda<0$:
 pointing into the circle), and the blue arrow the desired one, $\lambda_d\nabla\Phi$ (same scale,
@@ -552,7 +552,7 @@ viewer.show_path(circle, name="surface", color=0x1E6EE0, linewidth=4.0)
 viewer.show_path(path, name="tip")
 
 e_f = arc_run.internal["e_f"][:, 0]
-k = int(np.argmax(np.where(arc_run.t > 1.0, np.abs(e_f), 0.0)))   # the force spike at the reversal
+k = int(np.argmax(np.where(arc_run.t > 1.0, np.abs(e_f), 0.0)))   # the largest spike (a reversal)
 x_tip = viewer.ee_positions(arc_run.q[[k]])[0]
 normal = surface.gradient(x_tip[:2])              # outward unit normal of the circle
 lam, lam_d = arc_run.internal["lam"][k, 0], arc_run.internal["lam_d"][k, 0]
