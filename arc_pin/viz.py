@@ -497,6 +497,7 @@ class Viewer:
                 self._viz = MeshcatVisualizer(self.model, visuals, visuals)
                 self._viz.initViewer(viewer=self._vis)
                 self._viz.loadViewerModel(rootNodeName=f"{_ROOT}/robot")
+                self._draw_ground()
                 self._ghost = None
                 self._want_ghost = bool(ghost)
                 self._arrows: dict[str, tuple[int, np.ndarray, float, int]] = {}
@@ -633,10 +634,29 @@ class Viewer:
             raise ShapeError(f"target must be a finite (3,) point [m], got {target!r}")
         p = d * (distance if distance is not None else 1.8 * self._size)
         with self._talk():
-            for node in (_ROOT, "/Grid", "/Axes"):
+            for node in (_ROOT, "/Axes"):
                 self._vis[node].set_transform(_translation(*(-c)))
             # three.js is y-up: the camera node sits in a frame rotated by +90° about x
             self._vis["/Cameras/default/rotated/<object>"].set_property("position", [p[0], p[2], -p[1]])
+
+    def _draw_ground(self) -> None:
+        """A ground grid at z = 0 sized to the robot, in place of Meshcat's default 20 m grid.
+
+        The default grid is drawn only as a band near the horizon by headless Chromium's software
+        renderer, and at 0.5 m spacing it says little about a 0.6 m arm; this one spans 2.5 robot
+        sizes around the base with 10 cells per side and moves with the scene in :meth:`frame_camera`.
+        """
+        import meshcat.geometry as mg
+
+        half = 2.5 * self._size
+        ticks = np.linspace(-half, half, 11)
+        segs = []
+        for v in ticks:
+            segs += [(-half, v, 0.0), (half, v, 0.0), (v, -half, 0.0), (v, half, 0.0)]
+        pts = np.asarray(segs, dtype=np.float32).T
+        self._vis["/Grid"].set_property("visible", False)
+        self._vis[f"{_ROOT}/ground"].set_object(
+            mg.LineSegments(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=0x8A8A8A, linewidth=1.0)))
 
     def ee_positions(self, q_traj, frame: str | None = None) -> np.ndarray:
         """World positions (N, 3) [m] of ``frame`` (default: the tip frame) along ``q_traj`` (N, nq)."""
