@@ -1,0 +1,24 @@
+"""Part I of the dissertation: ARC for nonlinear systems you write down yourself (chapters 2, 3, 6).
+
+* :mod:`~arc_pin.theory.first_order`: DRC / AC / ARC for the first-order system (chapter 2).
+* :mod:`~arc_pin.theory.backstepping`: backstepping ARC of SISO semi-strict-feedback systems of any
+  relative degree, with every derivative built by SymPy (chapter 3).
+* :mod:`~arc_pin.theory.mimo`: the MIMO semi-strict-feedback design of §6.2 (chapter 6).
+* :mod:`~arc_pin.theory.sampled`: the sampled-data loop (ZOH control, RK4 plant) they run in.
+"""
+
+from arc_pin.theory.backstepping import BacksteppingController, SemiStrictFeedbackSystem
+from arc_pin.theory.first_order import FirstOrderController, FirstOrderSystem
+from arc_pin.theory.mimo import MimoController, MimoSemiStrictSystem
+from arc_pin.theory.sampled import SampledResult, simulate_sampled
+
+__all__ = [
+    "BacksteppingController",
+    "SemiStrictFeedbackSystem",
+    "FirstOrderController",
+    "FirstOrderSystem",
+    "MimoController",
+    "MimoSemiStrictSystem",
+    "SampledResult",
+    "simulate_sampled",
+]
