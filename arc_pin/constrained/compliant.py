@@ -44,6 +44,7 @@ from arc_pin.constrained.loop import make_result, run_sampled, sample_grid, torq
 from arc_pin.constrained.model import TaskSpace, friction_direction
 from arc_pin.constrained.surface import Surface
 from arc_pin.errors import DivergenceError, NonFiniteError, ParameterError
+from arc_pin.simulation.plant import rk4_step
 from arc_pin.simulation.result import Result
 
 __all__ = ["CompliantPlant", "simulate_compliant"]
@@ -190,21 +191,9 @@ class CompliantPlant:
     def step(self, t: float, q, dq, u, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """One RK4 step of length ``dt`` [s] with ``u`` held; positions advanced by ``pin.integrate``."""
         q, dq, u = self._check(q, dq, u)
-        m = self.model
-        f = self.acceleration
-        k1v, k1a = dq, f(t, q, dq, u)
-        q2 = pin.integrate(m, q, 0.5 * dt * k1v)
-        v2 = dq + 0.5 * dt * k1a
-        k2a = f(t + 0.5 * dt, q2, v2, u)
-        q3 = pin.integrate(m, q, 0.5 * dt * v2)
-        v3 = dq + 0.5 * dt * k2a
-        k3a = f(t + 0.5 * dt, q3, v3, u)
-        q4 = pin.integrate(m, q, dt * v3)
-        v4 = dq + dt * k3a
-        k4a = f(t + dt, q4, v4, u)
-        q_new = pin.integrate(m, q, dt / 6.0 * (k1v + 2 * v2 + 2 * v3 + v4))
-        v_new = dq + dt / 6.0 * (k1a + 2 * k2a + 2 * k3a + k4a)
-        return q_new, v_new
+        m, f = self.model, self.acceleration
+        return rk4_step(lambda tt, qq, vv: f(tt, qq, vv, u), lambda qq, dv: pin.integrate(m, qq, dv),
+                        t, q, dq, dt)
 
     def static_configuration(self, r_p, f_n: float, q_guess) -> np.ndarray:
         r"""Joint positions with the tip at :math:`r_p` pressed so that the static force is ``f_n`` [N].

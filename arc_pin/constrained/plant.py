@@ -44,6 +44,7 @@ from arc_pin.constrained.loop import make_result, run_sampled, sample_grid, torq
 from arc_pin.constrained.model import TaskSpace, friction_direction
 from arc_pin.constrained.surface import Surface
 from arc_pin.errors import DivergenceError, NonFiniteError, ParameterError
+from arc_pin.simulation.plant import rk4_step
 from arc_pin.simulation.result import Result
 
 __all__ = ["ConstrainedPlant", "simulate_constrained", "static_preload"]
@@ -153,23 +154,8 @@ class ConstrainedPlant:
     def step(self, t: float, q, dq, u, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """One RK4 step of length ``dt`` [s] with ``u`` held; positions advanced by ``pin.integrate``."""
         m = self.model
-
-        def f(tt, qq, vv):
-            return self.evaluate(tt, qq, vv, u)["ddq"]
-
-        k1v, k1a = dq, f(t, q, dq)
-        q2 = pin.integrate(m, q, 0.5 * dt * k1v)
-        v2 = dq + 0.5 * dt * k1a
-        k2v, k2a = v2, f(t + 0.5 * dt, q2, v2)
-        q3 = pin.integrate(m, q, 0.5 * dt * k2v)
-        v3 = dq + 0.5 * dt * k2a
-        k3v, k3a = v3, f(t + 0.5 * dt, q3, v3)
-        q4 = pin.integrate(m, q, dt * k3v)
-        v4 = dq + dt * k3a
-        k4v, k4a = v4, f(t + dt, q4, v4)
-        q_new = pin.integrate(m, q, dt / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v))
-        v_new = dq + dt / 6.0 * (k1a + 2 * k2a + 2 * k3a + k4a)
-        return q_new, v_new
+        return rk4_step(lambda tt, qq, vv: self.evaluate(tt, qq, vv, u)["ddq"],
+                        lambda qq, dv: pin.integrate(m, qq, dv), t, q, dq, dt)
 
     def energy(self, q, dq) -> float:
         r"""Kinetic plus potential energy [J] (``pin.computeKineticEnergy`` + ``computePotentialEnergy``)."""

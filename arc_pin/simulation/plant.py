@@ -44,6 +44,39 @@ __all__ = ["Plant", "INTEGRATORS"]
 
 INTEGRATORS = ("rk4", "semi_implicit", "euler")
 
+
+def rk4_step(acceleration: Callable, add: Callable, t: float, q: np.ndarray, v: np.ndarray, dt: float
+             ) -> tuple[np.ndarray, np.ndarray]:
+    r"""One classical RK4 step of :math:`\dot q = v`, :math:`\dot v = a(t, q, v)` on the manifold.
+
+    The stages are taken in the tangent space at q with ``add(q, dv)`` (``pin.integrate``, or q + dv
+    for a vector space). Because :math:`\dot q = v`, the position update
+    :math:`\tfrac{\Delta t}{6}(v_1 + 2v_2 + 2v_3 + v_4)` is exactly
+    :math:`\Delta t\,v + \tfrac{\Delta t^2}{6}(a_1 + a_2 + a_3)`. Every arc_pin plant (free arm,
+    rigid contact of §8.1, compliant wall of §8.3) integrates with this one function.
+
+    Args:
+        acceleration: ``(t, q, v) -> a`` [rad/s²] with the input held.
+        add: ``(q, dv) -> q ⊕ dv``.
+        t: time [s].
+        q: configuration (nq,).
+        v: velocity (nv,).
+        dt: step [s].
+
+    Returns:
+        ``(q_next, v_next)``.
+    """
+    h = 0.5 * dt
+    a1 = acceleration(t, q, v)
+    v2 = v + h * a1
+    a2 = acceleration(t + h, add(q, h * v), v2)
+    v3 = v + h * a2
+    a3 = acceleration(t + h, add(q, h * v2), v3)
+    v4 = v + dt * a3
+    a4 = acceleration(t + dt, add(q, dt * v3), v4)
+    a23 = a2 + a3
+    return add(q, dt * v + (dt * dt / 6.0) * (a1 + a23)), v + (dt / 6.0) * (a1 + a4 + 2.0 * a23)
+
 # one-DoF joints whose configuration space is a vector space (pin.integrate is q + v dt)
 _EUCLIDEAN_JOINTS = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned",
                      "JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned",
@@ -162,20 +195,8 @@ class Plant:
         return self._add(q, dt * v1), v1
 
     def _rk4(self, t, q, v, tau, dt):
-        # Classical RK4 on (q, v) with q' = v, v' = a(q, v). Because q' = v, the position update
-        # s (v1 + 2 v2 + 2 v3 + v4), s = dt/6, simplifies exactly to dt v + dt²/6 (a1 + a2 + a3).
-        h = 0.5 * dt
         acc = self.acceleration
-        a1 = acc(t, q, v, tau)
-        v2 = v + h * a1
-        a2 = acc(t + h, self._add(q, h * v), v2, tau)
-        v3 = v + h * a2
-        a3 = acc(t + h, self._add(q, h * v2), v3, tau)
-        v4 = v + dt * a3
-        a4 = acc(t + dt, self._add(q, dt * v3), v4, tau)
-        a23 = a2 + a3
-        return (self._add(q, dt * v + (dt * dt / 6.0) * (a1 + a23)),
-                v + (dt / 6.0) * (a1 + a4 + 2.0 * a23))
+        return rk4_step(lambda tt, qq, vv: acc(tt, qq, vv, tau), self._add, t, q, v, dt)
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray, dt: float
              ) -> tuple[np.ndarray, np.ndarray]:
