@@ -25,7 +25,7 @@ import numpy as np
 import sympy as sp
 
 from arc_pin.control.robust import KAPPA
-from arc_pin.experiments.report import Report
+from arc_pin.experiments.report import FULL_HORIZON, Report, claim_records, judge, verdict
 from arc_pin.theory.backstepping import BacksteppingController, section_3_5_disturbance, section_3_5_system
 from arc_pin.theory.sampled import SampledResult, simulate_sampled
 
@@ -100,37 +100,6 @@ def run_all(eta: float = ETA_DEFAULT, t_final: float = T_FINAL, progress: bool =
             results[key][name] = r
             data[key][name] = metrics(r)
     return data, results
-
-
-#: 4th element of a claim tuple: the claim is about the long-horizon behaviour (see :func:`judge`)
-FULL_HORIZON = "full horizon"
-
-
-def judge(claims, quick_horizon: float | None, full_horizon: float) -> list[tuple[str, bool | None, str]]:
-    """Verdicts of ``(claim, ok, detail[, FULL_HORIZON])`` tuples as ``(claim, passed, detail)``.
-
-    On a quick run (``quick_horizon`` [s] not ``None``) a claim marked :data:`FULL_HORIZON` (final
-    accuracy, convergence of the estimates, divergence) is not judged: ``passed`` is ``None`` and the
-    detail says so, followed by the numbers measured on the short run.
-    """
-    out = []
-    for claim, ok, detail, *mark in claims:
-        if quick_horizon is not None and FULL_HORIZON in mark:
-            out.append((claim, None, f"n/a (quick run: horizon {quick_horizon:g} s; claim needs the full "
-                                     f"horizon {full_horizon:g} s); measured: {detail}"))
-        else:
-            out.append((claim, bool(ok), detail))
-    return out
-
-
-def verdict(passed: bool | None) -> str:
-    """``"PASS"``, ``"FAIL"`` or ``"n/a"`` (not judged)."""
-    return "n/a" if passed is None else ("PASS" if passed else "FAIL")
-
-
-def claim_records(claims) -> list[dict]:
-    """The JSON list of claims: ``{"claim", "pass" (bool or None), "status", "detail"}``."""
-    return [{"claim": c, "pass": ok, "status": verdict(ok).lower(), "detail": d} for c, ok, d in claims]
 
 
 def check_claims(data: dict, quick_horizon: float | None = None) -> list[tuple[str, bool | None, str]]:

@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from arc_pin.experiments.fig_3 import FULL_HORIZON, chatter_index, claim_records, judge, verdict
-from arc_pin.experiments.report import Report
+from arc_pin.experiments.fig_3 import chatter_index
+from arc_pin.experiments.report import FULL_HORIZON, Report, claim_records, judge, verdict
 from arc_pin.theory.mimo import MimoController, section_6_3_disturbance, section_6_3_system
 from arc_pin.theory.sampled import SampledResult, simulate_sampled
 
@@ -112,7 +112,7 @@ def _run_data(t_final: float, reading: dict) -> dict:
 
 
 def check_claims(data: dict, quick_horizon: float | None = None) -> list[tuple[str, bool | None, str]]:
-    """The claims of §6.3, each as (claim, passed, numbers) (:func:`~arc_pin.experiments.fig_3.judge`).
+    """The claims of §6.3, each as (claim, passed, numbers) (:func:`~arc_pin.experiments.report.judge`).
 
     Args:
         data: the metrics of :func:`run_all`.

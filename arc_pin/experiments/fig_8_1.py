@@ -44,7 +44,7 @@ from arc_pin.constrained.plant import ConstrainedPlant, simulate_constrained, st
 from arc_pin.constrained.surface import Circle
 from arc_pin.control.robust import ModifiedBoundaryLayer
 from arc_pin.control.sliding import DynamicCompensator
-from arc_pin.experiments.report import Report
+from arc_pin.experiments.report import VERDICT_LABEL, Report, not_judged
 from arc_pin.parameters import make_parameter_space
 from arc_pin.robot import load_robot
 
@@ -170,32 +170,6 @@ def run(
 # --------------------------------------------------------------------------------------------
 REVERSALS = (2.0, 4.0, 6.0)
 #: how a check's ``status`` is printed
-VERDICT_LABEL = {"pass": "PASS", "fail": "FAIL", "n/a": "n/a"}
-
-
-def not_judged(t_quick: float, t_full: float) -> str:
-    """The verdict text of a check about the long-horizon behaviour on a quick run of ``t_quick`` s."""
-    return f"n/a (quick run: horizon {t_quick:g} s; claim needs the full horizon {t_full:g} s)"
-
-
-def judge_checks(
-    checks: dict[str, bool], full_horizon: tuple[str, ...], t_quick: float | None, t_full: float
-) -> tuple[dict[str, bool | None], dict[str, str], str]:
-    """Verdicts of named checks; on a quick run (``t_quick`` [s]) those in ``full_horizon`` are not judged.
-
-    Returns:
-        ``(checks, status, text)``: ``checks`` with ``None`` for the checks not judged, ``status``
-        (``"pass"``, ``"fail"`` or ``"n/a"`` each) and the summary ``"name=PASS, ..."`` (followed by a
-        line naming the checks not judged, if any).
-    """
-    skipped = [k for k in checks if t_quick is not None and k in full_horizon]
-    status = {k: "n/a" if k in skipped else ("pass" if v else "fail") for k, v in checks.items()}
-    text = ", ".join(f"{k}={VERDICT_LABEL[v]}" for k, v in status.items())
-    if skipped:
-        text += f"\n{not_judged(t_quick, t_full)}: " + ", ".join(skipped)
-    return {k: None if k in skipped else bool(v) for k, v in checks.items()}, status, text
-
-
 def metrics(res) -> dict:
     """Max / RMS / final errors of one run: e_p [m], e_f [N]; "late" = second half of the horizon."""
     t = res.t

@@ -29,8 +29,7 @@ from arc_pin.constrained.model import ConstrainedModel, robot_with_parameters
 from arc_pin.constrained.stiffness import CompliantTrajectory, StiffnessARC
 from arc_pin.constrained.surface import Plane
 from arc_pin.control.sliding import DynamicCompensator
-from arc_pin.experiments.fig_8_1 import judge_checks
-from arc_pin.experiments.report import Report
+from arc_pin.experiments.report import Report, judge_checks
 from arc_pin.parameters import make_parameter_space
 from arc_pin.robot import load_robot
 

@@ -26,8 +26,7 @@ from arc_pin.constrained.model import robot_with_parameters
 from arc_pin.constrained.multiarm import MultiArmPlant, MultiArmSystem, simulate_multiarm
 from arc_pin.control.robust import ModifiedBoundaryLayer
 from arc_pin.control.sliding import DynamicCompensator
-from arc_pin.experiments.fig_8_1 import judge_checks
-from arc_pin.experiments.report import Report
+from arc_pin.experiments.report import Report, judge_checks
 from arc_pin.parameters import make_parameter_space
 from arc_pin.robot import load_robot
 

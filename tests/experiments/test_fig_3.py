@@ -73,13 +73,3 @@ def test_quick_run_does_not_judge_long_horizon_claims(report):
     # the same data judged as a full run: every claim gets a boolean verdict
     data = {c: report.data[c] for c in fig_3.CASES}
     assert all(isinstance(ok, bool) for _, ok, _ in fig_3.check_claims(data))
-
-
-def test_judge():
-    claims = [("bound", True, "x"), ("final", False, "y", fig_3.FULL_HORIZON)]
-    assert fig_3.judge(claims, None, 4.0) == [("bound", True, "x"), ("final", False, "y")]
-    quick = fig_3.judge(claims, 1.0, 4.0)
-    assert quick[0] == ("bound", True, "x")
-    assert quick[1][1] is None and quick[1][2].startswith("n/a (quick run: horizon 1 s;")
-    assert quick[1][2].endswith("measured: y")
-    assert [fig_3.verdict(v) for v in (True, False, None)] == ["PASS", "FAIL", "n/a"]
