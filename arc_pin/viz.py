@@ -427,6 +427,27 @@ def _as_robot(robot):
     return robot
 
 
+def frame_samples(t: np.ndarray, speed: float, fps: float,
+                  max_frames: int) -> tuple[np.ndarray, float, float]:
+    r"""Which sample each animation frame shows, so that a result plays at its real time base.
+
+    Frame i shows the sample nearest to :math:`t_0 + i\,\text{speed}/\text{fps}`; the frame rate is
+    lowered when more than ``max_frames`` frames would be needed.
+
+    Returns:
+        ``(indices into t, fps used [1/s], duration of one run [s] of wall-clock time)``.
+    """
+    duration = float(t[-1] - t[0]) / speed
+    n_frames = int(math.floor(duration * fps)) + 1
+    if n_frames > max_frames:
+        fps = (max_frames - 1) / max(duration, 1e-9)
+        n_frames = max_frames
+    t_show = t[0] + np.arange(n_frames) * speed / fps
+    idx = np.clip(np.searchsorted(t, t_show), 0, len(t) - 1)
+    prev = np.clip(idx - 1, 0, len(t) - 1)
+    return np.where(np.abs(t[prev] - t_show) < np.abs(t[idx] - t_show), prev, idx), fps, duration
+
+
 class Viewer:
     """A Meshcat scene with one robot, served on ``http://127.0.0.1:<port>/static/``.
 
@@ -818,15 +839,7 @@ class Viewer:
                 raise ViewerError(f"robot {self.name!r} has no payload body to scale; load it with a payload "
                                   f"(load_robot(..., payload_mass=...))")
             scale = np.clip(np.nan_to_num(pm / pl.mass, nan=0.0), 1e-3, None) ** (1.0 / 3.0)
-        duration = float(t[-1] - t[0]) / speed
-        n_frames = int(math.floor(duration * fps)) + 1
-        if n_frames > max_frames:
-            fps = (max_frames - 1) / max(duration, 1e-9)
-            n_frames = max_frames
-        t_show = t[0] + np.arange(n_frames) * speed / fps
-        idx = np.clip(np.searchsorted(t, t_show), 0, len(t) - 1)
-        prev = np.clip(idx - 1, 0, len(t) - 1)
-        idx = np.where(np.abs(t[prev] - t_show) < np.abs(t[idx] - t_show), prev, idx)
+        idx, fps, duration = frame_samples(t, speed, fps, max_frames)
 
         anim = Animation(default_framerate=fps)
         with self._talk():

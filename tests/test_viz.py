@@ -454,3 +454,16 @@ def test_failed_constructor_leaves_no_server(robot):
     with pytest.raises(RuntimeError, match="exploded"):
         Viewer(Broken())
     assert _meshcat_servers_of_this_process() == []
+
+
+def test_frames_show_the_sample_at_the_real_time_base():
+    from arc_pin.viz import frame_samples
+
+    t = np.arange(50) * 0.02                        # 0 .. 0.98 s
+    idx, fps, duration = frame_samples(t, 2.0, 30.0, 6000)
+    assert fps == 30.0 and duration == pytest.approx(0.49)
+    # frame i at wall time i/30 s shows simulated time 2 i/30 s: the nearest sample is round(i/15 / 0.02)
+    np.testing.assert_array_equal(idx, np.rint(np.arange(15) * (2.0 / 30.0) / 0.02).astype(int))
+    # too many frames: the frame rate drops so that the run still lasts duration seconds
+    idx, fps, duration = frame_samples(t, 0.01, 30.0, 100)
+    assert len(idx) == 100 and fps == pytest.approx(99 / 98.0) and idx[0] == 0 and idx[-1] == 49
