@@ -20,8 +20,11 @@ def _cmd_list(args) -> int:
     from arc_pin.control.presets import PRESET_NAMES
     from arc_pin.robot import available_robots
 
-    data = {"robots": available_robots(), "controllers": list(PRESET_NAMES),
-            "experiments": {n: experiments.get(n).DESCRIPTION for n in experiments.names()}}
+    data = {
+        "robots": available_robots(),
+        "controllers": list(PRESET_NAMES),
+        "experiments": {n: experiments.get(n).DESCRIPTION for n in experiments.names()},
+    }
     if args.json:
         print(json.dumps(data, indent=2))
         return 0
@@ -63,9 +66,15 @@ def _cmd_reproduce(args) -> int:
 def _cmd_run(args) -> int:
     from arc_pin.experiments import run_arm
 
-    report = run_arm.run(robot=args.robot, controller=args.controller, uncertain=args.uncertain,
-                         t_final=args.t_final, payload_mass=args.payload_mass,
-                         out_dir=Path(args.out) if args.out else None, progress=not args.no_progress)
+    report = run_arm.run(
+        robot=args.robot,
+        controller=args.controller,
+        uncertain=args.uncertain,
+        t_final=args.t_final,
+        payload_mass=args.payload_mass,
+        out_dir=Path(args.out) if args.out else None,
+        progress=not args.no_progress,
+    )
     return _finish(report, args)
 
 
@@ -113,8 +122,13 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("bench", help="timings of regressors, plant steps and controller steps")
     s.add_argument("--json", metavar="FILE")
     s.add_argument("--quick", action="store_true")
-    s.add_argument("--only", nargs="+", metavar="PART", choices=("dynamics", "plant", "controllers"),
-                   help="run only these parts (dynamics, plant, controllers)")
+    s.add_argument(
+        "--only",
+        nargs="+",
+        metavar="PART",
+        choices=("dynamics", "plant", "controllers"),
+        help="run only these parts (dynamics, plant, controllers)",
+    )
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=_cmd_bench)
     return p

@@ -37,6 +37,7 @@ __all__ = [
     "slotine_li_regressor",
 ]
 
+
 def n_phi(model: pin.Model) -> int:
     """Length of the full parameter vector φ: ``10 * nb + 3 * nv`` (links, armature, viscous, Coulomb)."""
     return 10 * (model.njoints - 1) + 3 * model.nv
@@ -54,8 +55,11 @@ def dynamic_parameters(model: pin.Model) -> np.ndarray:
     """
     nb = model.njoints - 1
     parts = [np.asarray(model.inertias[i].toDynamicParameters()).ravel() for i in range(1, nb + 1)]
-    parts += [np.asarray(model.armature, float), np.asarray(model.damping, float),
-              np.asarray(model.friction, float)]
+    parts += [
+        np.asarray(model.armature, float),
+        np.asarray(model.damping, float),
+        np.asarray(model.friction, float),
+    ]
     return np.concatenate(parts)
 
 
@@ -77,8 +81,12 @@ def check_state(model: pin.Model, q, dq, dqr, ddqr) -> tuple[np.ndarray, ...]:
         NonFiniteError: a vector contains NaN or infinity.
     """
     nv = model.nv
-    out = (_as_vector(q, model.nq, "q"), _as_vector(dq, nv, "dq"), _as_vector(dqr, nv, "dqr"),
-           _as_vector(ddqr, nv, "ddqr"))
+    out = (
+        _as_vector(q, model.nq, "q"),
+        _as_vector(dq, nv, "dq"),
+        _as_vector(dqr, nv, "dqr"),
+        _as_vector(ddqr, nv, "ddqr"),
+    )
     # one cheap test (a NaN or inf makes the sum of squares non-finite); the exact per-vector test
     # only when it fails (non-finite input, or finite but huge values that overflow the squares)
     if not math.isfinite(out[0].dot(out[0]) + out[1].dot(out[1]) + out[2].dot(out[2]) + out[3].dot(out[3])):
@@ -139,8 +147,9 @@ def clear_cache(model: pin.Model) -> None:
         delattr(model, _CACHE_ATTR)
 
 
-def slotine_li_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *,
-                         check: bool = True) -> np.ndarray:
+def slotine_li_regressor(
+    model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *, check: bool = True
+) -> np.ndarray:
     r"""Slotine–Li regressor :math:`Y(q, \dot q, \dot q_r, \ddot q_r)`, shape ``(nv, 10 nb)``.
 
     .. math::
@@ -198,8 +207,8 @@ def slotine_li_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *,
         m0, d0, zeros, halves, pol, u, w = _gravity_free(model)
     if pol is not None:
         try:
-            pol(dq, dqr, u, w)      # u = (dq + dqr) / 2, w = u - dqr, into the cached buffers
-        except TypeError:           # not float64 C-contiguous vectors: the NumPy expressions
+            pol(dq, dqr, u, w)  # u = (dq + dqr) / 2, w = u - dqr, into the cached buffers
+        except TypeError:  # not float64 C-contiguous vectors: the NumPy expressions
             pol = None
         else:
             Y = _torque_regressor(model, data, q, u, ddqr)
@@ -213,8 +222,9 @@ def slotine_li_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *,
     return Y
 
 
-def full_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, out: np.ndarray | None = None, *,
-                   check: bool = True) -> np.ndarray:
+def full_regressor(
+    model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, out: np.ndarray | None = None, *, check: bool = True
+) -> np.ndarray:
     r"""Full regressor :math:`W`, shape ``(nv, 10 nb + 3 nv)``, with armature and friction columns.
 
     .. math::
@@ -252,9 +262,9 @@ def full_regressor(model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, out: np.n
     out[:, :k] = slotine_li_regressor(model, data, q, dq, dqr, ddqr, check=False)
     flat = out.reshape(-1)  # a view (C-contiguous): the diagonals of the three blocks are strided views
     step = ncols + 1
-    flat[k:k + nv * step:step] = ddqr
-    flat[k + nv:k + nv + nv * step:step] = dq
-    flat[k + 2 * nv:k + 2 * nv + nv * step:step] = np.sign(dq)
+    flat[k : k + nv * step : step] = ddqr
+    flat[k + nv : k + nv + nv * step : step] = dq
+    flat[k + 2 * nv : k + 2 * nv + nv * step : step] = np.sign(dq)
     return out
 
 

@@ -40,8 +40,9 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix,
-                               dir=path.parent)
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix, dir=path.parent
+    )
     os.close(fd)
     try:
         os.chmod(tmp, 0o666 & ~_umask())
@@ -90,8 +91,9 @@ def write_npz(path: str | os.PathLike, arrays: Mapping[str, np.ndarray]) -> Path
     for k, v in arrays.items():
         a = np.asarray(v)
         if a.dtype == object:
-            raise ResultFileError(f"array {k!r} has dtype object; expected numeric arrays "
-                                  "(arc_pin never pickles)")
+            raise ResultFileError(
+                f"array {k!r} has dtype object; expected numeric arrays (arc_pin never pickles)"
+            )
         clean[k] = a
     return _atomic_write_bytes(Path(path), lambda f: np.savez_compressed(f, **clean))
 

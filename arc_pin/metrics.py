@@ -51,13 +51,15 @@ def _arrays(obj: Any, measured: bool) -> tuple[np.ndarray, np.ndarray, np.ndarra
         try:
             return np.asarray(obj["t"], float), np.asarray(e, float), np.asarray(obj["u"], float)
         except KeyError as exc:
-            raise ShapeError(f"tracking_indexes: the mapping lacks {exc}; expected keys 't', 'u' and "
-                             "'e' (or 'q', 'qd')") from None
+            raise ShapeError(
+                f"tracking_indexes: the mapping lacks {exc}; expected keys 't', 'u' and 'e' (or 'q', 'qd')"
+            ) from None
     if isinstance(obj, (tuple, list)) and len(obj) == 3:
         t, e, u = obj
         return np.asarray(t, float), np.asarray(e, float), np.asarray(u, float)
-    raise ShapeError("tracking_indexes expects a Result, a mapping or a tuple (t, e, u); "
-                     f"got {type(obj).__name__}")
+    raise ShapeError(
+        f"tracking_indexes expects a Result, a mapping or a tuple (t, e, u); got {type(obj).__name__}"
+    )
 
 
 def tracking_indexes(result_or_arrays, t_final_window: float = 3.0, *, measured: bool = False) -> dict:
@@ -106,15 +108,26 @@ def tracking_indexes(result_or_arrays, t_final_window: float = 3.0, *, measured:
     Lef_j = trapezoid(ae[mask], t[mask], axis=0) / window if mask.sum() > 1 else ae[mask][0]
     L2e_j = np.sqrt(trapezoid(e * e, t, axis=0) / T)
     L2e = float(np.sqrt(trapezoid((e * e).sum(axis=1), t) / T))
-    Lu_j = (au[:-1] * dt[:, None]).sum(axis=0) / T          # exact integral of the ZOH torque
+    Lu_j = (au[:-1] * dt[:, None]).sum(axis=0) / T  # exact integral of the ZOH torque
     Ldu_j = np.abs(np.diff(u, axis=0)).sum(axis=0) / (n - 1)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(Lu_j > 0, Ldu_j / np.where(Lu_j > 0, Lu_j, 1.0), np.where(Ldu_j > 0, np.inf, 0.0))
     out = {
-        "eM": float(eM_j.sum()), "eF": float(eF_j.sum()), "Lef": float(np.sum(Lef_j)), "L2e": L2e,
-        "Lu": [float(x) for x in Lu_j], "Ldu": [float(x) for x in Ldu_j], "cu": float(ratio.sum()),
-        "eM_joint": eM_j, "eF_joint": eF_j, "Lef_joint": np.asarray(Lef_j, float), "L2e_joint": L2e_j,
-        "cu_joint": ratio, "T_f": T, "window": window, "n_increments": n - 1,
+        "eM": float(eM_j.sum()),
+        "eF": float(eF_j.sum()),
+        "Lef": float(np.sum(Lef_j)),
+        "L2e": L2e,
+        "Lu": [float(x) for x in Lu_j],
+        "Ldu": [float(x) for x in Ldu_j],
+        "cu": float(ratio.sum()),
+        "eM_joint": eM_j,
+        "eF_joint": eF_j,
+        "Lef_joint": np.asarray(Lef_j, float),
+        "L2e_joint": L2e_j,
+        "cu_joint": ratio,
+        "T_f": T,
+        "window": window,
+        "n_increments": n - 1,
     }
     for i, x in enumerate(Lu_j):
         out[f"Lu{i + 1}"] = float(x)

@@ -73,8 +73,19 @@ class ParameterSpace:
         info: JSON-able notes (e.g. the base-parameter column choice).
     """
 
-    def __init__(self, names: Sequence[str], nominal, lower, upper, phi0, P, *, nv: int,
-                 kind: str = "custom", info: dict | None = None):
+    def __init__(
+        self,
+        names: Sequence[str],
+        nominal,
+        lower,
+        upper,
+        phi0,
+        P,
+        *,
+        nv: int,
+        kind: str = "custom",
+        info: dict | None = None,
+    ):
         names = tuple(str(n) for n in names)
         p = len(names)
         if len(set(names)) != p:
@@ -96,13 +107,16 @@ class ParameterSpace:
         upper = _vector(upper, p, "upper bounds")
         bad = np.nonzero(~(lower < upper))[0]
         if bad.size:
-            raise BoundsError("lower bounds must be < upper bounds; violated for "
-                              + ", ".join(f"{names[i]} ({lower[i]} >= {upper[i]})" for i in bad))
+            raise BoundsError(
+                "lower bounds must be < upper bounds; violated for "
+                + ", ".join(f"{names[i]} ({lower[i]} >= {upper[i]})" for i in bad)
+            )
         bad = np.nonzero((nominal < lower) | (nominal > upper))[0]
         if bad.size:
-            raise BoundsError("nominal values must lie in [lower, upper]; violated for "
-                              + ", ".join(f"{names[i]} ({nominal[i]} not in [{lower[i]}, {upper[i]}])"
-                                          for i in bad))
+            raise BoundsError(
+                "nominal values must lie in [lower, upper]; violated for "
+                + ", ".join(f"{names[i]} ({nominal[i]} not in [{lower[i]}, {upper[i]}])" for i in bad)
+            )
         self.names = names
         self.nominal = _readonly(nominal)
         self.lower = _readonly(lower)
@@ -117,7 +131,7 @@ class ParameterSpace:
         k = 10 * self.nb
         nv = self.nv
         rows = np.nonzero(np.any(self.P != 0.0, axis=1))[0]
-        rr = rows[rows < k]                            # rigid-body rows of P
+        rr = rows[rows < k]  # rigid-body rows of P
         if rr.size and rr[-1] - rr[0] + 1 == rr.size:  # contiguous: a view, no copy per call
             self._rr = slice(int(rr[0]), int(rr[-1]) + 1)
         else:
@@ -127,7 +141,7 @@ class ParameterSpace:
         tail = rows[rows >= k]
         self._n_tail = tail.size
         self._tail_joint = (tail - k) % nv
-        self._tail_kind = (tail - k) // nv             # 0 armature, 1 viscous, 2 Coulomb
+        self._tail_kind = (tail - k) // nv  # 0 armature, 1 viscous, 2 Coulomb
         self._P_tail = np.ascontiguousarray(self.P[tail])
         self._E = np.zeros((nv, tail.size))
         self._E[self._tail_joint, np.arange(tail.size)] = 1.0
@@ -139,15 +153,19 @@ class ParameterSpace:
         nnz = np.count_nonzero(Prb, axis=0)
         self._identity = False
         self._sel = None
-        if rr.size and np.all(nnz <= 1) and np.all(Prb[Prb != 0.0] == 1.0) \
-                and len(set(np.argmax(Prb != 0, axis=0)[nnz == 1])) == int(np.sum(nnz == 1)):
+        if (
+            rr.size
+            and np.all(nnz <= 1)
+            and np.all(Prb[Prb != 0.0] == 1.0)
+            and len(set(np.argmax(Prb != 0, axis=0)[nnz == 1])) == int(np.sum(nnz == 1))
+        ):
             cols = np.nonzero(nnz == 1)[0]
             rows_of = np.argmax(Prb[:, cols] != 0, axis=0)
             if cols.size == self.p == k and np.array_equal(rows_of, np.arange(k)):
                 self._identity = True
             else:
                 self._sel = (cols, rows_of)
-        arm0, visc0, coul0 = (self.phi0[k + i * nv:k + (i + 1) * nv].copy() for i in range(3))
+        arm0, visc0, coul0 = (self.phi0[k + i * nv : k + (i + 1) * nv].copy() for i in range(3))
         self._arm0 = arm0 if np.any(arm0 != 0.0) else None
         self._visc0 = visc0 if np.any(visc0 != 0.0) else None
         self._coul0 = coul0 if np.any(coul0 != 0.0) else None
@@ -179,22 +197,33 @@ class ParameterSpace:
 
     def with_bounds(self, lower=None, upper=None, nominal=None) -> ParameterSpace:
         """A copy with other bounds and/or nominal value (each (p,) or a scalar broadcast)."""
+
         def pick(x, cur):
             if x is None:
                 return cur
             a = np.array(x, dtype=float)
             return np.full(self.p, float(a)) if a.ndim == 0 else a
-        return ParameterSpace(self.names, pick(nominal, self.nominal), pick(lower, self.lower),
-                              pick(upper, self.upper), self.phi0, self.P, nv=self.nv, kind=self.kind,
-                              info=self.info)
+
+        return ParameterSpace(
+            self.names,
+            pick(nominal, self.nominal),
+            pick(lower, self.lower),
+            pick(upper, self.upper),
+            self.phi0,
+            self.P,
+            nv=self.nv,
+            kind=self.kind,
+            info=self.info,
+        )
 
     def __repr__(self) -> str:
         more = "..." if self.p > 6 else ""
         return f"ParameterSpace(kind={self.kind!r}, p={self.p}, names={self.names[:6]}{more})"
 
     # --- regressor --------------------------------------------------------------------------
-    def regressor(self, model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *,
-                  check: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    def regressor(
+        self, model: pin.Model, data: pin.Data, q, dq, dqr, ddqr, *, check: bool = True
+    ) -> tuple[np.ndarray, np.ndarray]:
         r"""The linear parametrization (7.2): :math:`(f_0, Y)` with :math:`f_0 + Y\theta = W\phi`.
 
         .. math::
@@ -220,8 +249,10 @@ class ParameterSpace:
         """
         if check:
             if model.nv != self.nv or model.njoints - 1 != self.nb:
-                raise ShapeError(f"model has nv={model.nv}, nb={model.njoints - 1}; this parameter space "
-                                 f"expects nv={self.nv}, nb={self.nb}")
+                raise ShapeError(
+                    f"model has nv={model.nv}, nb={model.njoints - 1}; this parameter space "
+                    f"expects nv={self.nv}, nb={self.nb}"
+                )
             q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
         if self._need_rb:
             Ysl = slotine_li_regressor(model, data, q, dq, dqr, ddqr, check=False)
@@ -261,12 +292,13 @@ class ParameterSpace:
 def _phi_of(model: pin.Model, include_friction: bool) -> np.ndarray:
     phi = dynamic_parameters(model)
     if not include_friction:
-        phi[10 * (model.njoints - 1) + model.nv:] = 0.0
+        phi[10 * (model.njoints - 1) + model.nv :] = 0.0
     return phi
 
 
-def _margin_bounds(nominal: np.ndarray, margin: float, floor: float | np.ndarray,
-                   nonneg: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def _margin_bounds(
+    nominal: np.ndarray, margin: float, floor: float | np.ndarray, nonneg: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     if not (np.isfinite(margin) and margin >= 0):
         raise ParameterError(f"margin must be a finite number >= 0, got {margin}")
     floor = np.broadcast_to(np.asarray(floor, float), nominal.shape)
@@ -340,7 +372,7 @@ def _payload(robot, include_friction=True, **options) -> ParameterSpace:
     model = robot.model
     j, L = _body_block(model, frame)
     P = np.zeros((n_phi(model), 1))
-    P[10 * (j - 1):10 * j, 0] = L @ law.dynamic_parameters()
+    P[10 * (j - 1) : 10 * j, 0] = L @ law.dynamic_parameters()
     nominal = np.array([robot.payload.mass if robot.payload is not None else 0.0])
     # phi0 = the robot without its payload (robot.model minus the merged payload body)
     phi0 = _phi_of(model, include_friction) - P[:, 0] * nominal[0]
@@ -348,10 +380,22 @@ def _payload(robot, include_friction=True, **options) -> ParameterSpace:
     lower, upper = np.array([bounds[0]], float), np.array([bounds[1]], float)
     nominal, lower, upper = _apply_overrides(("m_p",), nominal, lower, upper, options)
     _no_more(options, "payload")
-    return ParameterSpace(("m_p",), nominal, lower, upper, phi0, P, nv=model.nv, kind="payload",
-                          info={"frame": frame, "parent_joint": model.names[j],
-                                "payload_com": law.com.tolist(),
-                                "payload_inertia_per_kg": law.inertia.tolist()})
+    return ParameterSpace(
+        ("m_p",),
+        nominal,
+        lower,
+        upper,
+        phi0,
+        P,
+        nv=model.nv,
+        kind="payload",
+        info={
+            "frame": frame,
+            "parent_joint": model.names[j],
+            "payload_com": law.com.tolist(),
+            "payload_inertia_per_kg": law.inertia.tolist(),
+        },
+    )
 
 
 def _payload_inertial(robot, include_friction=True, margin=0.5, floor=1e-3, **options) -> ParameterSpace:
@@ -359,16 +403,28 @@ def _payload_inertial(robot, include_friction=True, margin=0.5, floor=1e-3, **op
     model = robot.model
     j, L = _body_block(model, frame)
     P = np.zeros((n_phi(model), 10))
-    P[10 * (j - 1):10 * j, :] = L
+    P[10 * (j - 1) : 10 * j, :] = L
     nominal = robot.payload.dynamic_parameters() if robot.payload is not None else np.zeros(10)
     phi0 = _phi_of(model, include_friction) - P @ nominal
     lower, upper = _margin_bounds(nominal, margin, floor)
     names = tuple(f"payload.{p}" for p in PARAM_NAMES)
     nominal, lower, upper = _apply_overrides(names, nominal, lower, upper, options)
     _no_more(options, "payload_inertial")
-    return ParameterSpace(names, nominal, lower, upper, phi0, P, nv=model.nv, kind="payload_inertial",
-                          info={"frame": frame, "parent_joint": model.names[j],
-                                "note": "parameters of the payload body in its frame (Pinocchio order)"})
+    return ParameterSpace(
+        names,
+        nominal,
+        lower,
+        upper,
+        phi0,
+        P,
+        nv=model.nv,
+        kind="payload_inertial",
+        info={
+            "frame": frame,
+            "parent_joint": model.names[j],
+            "note": "parameters of the payload body in its frame (Pinocchio order)",
+        },
+    )
 
 
 def _scara_p(robot, include_friction=True, margin=0.5, floor=1e-3, **options) -> ParameterSpace:
@@ -377,32 +433,38 @@ def _scara_p(robot, include_friction=True, margin=0.5, floor=1e-3, **options) ->
         raise ParameterError(f"'scara_p' needs a planar 2-link arm (nv = 2), got nv = {model.nv}")
     X2 = model.jointPlacements[2]
     axes = [model.joints[i].shortname() for i in (1, 2)]
-    if axes[0] != axes[1] or axes[0] not in ("JointModelRZ", "JointModelRX", "JointModelRY") \
-            or not np.allclose(X2.rotation, np.eye(3)):
-        raise ParameterError("'scara_p' needs two parallel revolute axes with no relative rotation, "
-                             f"got {axes}")
+    if (
+        axes[0] != axes[1]
+        or axes[0] not in ("JointModelRZ", "JointModelRX", "JointModelRY")
+        or not np.allclose(X2.rotation, np.eye(3))
+    ):
+        raise ParameterError(
+            f"'scara_p' needs two parallel revolute axes with no relative rotation, got {axes}"
+        )
     ax = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}[axes[0]]
     plane = [i for i in range(3) if i != ax]
     l1 = float(np.linalg.norm(X2.translation[plane]))
     k = 20
     phi = _phi_of(model, include_friction)
-    izz = {0: 4, 1: 6, 2: 9}[ax]          # index of the inertia about the joint axis
-    mc = [1 + plane[0], 1 + plane[1]]     # first moments in the plane
+    izz = {0: 4, 1: 6, 2: 9}[ax]  # index of the inertia about the joint axis
+    mc = [1 + plane[0], 1 + plane[1]]  # first moments in the plane
     # direction of joint 2 from joint 1 in the plane, and link 2's first moment along / across it
     d = X2.translation[plane] / l1
     mc2 = phi[10 + np.array(mc)]
     along, across = float(d @ mc2), float(d[0] * mc2[1] - d[1] * mc2[0])
     if abs(across) > 1e-9 * max(1.0, abs(along)):
-        raise ParameterError("'scara_p' needs link 2's centre of mass on the line through both joints "
-                             f"(first moment across it is {across} kg·m)")
+        raise ParameterError(
+            "'scara_p' needs link 2's centre of mass on the line through both joints "
+            f"(first moment across it is {across} kg·m)"
+        )
     if phi[k + 1] != 0.0:
         raise ParameterError(f"'scara_p' needs zero armature on joint 2 (M22 = p2), got {phi[k + 1]} kg·m²")
     P = np.zeros((phi.size, 3))
-    P[izz, 0] = 1.0                       # p1 -> Izz1
-    P[10 + izz, 1] = 1.0                  # p2 -> Izz2 ...
-    P[izz, 1] = -1.0                      # ... and out of Izz1 (p1 already counts Izz2)
-    P[10 + np.array(mc), 2] = d / l1      # p3 -> first moment of link 2 along joint1->joint2
-    p1 = phi[k] + phi[izz] + phi[10 + izz] + l1 ** 2 * phi[10]
+    P[izz, 0] = 1.0  # p1 -> Izz1
+    P[10 + izz, 1] = 1.0  # p2 -> Izz2 ...
+    P[izz, 1] = -1.0  # ... and out of Izz1 (p1 already counts Izz2)
+    P[10 + np.array(mc), 2] = d / l1  # p3 -> first moment of link 2 along joint1->joint2
+    p1 = phi[k] + phi[izz] + phi[10 + izz] + l1**2 * phi[10]
     p2 = phi[10 + izz]
     p3 = l1 * along
     nominal = np.array([p1, p2, p3])
@@ -411,9 +473,21 @@ def _scara_p(robot, include_friction=True, margin=0.5, floor=1e-3, **options) ->
     names = ("p1", "p2", "p3")
     nominal, lower, upper = _apply_overrides(names, nominal, lower, upper, options)
     _no_more(options, "scara_p")
-    return ParameterSpace(names, nominal, lower, upper, phi0, P, nv=2, kind="scara_p",
-                          info={"l1": l1, "note": "(7.80): M11 = p1 + 2 p3 cos q2, M12 = p2 + p3 cos q2, "
-                                                  "M22 = p2 [kg·m²]; p1 includes the armature of joint 1"})
+    return ParameterSpace(
+        names,
+        nominal,
+        lower,
+        upper,
+        phi0,
+        P,
+        nv=2,
+        kind="scara_p",
+        info={
+            "l1": l1,
+            "note": "(7.80): M11 = p1 + 2 p3 cos q2, M12 = p2 + p3 cos q2, "
+            "M22 = p2 [kg·m²]; p1 includes the armature of joint 1",
+        },
+    )
 
 
 def _links(robot, include_friction=True, margin=0.3, floor=1e-3, **options) -> ParameterSpace:
@@ -429,8 +503,17 @@ def _links(robot, include_friction=True, margin=0.3, floor=1e-3, **options) -> P
     names = _names_links(robot)
     nominal, lower, upper = _apply_overrides(names, nominal, lower, upper, options)
     _no_more(options, "links")
-    return ParameterSpace(names, nominal, lower, upper, phi0, P, nv=model.nv, kind="links",
-                          info={"margin": margin, "floor": floor})
+    return ParameterSpace(
+        names,
+        nominal,
+        lower,
+        upper,
+        phi0,
+        P,
+        nv=model.nv,
+        kind="links",
+        info={"margin": margin, "floor": floor},
+    )
 
 
 def _friction(robot, margin=0.5, floor=0.1, **options) -> ParameterSpace:
@@ -439,20 +522,38 @@ def _friction(robot, margin=0.5, floor=0.1, **options) -> ParameterSpace:
     nv = model.nv
     k = 10 * (model.njoints - 1)
     P = np.zeros((phi.size, 2 * nv))
-    P[k + nv:, :] = np.eye(2 * nv)
+    P[k + nv :, :] = np.eye(2 * nv)
     phi0 = phi.copy()
-    phi0[k + nv:] = 0.0
-    nominal = phi[k + nv:].copy()
+    phi0[k + nv :] = 0.0
+    nominal = phi[k + nv :].copy()
     lower, upper = _margin_bounds(nominal, margin, floor, nonneg=np.ones(2 * nv, bool))
     names = [f"{n}.viscous" for n in robot.joint_names] + [f"{n}.coulomb" for n in robot.joint_names]
     nominal, lower, upper = _apply_overrides(names, nominal, lower, upper, options)
     _no_more(options, "friction")
-    return ParameterSpace(names, nominal, lower, upper, phi0, P, nv=nv, kind="friction",
-                          info={"units": "viscous [N·m·s/rad], Coulomb [N·m]"})
+    return ParameterSpace(
+        names,
+        nominal,
+        lower,
+        upper,
+        phi0,
+        P,
+        nv=nv,
+        kind="friction",
+        info={"units": "viscous [N·m·s/rad], Coulomb [N·m]"},
+    )
 
 
-def _base(robot, include_friction=True, include_armature=True, margin=0.3, floor=1e-3, n_samples=None,
-          seed=0, rtol=1e-9, **options) -> ParameterSpace:
+def _base(
+    robot,
+    include_friction=True,
+    include_armature=True,
+    margin=0.3,
+    floor=1e-3,
+    n_samples=None,
+    seed=0,
+    rtol=1e-9,
+    **options,
+) -> ParameterSpace:
     r"""Identifiable (base) parameters by a rank-revealing QR of stacked regressors.
 
     .. math::
@@ -476,6 +577,7 @@ def _base(robot, include_friction=True, include_armature=True, margin=0.3, floor
     hi = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, np.pi)
     blocks = []
     from arc_pin.dynamics import full_regressor
+
     for _ in range(n_samples):
         q = rng.uniform(lo, hi)
         dq, dqr, ddqr = rng.standard_normal((3, nv))
@@ -500,13 +602,26 @@ def _base(robot, include_friction=True, include_armature=True, margin=0.3, floor
     lower, upper = _margin_bounds(nominal, margin, floor)
     nominal, lower, upper = _apply_overrides(names, nominal, lower, upper, options)
     _no_more(options, "base")
-    return ParameterSpace(names, nominal, lower, upper, phi0, P, nv=nv, kind="base",
-                          info={"rank": r, "n_columns": int(cols.size), "n_samples": n_samples, "seed": seed,
-                                "independent": [all_names[c] for c in cols[B]],
-                                "dependent": [all_names[c] for c in cols[D]],
-                                "beta": beta.tolist(),
-                                "note": "theta_b = phi_B + beta phi_D; phi(theta) is torque-equivalent, "
-                                        "not the physical phi"})
+    return ParameterSpace(
+        names,
+        nominal,
+        lower,
+        upper,
+        phi0,
+        P,
+        nv=nv,
+        kind="base",
+        info={
+            "rank": r,
+            "n_columns": int(cols.size),
+            "n_samples": n_samples,
+            "seed": seed,
+            "independent": [all_names[c] for c in cols[B]],
+            "dependent": [all_names[c] for c in cols[D]],
+            "beta": beta.tolist(),
+            "note": "theta_b = phi_B + beta phi_D; phi(theta) is torque-equivalent, not the physical phi",
+        },
+    )
 
 
 def _no_more(options: dict, kind: str) -> None:
@@ -514,8 +629,14 @@ def _no_more(options: dict, kind: str) -> None:
         raise ParameterError(f"unknown option(s) {sorted(options)} for parameter space {kind!r}")
 
 
-_BUILDERS = {"payload": _payload, "payload_inertial": _payload_inertial, "scara_p": _scara_p,
-             "links": _links, "base": _base, "friction": _friction}
+_BUILDERS = {
+    "payload": _payload,
+    "payload_inertial": _payload_inertial,
+    "scara_p": _scara_p,
+    "links": _links,
+    "base": _base,
+    "friction": _friction,
+}
 
 
 def make_parameter_space(robot, uncertain: str | ParameterSpace, **options) -> ParameterSpace:
@@ -548,16 +669,19 @@ def make_parameter_space(robot, uncertain: str | ParameterSpace, **options) -> P
     """
     if isinstance(uncertain, ParameterSpace):
         if uncertain.nv != robot.nv or uncertain.nb != robot.model.njoints - 1:
-            raise ShapeError(f"parameter space is for nv={uncertain.nv}, nb={uncertain.nb}; robot "
-                             f"{robot.name!r} has nv={robot.nv}, nb={robot.model.njoints - 1}")
+            raise ShapeError(
+                f"parameter space is for nv={uncertain.nv}, nb={uncertain.nb}; robot "
+                f"{robot.name!r} has nv={robot.nv}, nb={robot.model.njoints - 1}"
+            )
         if options:
             raise ParameterError(f"options {sorted(options)} cannot be applied to a ready ParameterSpace")
         return uncertain
     try:
         builder = _BUILDERS[uncertain]
     except (KeyError, TypeError):
-        raise ParameterError(f"unknown parameter space {uncertain!r}; expected one of {list(PRESETS)} "
-                             "or a ParameterSpace") from None
+        raise ParameterError(
+            f"unknown parameter space {uncertain!r}; expected one of {list(PRESETS)} or a ParameterSpace"
+        ) from None
     space = builder(robot, **options)
     assert space.n_phi == n_phi(robot.model)
     return space

@@ -69,8 +69,15 @@ EXAMPLE_ROBOT_DATA_ARMS: dict[str, str] = {
 }
 
 _PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
-_JOINT_VECTORS = ("armature", "damping", "friction", "effortLimit", "velocityLimit", "lowerPositionLimit",
-                  "upperPositionLimit")
+_JOINT_VECTORS = (
+    "armature",
+    "damping",
+    "friction",
+    "effortLimit",
+    "velocityLimit",
+    "lowerPositionLimit",
+    "upperPositionLimit",
+)
 _MOVING_TYPES = {"revolute", "continuous", "prismatic"}
 _INERTIA_TOL = 1e-12
 
@@ -117,7 +124,8 @@ class Payload:
         if np.linalg.eigvalsh(inertia).min() < -tol or np.linalg.eigvalsh(sigma).min() < -tol:
             raise InertiaError(
                 "payload inertia is not physically consistent (expected a positive semi-definite "
-                f"inertia satisfying the triangle inequalities), got\n{inertia}")
+                f"inertia satisfying the triangle inequalities), got\n{inertia}"
+            )
         if mass == 0.0 and np.abs(inertia).max() > 0.0:
             raise InertiaError("a payload of zero mass must have zero inertia")
         com.setflags(write=False)
@@ -164,19 +172,30 @@ class Robot:
         metadata: JSON-able data the URDF cannot carry (e.g. ``encoder_counts_per_rev``).
     """
 
-    def __init__(self, name: str, model: pin.Model, *, urdf_path: Path | None = None,
-                 package_dirs: Sequence[str] = (), tip_frame: str | None = None,
-                 payload: Payload | None = None, bare_model: pin.Model | None = None,
-                 payload_law: Payload | None = None, metadata: dict | None = None,
-                 geometry_factory: Callable[[pin.Model], tuple] | None = None):
+    def __init__(
+        self,
+        name: str,
+        model: pin.Model,
+        *,
+        urdf_path: Path | None = None,
+        package_dirs: Sequence[str] = (),
+        tip_frame: str | None = None,
+        payload: Payload | None = None,
+        bare_model: pin.Model | None = None,
+        payload_law: Payload | None = None,
+        metadata: dict | None = None,
+        geometry_factory: Callable[[pin.Model], tuple] | None = None,
+    ):
         self.name = name
         self.model = model
         self.urdf_path = urdf_path
         self.package_dirs = list(package_dirs)
         self.tip_frame = tip_frame if tip_frame is not None else _default_tip_frame(model)
         if not model.existFrame(self.tip_frame):
-            raise FrameError(f"tip frame {self.tip_frame!r} is not a frame of robot {name!r}; "
-                             f"frames: {[f.name for f in model.frames]}")
+            raise FrameError(
+                f"tip frame {self.tip_frame!r} is not a frame of robot {name!r}; "
+                f"frames: {[f.name for f in model.frames]}"
+            )
         self.payload = payload
         self.bare_model = bare_model if bare_model is not None else model.copy()
         self.payload_law = payload_law if payload_law is not None else Payload(1.0, frame=self.tip_frame)
@@ -237,8 +256,10 @@ class Robot:
     def frame_id(self, name: str) -> int:
         """Index of frame ``name``; :class:`FrameError` listing the frames if it does not exist."""
         if not self.model.existFrame(name):
-            raise FrameError(f"frame {name!r} does not exist in robot {self.name!r}; "
-                             f"frames: {[f.name for f in self.model.frames]}")
+            raise FrameError(
+                f"frame {name!r} does not exist in robot {self.name!r}; "
+                f"frames: {[f.name for f in self.model.frames]}"
+            )
         return self.model.getFrameId(name)
 
     # --- geometry (built lazily: meshes are slow to load) -----------------------------------
@@ -280,10 +301,18 @@ class Robot:
             frame = payload.frame or self.tip_frame
             payload = Payload(payload.mass, payload.com, payload.inertia, frame)
             _attach_payload(model, payload)
-        new = Robot(self.name, model, urdf_path=self.urdf_path, package_dirs=self.package_dirs,
-                    tip_frame=self.tip_frame, payload=payload, bare_model=self.bare_model.copy(),
-                    payload_law=self.payload_law, metadata=self.metadata,
-                    geometry_factory=self._geometry_factory)
+        new = Robot(
+            self.name,
+            model,
+            urdf_path=self.urdf_path,
+            package_dirs=self.package_dirs,
+            tip_frame=self.tip_frame,
+            payload=payload,
+            bare_model=self.bare_model.copy(),
+            payload_law=self.payload_law,
+            metadata=self.metadata,
+            geometry_factory=self._geometry_factory,
+        )
         new._geometry = self._geometry
         return new
 
@@ -302,8 +331,9 @@ class Robot:
 
 def _attach_payload(model: pin.Model, payload: Payload) -> None:
     if not model.existFrame(payload.frame):
-        raise FrameError(f"payload frame {payload.frame!r} does not exist; "
-                         f"frames: {[f.name for f in model.frames]}")
+        raise FrameError(
+            f"payload frame {payload.frame!r} does not exist; frames: {[f.name for f in model.frames]}"
+        )
     fid = model.getFrameId(payload.frame)
     frame = model.frames[fid]
     placement = frame.placement
@@ -355,9 +385,11 @@ def pseudo_inertia_min_eigenvalue(inertia: pin.Inertia | tuple) -> float:
 def _report(problems: list[str], strict: bool, what: str) -> None:
     if not problems:
         return
-    msg = (f"{what}: {len(problems)} inertia(s) are not physically consistent (expected a positive "
-           "definite pseudo-inertia: mass > 0, rotational inertia positive definite and satisfying the "
-           "triangle inequalities):\n  " + "\n  ".join(problems))
+    msg = (
+        f"{what}: {len(problems)} inertia(s) are not physically consistent (expected a positive "
+        "definite pseudo-inertia: mass > 0, rotational inertia positive definite and satisfying the "
+        "triangle inequalities):\n  " + "\n  ".join(problems)
+    )
     if strict:
         raise InertiaError(msg + "\n(pass strict=False to load with a warning)")
     warnings.warn(msg, stacklevel=3)
@@ -414,11 +446,16 @@ def validate_urdf(path: str | os.PathLike, *, strict: bool = True) -> ET.Element
             raw = None if in_el is None else in_el.get(k)
             vals[k] = 0.0 if raw is None else _floats(raw, 1, f"link {lname!r} inertia {k}")[0]
         if not all(math.isfinite(v) for v in vals.values()):
-            raise InertiaError(f"link {lname!r}: inertia {vals} is not finite, "
-                               "expected finite numbers [kg·m²]")
-        inertia = np.array([[vals["ixx"], vals["ixy"], vals["ixz"]],
-                            [vals["ixy"], vals["iyy"], vals["iyz"]],
-                            [vals["ixz"], vals["iyz"], vals["izz"]]])
+            raise InertiaError(
+                f"link {lname!r}: inertia {vals} is not finite, expected finite numbers [kg·m²]"
+            )
+        inertia = np.array(
+            [
+                [vals["ixx"], vals["ixy"], vals["ixz"]],
+                [vals["ixy"], vals["iyy"], vals["iyz"]],
+                [vals["ixz"], vals["iyz"], vals["izz"]],
+            ]
+        )
         if mass == 0.0 and not inertia.any():
             continue  # massless link (a frame): allowed
         if mass == 0.0:
@@ -427,8 +464,10 @@ def validate_urdf(path: str | os.PathLike, *, strict: bool = True) -> ET.Element
         ev = pseudo_inertia_min_eigenvalue((mass, np.zeros(3), inertia))
         if not ev > _INERTIA_TOL * max(1.0, mass):
             off = [vals["ixy"], vals["ixz"], vals["iyz"]]
-            problems.append(f"link {lname!r}: mass {mass} kg, inertia diag {np.diag(inertia).tolist()} "
-                            f"off-diag {off}, pseudo-inertia min eigenvalue {ev:.3g}")
+            problems.append(
+                f"link {lname!r}: mass {mass} kg, inertia diag {np.diag(inertia).tolist()} "
+                f"off-diag {off}, pseudo-inertia min eigenvalue {ev:.3g}"
+            )
     for joint in root.findall("joint"):
         jname = joint.get("name", "?")
         jtype = joint.get("type")
@@ -438,8 +477,9 @@ def validate_urdf(path: str | os.PathLike, *, strict: bool = True) -> ET.Element
         if axis_el is not None:
             axis = np.array(_floats(axis_el.get("xyz"), 3, f"joint {jname!r} axis"))
             if not np.all(np.isfinite(axis)) or np.linalg.norm(axis) < 1e-12:
-                raise JointError(f"joint {jname!r}: axis is {axis.tolist()}, "
-                                 "expected a finite non-zero vector")
+                raise JointError(
+                    f"joint {jname!r}: axis is {axis.tolist()}, expected a finite non-zero vector"
+                )
         lim = joint.find("limit")
         if lim is not None and jtype != "continuous":
             lo = lim.get("lower")
@@ -447,15 +487,17 @@ def validate_urdf(path: str | os.PathLike, *, strict: bool = True) -> ET.Element
             lo = 0.0 if lo is None else _floats(lo, 1, f"joint {jname!r} lower limit")[0]
             hi = 0.0 if hi is None else _floats(hi, 1, f"joint {jname!r} upper limit")[0]
             if lo > hi:
-                raise JointError(f"joint {jname!r}: lower limit {lo} is above upper limit {hi}, "
-                                 "expected lower <= upper")
+                raise JointError(
+                    f"joint {jname!r}: lower limit {lo} is above upper limit {hi}, expected lower <= upper"
+                )
             for key in ("effort", "velocity"):
                 raw = lim.get(key)
                 if raw is not None:
                     (val,) = _floats(raw, 1, f"joint {jname!r} {key} limit")
                     if not (math.isfinite(val) and val >= 0):
-                        raise JointError(f"joint {jname!r}: {key} limit is {val}, "
-                                         "expected a finite value >= 0")
+                        raise JointError(
+                            f"joint {jname!r}: {key} limit is {val}, expected a finite value >= 0"
+                        )
     _report(problems, strict, f"URDF {path.name}")
     return root
 
@@ -485,8 +527,10 @@ def _check_model_joints(model: pin.Model, what: str) -> None:
     for i in range(1, model.njoints):
         j = model.joints[i]
         if j.nq != j.nv:
-            raise JointError(f"{what}: joint {model.names[i]!r} has nq={j.nq} != nv={j.nv}; arc_pin targets "
-                             "revolute/prismatic chains (replace continuous joints by revolute ones)")
+            raise JointError(
+                f"{what}: joint {model.names[i]!r} has nq={j.nq} != nv={j.nv}; arc_pin targets "
+                "revolute/prismatic chains (replace continuous joints by revolute ones)"
+            )
     lo, hi = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
     bad = np.nonzero(lo > hi)[0]
     if bad.size:
@@ -513,18 +557,19 @@ def _erd_urdf(name: str) -> tuple[Path, list[str]]:
     if name == "ur3" and path.name == "ur5_robot.urdf":
         # example-robot-data 5.0 maps "ur3" to its UR5 loader; its own ur3_robot.urdf sits beside it
         path = path.with_name("ur3_robot.urdf")
-    return path, [
-        os.path.normpath(os.path.join(model_path, "..", ".."))]
+    return path, [os.path.normpath(os.path.join(model_path, "..", ".."))]
 
 
 def _resolve(spec: str | os.PathLike) -> tuple[str, Path, list[str], str]:
     """-> (name, urdf path, package dirs, source kind)."""
-    if isinstance(spec, os.PathLike) or (isinstance(spec, str) and (
-            spec.endswith(".urdf") or os.sep in spec or "/" in spec)):
+    if isinstance(spec, os.PathLike) or (
+        isinstance(spec, str) and (spec.endswith(".urdf") or os.sep in spec or "/" in spec)
+    ):
         path = Path(spec).expanduser()
         if not path.is_file():
-            raise RobotNotFoundError(f"URDF file {str(path)!r} does not exist "
-                                     "(expected a readable .urdf file)")
+            raise RobotNotFoundError(
+                f"URDF file {str(path)!r} does not exist (expected a readable .urdf file)"
+            )
         p = path.resolve()
         # package://<pkg>/... meshes of a ROS layout <ws>/<pkg>/urdf/x.urdf resolve from an ancestor
         return path.stem, p, [str(d) for d in list(p.parents)[:4]], "path"
@@ -562,10 +607,20 @@ def _sidecar(path: Path) -> dict:
         raise URDFError(f"side-car file {str(side)!r} is not valid JSON: {exc}") from None
 
 
-def load_robot(spec: str | os.PathLike, *, payload_mass: float | None = None, payload: Payload | None = None,
-               strict: bool | None = None, keep_fingers: bool = False, armature=None, viscous=None,
-               coulomb=None, tip_frame: str | None = None, package_dirs: Sequence[str] | None = None,
-               geometry: bool = True) -> Robot:
+def load_robot(
+    spec: str | os.PathLike,
+    *,
+    payload_mass: float | None = None,
+    payload: Payload | None = None,
+    strict: bool | None = None,
+    keep_fingers: bool = False,
+    armature=None,
+    viscous=None,
+    coulomb=None,
+    tip_frame: str | None = None,
+    package_dirs: Sequence[str] | None = None,
+    geometry: bool = True,
+) -> Robot:
     """Load and validate a robot arm.
 
     Args:
@@ -620,9 +675,11 @@ def load_robot(spec: str | os.PathLike, *, payload_mass: float | None = None, pa
 
     if "armature" in side:
         model.armature[:] = _joint_vector(side["armature"], nv, f"{path.name} side-car armature")
-    for value, attr, what in ((armature, "armature", "armature [kg·m²]"),
-                              (viscous, "damping", "viscous friction [N·m·s/rad]"),
-                              (coulomb, "friction", "Coulomb friction [N·m]")):
+    for value, attr, what in (
+        (armature, "armature", "armature [kg·m²]"),
+        (viscous, "damping", "viscous friction [N·m·s/rad]"),
+        (coulomb, "friction", "Coulomb friction [N·m]"),
+    ):
         if value is not None:
             getattr(model, attr)[:] = _joint_vector(value, nv, what)
     for attr in ("armature", "damping", "friction"):
@@ -635,15 +692,21 @@ def load_robot(spec: str | os.PathLike, *, payload_mass: float | None = None, pa
     tip = tip_frame or side.get("tip_frame") or EXAMPLE_ROBOT_DATA_ARMS.get(name)
     if tip is not None and not model.existFrame(tip):
         if tip_frame is not None:
-            raise FrameError(f"tip frame {tip!r} does not exist in robot {name!r}; "
-                             f"frames: {[f.name for f in model.frames]}")
+            raise FrameError(
+                f"tip frame {tip!r} does not exist in robot {name!r}; "
+                f"frames: {[f.name for f in model.frames]}"
+            )
         tip = None
     tip = tip or _default_tip_frame(model)
 
     law_spec = side.get("payload_law")
     if law_spec is not None:
-        law = Payload(1.0, law_spec.get("com", [0, 0, 0]), law_spec.get("inertia_per_kg", np.zeros((3, 3))),
-                      law_spec.get("frame", tip))
+        law = Payload(
+            1.0,
+            law_spec.get("com", [0, 0, 0]),
+            law_spec.get("inertia_per_kg", np.zeros((3, 3))),
+            law_spec.get("frame", tip),
+        )
     else:
         law = Payload(1.0, frame=tip)
     metadata = dict(side.get("metadata", {}))
@@ -652,8 +715,18 @@ def load_robot(spec: str | os.PathLike, *, payload_mass: float | None = None, pa
         metadata["payload_law"] = law_spec
 
     factory = _geometry_factory(path, dirs, full_model, lock) if geometry else None
-    robot = Robot(name, model, urdf_path=path, package_dirs=dirs, tip_frame=tip, payload=None,
-                  bare_model=model.copy(), payload_law=law, metadata=metadata, geometry_factory=factory)
+    robot = Robot(
+        name,
+        model,
+        urdf_path=path,
+        package_dirs=dirs,
+        tip_frame=tip,
+        payload=None,
+        bare_model=model.copy(),
+        payload_law=law,
+        metadata=metadata,
+        geometry_factory=factory,
+    )
     if payload is not None and payload_mass is not None:
         raise ParameterError("give payload_mass or payload, not both")
     if payload_mass is not None:

@@ -91,8 +91,11 @@ class Trajectory:
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Desired ``(qd (nq,) [rad], dqd (nv,) [rad/s], ddqd (nv,) [rad/s²])`` at time ``t`` [s]."""
         qd, dqd, ddqd, _ = self._evaluate(_check_time(t))
-        return (self._checked(qd, self.nq, "qd", t), self._checked(dqd, self.nv, "dqd", t),
-                self._checked(ddqd, self.nv, "ddqd", t))
+        return (
+            self._checked(qd, self.nq, "qd", t),
+            self._checked(dqd, self.nv, "dqd", t),
+            self._checked(ddqd, self.nv, "ddqd", t),
+        )
 
     def jerk(self, t: float) -> np.ndarray:
         """Third derivative of the desired position (nv,) [rad/s³] at time ``t`` [s]."""
@@ -119,8 +122,9 @@ class Trajectory:
             if a.size == n and a.ndim <= 2:
                 a = a.reshape(n)
             else:
-                raise TrajectoryError(f"trajectory output {name} at t={t} s: expected shape ({n},), "
-                                      f"got {a.shape}")
+                raise TrajectoryError(
+                    f"trajectory output {name} at t={t} s: expected shape ({n},), got {a.shape}"
+                )
         if not np.all(np.isfinite(a)):
             raise TrajectoryError(f"trajectory output {name} at t={t} s: expected finite values, got {a}")
         return a
@@ -162,9 +166,9 @@ class ExpSmoothedCosine(Trajectory):
         lam, w, a, b = self.rate, self.omega, self.a, self.b
         z = np.zeros(n)
         self._K0 = np.stack([a * self.c, z, z, z])
-        self._Ke = np.stack([-a * b, lam * a * b, -lam ** 2 * a * b, lam ** 3 * a * b])
-        self._Kc = np.stack([-a, z, a * w ** 2, z])
-        self._Ks = np.stack([z, a * w, z, -a * w ** 3])
+        self._Ke = np.stack([-a * b, lam * a * b, -(lam**2) * a * b, lam**3 * a * b])
+        self._Kc = np.stack([-a, z, a * w**2, z])
+        self._Ks = np.stack([z, a * w, z, -a * w**3])
 
     @classmethod
     def from_frequencies(cls, amplitude, omega, rate: float = 5.0) -> ExpSmoothedCosine:
@@ -202,9 +206,14 @@ def chapter7_trajectory(amplitude2: float = 1.0) -> ExpSmoothedCosine:
     Returns:
         A 2-joint :class:`Trajectory`.
     """
-    return ExpSmoothedCosine(amplitude=[1.5, float(amplitude2)], offset=[1.181, 1.3045],
-                             exp_coeff=[0.3343, 0.538], omega=[math.pi, 4.0 * math.pi / 3.0],
-                             phase=[0.561, 0.697], rate=5.0)
+    return ExpSmoothedCosine(
+        amplitude=[1.5, float(amplitude2)],
+        offset=[1.181, 1.3045],
+        exp_coeff=[0.3343, 0.538],
+        omega=[math.pi, 4.0 * math.pi / 3.0],
+        phase=[0.561, 0.697],
+        rate=5.0,
+    )
 
 
 class _SmoothStart:
@@ -227,8 +236,12 @@ class _SmoothStart:
         p = self.c0 + self.c1 * t + self.c2 * t * t
         p1 = self.c1 + 2.0 * self.c2 * t
         p2 = 2.0 * self.c2
-        return (p * e, (p1 - lam * p) * e, (p2 - 2 * lam * p1 + lam * lam * p) * e,
-                (-3 * lam * p2 + 3 * lam * lam * p1 - lam ** 3 * p) * e)
+        return (
+            p * e,
+            (p1 - lam * p) * e,
+            (p2 - 2 * lam * p1 + lam * lam * p) * e,
+            (-3 * lam * p2 + 3 * lam * lam * p1 - lam**3 * p) * e,
+        )
 
 
 class Sinusoid(Trajectory):
@@ -268,8 +281,10 @@ class Sinusoid(Trajectory):
             if isinstance(initial, tuple):
                 if len(initial) != 3:
                     raise ShapeError(f"initial: expected (q, dq, ddq), got a tuple of length {len(initial)}")
-                qi, dqi, ddqi = (_vec(x, n, nm) for x, nm in zip(initial, ("initial q", "initial dq",
-                                                                          "initial ddq"), strict=True))
+                qi, dqi, ddqi = (
+                    _vec(x, n, nm)
+                    for x, nm in zip(initial, ("initial q", "initial dq", "initial ddq"), strict=True)
+                )
             else:
                 qi, dqi, ddqi = _vec(initial, n, "initial"), np.zeros(n), np.zeros(n)
             s0, s1, s2, _ = self._plain(0.0)
@@ -279,7 +294,7 @@ class Sinusoid(Trajectory):
         arg = self.omega * t + self.phase
         s, c = np.sin(arg), np.cos(arg)
         w, a = self.omega, self.amplitude
-        return self.q0 + a * s, a * w * c, -a * w * w * s, -a * w ** 3 * c
+        return self.q0 + a * s, a * w * c, -a * w * w * s, -a * w**3 * c
 
     def _evaluate(self, t: float):
         out = self._plain(t)
@@ -324,10 +339,10 @@ class PointToPoint(Trajectory):
         if tau <= 0.0 or tau >= 1.0:
             z = np.zeros(self.nv)
             return (self.q0.copy() if tau <= 0.0 else self.q1.copy()), z, z.copy(), z.copy()
-        s = tau ** 3 * (10 - 15 * tau + 6 * tau * tau)
-        s1 = 30 * tau ** 2 * (1 - tau) ** 2 / T
-        s2 = 60 * tau * (1 - 3 * tau + 2 * tau * tau) / T ** 2
-        s3 = 60 * (1 - 6 * tau + 6 * tau * tau) / T ** 3
+        s = tau**3 * (10 - 15 * tau + 6 * tau * tau)
+        s1 = 30 * tau**2 * (1 - tau) ** 2 / T
+        s2 = 60 * tau * (1 - 3 * tau + 2 * tau * tau) / T**2
+        s3 = 60 * (1 - 6 * tau + 6 * tau * tau) / T**3
         return self.q0 + dq * s, dq * s1, dq * s2, dq * s3
 
 
@@ -354,8 +369,9 @@ class MultiSine(Trajectory):
         a = np.atleast_2d(np.asarray(sin_coeffs, dtype=float))
         b = np.atleast_2d(np.asarray(cos_coeffs, dtype=float))
         if a.shape != b.shape:
-            raise ShapeError(f"sin_coeffs and cos_coeffs must have the same shape (n, L), got {a.shape} "
-                             f"and {b.shape}")
+            raise ShapeError(
+                f"sin_coeffs and cos_coeffs must have the same shape (n, L), got {a.shape} and {b.shape}"
+            )
         if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
             raise NonFiniteError("MultiSine coefficients must be finite")
         n = a.shape[0]
@@ -373,7 +389,7 @@ class MultiSine(Trajectory):
 
     def acceleration_bound(self) -> np.ndarray:
         r"""Guaranteed bound (n,) on |ddqd| [rad/s²]: :math:`\sum_l (l\omega_f)^2 (|a_{il}| + |b_{il}|)`."""
-        return ((np.abs(self.a) + np.abs(self.b)) * self._w ** 2).sum(axis=1)
+        return ((np.abs(self.a) + np.abs(self.b)) * self._w**2).sum(axis=1)
 
     def _evaluate(self, t: float):
         w = self._w
@@ -382,13 +398,21 @@ class MultiSine(Trajectory):
         q = self.offset + a @ s + b @ c
         dq = a @ (w * c) - b @ (w * s)
         ddq = -(a @ (w * w * s) + b @ (w * w * c))
-        jerk = -(a @ (w ** 3 * c)) + b @ (w ** 3 * s)
+        jerk = -(a @ (w**3 * c)) + b @ (w**3 * s)
         return q, dq, ddq, jerk
 
 
-def exciting_trajectory(robot_or_model, *, n_harmonics: int = 5, base_freq_hz: float = 0.1,
-                        position_fraction: float = 0.8, velocity_fraction: float = 0.5,
-                        acceleration_limit=None, default_range: float = 1.0, seed: int = 0) -> MultiSine:
+def exciting_trajectory(
+    robot_or_model,
+    *,
+    n_harmonics: int = 5,
+    base_freq_hz: float = 0.1,
+    position_fraction: float = 0.8,
+    velocity_fraction: float = 0.5,
+    acceleration_limit=None,
+    default_range: float = 1.0,
+    seed: int = 0,
+) -> MultiSine:
     """A seeded random multi-sine that provably stays within the joint limits of any arm.
 
     The offset is the middle of each joint's position range; random Fourier coefficients are
@@ -415,8 +439,9 @@ def exciting_trajectory(robot_or_model, *, n_harmonics: int = 5, base_freq_hz: f
 
     model = getattr(robot_or_model, "model", robot_or_model)
     if model.nq != model.nv:
-        raise ShapeError(f"exciting_trajectory needs nq == nv (revolute/prismatic arm), got nq={model.nq}, "
-                         f"nv={model.nv}")
+        raise ShapeError(
+            f"exciting_trajectory needs nq == nv (revolute/prismatic arm), got nq={model.nq}, nv={model.nv}"
+        )
     for name, v in (("position_fraction", position_fraction), ("velocity_fraction", velocity_fraction)):
         if not (0 < v <= 1):
             raise TrajectoryError(f"{name} must be in (0, 1], got {v!r}")
@@ -443,7 +468,7 @@ def exciting_trajectory(robot_or_model, *, n_harmonics: int = 5, base_freq_hz: f
         amax = _vec(acceleration_limit, n, "acceleration_limit")
         if np.any(amax <= 0):
             raise TrajectoryError(f"acceleration_limit must be > 0 [rad/s²], got {amax}")
-        scale = np.minimum(scale, amax / (amp * w ** 2).sum(axis=1))
+        scale = np.minimum(scale, amax / (amp * w**2).sum(axis=1))
     return MultiSine(center, a * scale[:, None], b * scale[:, None], base_freq_hz)
 
 
@@ -457,8 +482,14 @@ class FunctionTrajectory(Trajectory):
         nq: position dimension (defaults to nv).
     """
 
-    def __init__(self, fn: Callable[[float], Any], nv: int | None = None, *,
-                 jerk: Callable[[float], Any] | None = None, nq: int | None = None):
+    def __init__(
+        self,
+        fn: Callable[[float], Any],
+        nv: int | None = None,
+        *,
+        jerk: Callable[[float], Any] | None = None,
+        nq: int | None = None,
+    ):
         if not callable(fn):
             raise TrajectoryError(f"expected a callable t -> (qd, dqd, ddqd), got {type(fn).__name__}")
         if nv is None:
@@ -473,8 +504,10 @@ class FunctionTrajectory(Trajectory):
     def _evaluate(self, t: float):
         out = self._fn(t)
         if not isinstance(out, (tuple, list)) or len(out) != 3:
-            raise TrajectoryError(f"the trajectory callable must return a tuple (qd, dqd, ddqd) at t={t} s, "
-                                  f"got {type(out).__name__}")
+            raise TrajectoryError(
+                f"the trajectory callable must return a tuple (qd, dqd, ddqd) at t={t} s, "
+                f"got {type(out).__name__}"
+            )
         return out[0], out[1], out[2], (None if self._jerk is None else self._jerk(t))
 
 

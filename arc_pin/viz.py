@@ -105,9 +105,11 @@ def _serve_main(argv: list[str] | None = None) -> int:
 
     loop = tornado.ioloop.IOLoop.current()
     if a.parent_pid is not None:
+
         def _watch_parent():
             if os.getppid() != a.parent_pid:  # re-parented: the owner died without close()
                 loop.stop()
+
         tornado.ioloop.PeriodicCallback(_watch_parent, 500).start()
     signal.signal(signal.SIGTERM, lambda *_: loop.add_callback_from_signal(loop.stop))
     with contextlib.suppress(KeyboardInterrupt):
@@ -122,8 +124,13 @@ def _start_server(port: int | None) -> tuple[subprocess.Popen, str, str]:
         if not (isinstance(port, int | np.integer) and 0 < int(port) < 65536):
             raise ViewerError(f"port must be an integer in [1, 65535], got {port!r}")
         cmd += ["--port", str(int(port))]
-    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, start_new_session=True)
+    proc = subprocess.Popen(
+        cmd,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     import selectors
 
     with selectors.DefaultSelector() as sel:  # never block forever on a silent server
@@ -185,9 +192,19 @@ def find_chromium() -> str | None:
 #: leaves WebGL on the SwiftShader software rasterizer (an automatic fallback Chromium logs as
 #: deprecated); ``--enable-unsafe-swiftshader`` opts in explicitly. ``--use-gl=swiftshader``
 #: gives a blank page.
-CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  "--enable-unsafe-swiftshader", "--hide-scrollbars", "--mute-audio")
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",
+    "--hide-scrollbars",
+    "--mute-audio",
+)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -196,7 +213,7 @@ CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 def _resolve_mesh(filename: str, urdf_dir: Path | None, package_dirs: list[str]) -> Path | None:
     """File of a URDF mesh reference (``package://``, ``file://``, absolute or relative), or None."""
     if filename.startswith("package://"):
-        rest = filename[len("package://"):]
+        rest = filename[len("package://") :]
         pkg, _, rel = rest.partition("/")
         dirs = list(package_dirs) + [d for d in os.environ.get("ROS_PACKAGE_PATH", "").split(":") if d]
         if urdf_dir is not None:  # a ROS package layout: <ws>/<pkg>/urdf/robot.urdf
@@ -207,7 +224,7 @@ def _resolve_mesh(filename: str, urdf_dir: Path | None, package_dirs: list[str])
                     return cand
         return None
     if filename.startswith("file://"):
-        filename = filename[len("file://"):]
+        filename = filename[len("file://") :]
     p = Path(filename)
     if not p.is_absolute() and urdf_dir is not None:
         p = urdf_dir / p
@@ -260,9 +277,12 @@ def _geometry_from_urdf(model, urdf_path: Path, package_dirs: list[str], kind: s
                 f = _resolve_mesh(ref, urdf_path.parent, package_dirs)
                 if f is None or f.suffix.lower() not in _MESH_SUFFIXES:
                     why = "cannot be found" if f is None else f"has an unsupported format {f.suffix!r}"
-                    warnings.warn(f"arc_pin.viz: mesh {ref!r} of link {name!r} in {urdf_path} {why} "
-                                  f"(package_dirs={package_dirs}); drawing that link from its collision "
-                                  f"geometry or simple shapes", stacklevel=3)
+                    warnings.warn(
+                        f"arc_pin.viz: mesh {ref!r} of link {name!r} in {urdf_path} {why} "
+                        f"(package_dirs={package_dirs}); drawing that link from its collision "
+                        f"geometry or simple shapes",
+                        stacklevel=3,
+                    )
                     missing.add(name)
                     continue
                 geom, mesh_path = coal.BVHModelOBBRSS(), str(f)
@@ -372,20 +392,26 @@ def _drawable_visuals(robot, model, name: str):
             cm, _ = _geometry_from_urdf(model, Path(urdf), pkgs, "collision")
     out = pin.GeometryModel()
     missing_joints: set[int] = {model.frames[model.getFrameId(n)].parentJoint for n in missing_links}
-    for go in (vm.geometryObjects if vm is not None else []):
+    for go in vm.geometryObjects if vm is not None else []:
         if _usable(go):
             out.addGeometryObject(go.copy())
         else:
-            warnings.warn(f"arc_pin.viz: mesh file {go.meshPath!r} of {go.name!r} ({name}) cannot be read; "
-                          f"drawing that link from its collision geometry or simple shapes", stacklevel=3)
+            warnings.warn(
+                f"arc_pin.viz: mesh file {go.meshPath!r} of {go.name!r} ({name}) cannot be read; "
+                f"drawing that link from its collision geometry or simple shapes",
+                stacklevel=3,
+            )
             missing_joints.add(go.parentJoint)
     if out.ngeoms == 0 and not missing_joints:
-        warnings.warn(f"arc_pin.viz: robot {name!r} has no visual geometry; drawing its collision "
-                      f"geometry (or simple shapes)", stacklevel=3)
+        warnings.warn(
+            f"arc_pin.viz: robot {name!r} has no visual geometry; drawing its collision "
+            f"geometry (or simple shapes)",
+            stacklevel=3,
+        )
         missing_joints = set(range(1, model.njoints))
     if missing_joints:
         covered: set[int] = set()
-        for go in (cm.geometryObjects if cm is not None else []):
+        for go in cm.geometryObjects if cm is not None else []:
             if go.parentJoint in missing_joints and _usable(go):
                 c = go.copy()
                 c.name = "collision_" + c.name
@@ -408,8 +434,9 @@ def _payload_geometry(robot, model):
         return None
     f = model.frames[model.getFrameId(pl.frame)]
     r = float(np.clip((3.0 * max(pl.mass, 1e-6) / (4.0 * math.pi * PAYLOAD_DENSITY)) ** (1 / 3), 0.015, 0.15))
-    go = pin.GeometryObject("payload", f.parentJoint, f.placement * pin.SE3(np.eye(3), np.asarray(pl.com)),
-                            coal.Sphere(r))
+    go = pin.GeometryObject(
+        "payload", f.parentJoint, f.placement * pin.SE3(np.eye(3), np.asarray(pl.com)), coal.Sphere(r)
+    )
     go.meshColor = np.array(PAYLOAD_RGBA)
     return go
 
@@ -427,8 +454,9 @@ def _as_robot(robot):
     return robot
 
 
-def frame_samples(t: np.ndarray, speed: float, fps: float,
-                  max_frames: int) -> tuple[np.ndarray, float, float]:
+def frame_samples(
+    t: np.ndarray, speed: float, fps: float, max_frames: int
+) -> tuple[np.ndarray, float, float]:
     r"""Which sample each animation frame shows, so that a result plays at its real time base.
 
     Frame i shows the sample nearest to :math:`t_0 + i\,\text{speed}/\text{fps}`; the frame rate is
@@ -470,16 +498,25 @@ class Viewer:
         ViewerError: the server cannot be started or does not answer.
     """
 
-    def __init__(self, robot, *, open: bool = False, zmq_url: str | None = None, port: int | None = None,
-                 ghost: bool = True):
+    def __init__(
+        self,
+        robot,
+        *,
+        open: bool = False,
+        zmq_url: str | None = None,
+        port: int | None = None,
+        ghost: bool = True,
+    ):
         with warnings.catch_warnings():  # meshcat 0.3 imports the deprecated zmq.eventloop.ioloop
             warnings.simplefilter("ignore", DeprecationWarning)
             try:
                 import meshcat
                 import meshcat.visualizer
             except ModuleNotFoundError as e:
-                raise ViewerError("the browser viewer needs the 'meshcat' package; expected it installed "
-                                  "with: pip install 'arc_pin[viz]'") from e
+                raise ViewerError(
+                    "the browser viewer needs the 'meshcat' package; expected it installed "
+                    "with: pip install 'arc_pin[viz]'"
+                ) from e
         import pinocchio as pin
         import zmq
         from pinocchio.visualize import MeshcatVisualizer
@@ -547,8 +584,10 @@ class Viewer:
             s.send(b"url")
             return s.recv().decode("utf-8")
         except zmq.ZMQError as exc:
-            raise ViewerError(f"no Meshcat server answers at zmq_url={zmq_url!r} ({exc}); start one with "
-                              f"`meshcat-server` or pass zmq_url=None") from None
+            raise ViewerError(
+                f"no Meshcat server answers at zmq_url={zmq_url!r} ({exc}); start one with "
+                f"`meshcat-server` or pass zmq_url=None"
+            ) from None
         finally:
             s.close()
 
@@ -568,8 +607,9 @@ class Viewer:
                 self._window.connect_zmq()
                 self._window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(ZMQ_TIMEOUT_S * 1000))
             alive = "running" if self._proc is None or self._proc.poll() is None else "exited"
-            raise ViewerError(f"the Meshcat server at {self._zmq_url} did not answer ({exc}; server "
-                              f"process {alive})") from None
+            raise ViewerError(
+                f"the Meshcat server at {self._zmq_url} did not answer ({exc}; server process {alive})"
+            ) from None
 
     def _ensure_ghost(self) -> bool:
         """Load the translucent ghost robot on first use (it doubles the meshes sent)."""
@@ -594,8 +634,9 @@ class Viewer:
     def _check_q(self, q, what: str = "q") -> np.ndarray:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.model.nq,):
-            raise ShapeError(f"{what} must have shape ({self.model.nq},) for robot {self.name!r}, "
-                             f"got {q.shape}")
+            raise ShapeError(
+                f"{what} must have shape ({self.model.nq},) for robot {self.name!r}, got {q.shape}"
+            )
         if not np.all(np.isfinite(q)):
             raise NonFiniteError(f"{what} must be finite, got {q}")
         return q
@@ -677,7 +718,8 @@ class Viewer:
         pts = np.asarray(segs, dtype=np.float32).T
         self._vis["/Grid"].set_property("visible", False)
         self._vis[f"{_ROOT}/ground"].set_object(
-            mg.LineSegments(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=0x8A8A8A, linewidth=1.0)))
+            mg.LineSegments(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=0x8A8A8A, linewidth=1.0))
+        )
 
     def ee_positions(self, q_traj, frame: str | None = None) -> np.ndarray:
         """World positions (N, 3) [m] of ``frame`` (default: the tip frame) along ``q_traj`` (N, nq)."""
@@ -694,8 +736,9 @@ class Viewer:
             out[k] = pin.updateFramePlacement(self.model, data, fid).translation
         return out
 
-    def show_path(self, points, *, name: str = "path", color: int = ACTUAL_PATH_COLOR,
-                  linewidth: float = 2.0) -> None:
+    def show_path(
+        self, points, *, name: str = "path", color: int = ACTUAL_PATH_COLOR, linewidth: float = 2.0
+    ) -> None:
         """Draw a polyline through ``points`` (N, 3) [m] (world frame), e.g. an end-effector path."""
         import meshcat.geometry as mg
 
@@ -706,11 +749,21 @@ class Viewer:
             raise NonFiniteError("path points must be finite")
         with self._talk():
             self._vis[f"{_ROOT}/paths/{name}"].set_object(
-                mg.Line(mg.PointsGeometry(pts.T.astype(np.float32)),
-                        mg.LineBasicMaterial(color=int(color), linewidth=linewidth)))
+                mg.Line(
+                    mg.PointsGeometry(pts.T.astype(np.float32)),
+                    mg.LineBasicMaterial(color=int(color), linewidth=linewidth),
+                )
+            )
 
-    def add_force_arrow(self, frame: str, force, *, name: str | None = None, scale: float | None = None,
-                        color: int = FORCE_COLOR) -> str:
+    def add_force_arrow(
+        self,
+        frame: str,
+        force,
+        *,
+        name: str | None = None,
+        scale: float | None = None,
+        color: int = FORCE_COLOR,
+    ) -> str:
         """Draw a force ``force`` (3,) [N] (world axes) as an arrow at the origin of ``frame``.
 
         The arrow's length is ``scale * ||force||`` [m] (default scale: 0.3 robot sizes per
@@ -773,8 +826,18 @@ class Viewer:
         node["head"].set_object(mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.5 * r), mat)
         node["head"].set_transform(_translation(0.0, length - head / 2, 0.0))
 
-    def play(self, result, speed: float = 1.0, *, fps: float = 30.0, ghost: bool = True, paths: bool = True,
-             repetitions: int | float = 1, max_frames: int = 6000, payload_mass=None) -> float:
+    def play(
+        self,
+        result,
+        speed: float = 1.0,
+        *,
+        fps: float = 30.0,
+        ghost: bool = True,
+        paths: bool = True,
+        repetitions: int | float = 1,
+        max_frames: int = 6000,
+        payload_mass=None,
+    ) -> float:
         r"""Animate ``result`` (q, and q_d as a ghost) at its real time base divided by ``speed``.
 
         Frame i of the Meshcat animation (at ``fps`` frames per second) shows the sample nearest to
@@ -812,9 +875,12 @@ class Viewer:
             raise ShapeError(f"result must have t (N,) and q (N, nq), got t {t.shape}, q {q.shape}")
         if q.shape[1] != self.model.nq:
             other = (getattr(result, "meta", None) or {}).get("robot")
-            raise ShapeError(f"result has q with {q.shape[1]} columns but this viewer's robot {self.name!r} "
-                             f"has nq = {self.model.nq}" + (f" (the result is of robot {other!r})" if other
-                                                            else "") + "; view it with its own robot")
+            raise ShapeError(
+                f"result has q with {q.shape[1]} columns but this viewer's robot {self.name!r} "
+                f"has nq = {self.model.nq}"
+                + (f" (the result is of robot {other!r})" if other else "")
+                + "; view it with its own robot"
+            )
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(t))):
             raise NonFiniteError("result.t and result.q must be finite to be played")
         if np.any(np.diff(t) <= 0):
@@ -833,11 +899,14 @@ class Viewer:
             pm = np.asarray(payload_mass, dtype=float).reshape(-1)
             pl = getattr(self.robot, "payload", None)
             if pm.shape != t.shape:
-                raise ShapeError(f"payload_mass must have shape {t.shape} (one value per sample), "
-                                 f"got {pm.shape}")
+                raise ShapeError(
+                    f"payload_mass must have shape {t.shape} (one value per sample), got {pm.shape}"
+                )
             if pl is None or not self.visual_model.existGeometryName("payload"):
-                raise ViewerError(f"robot {self.name!r} has no payload body to scale; load it with a payload "
-                                  f"(load_robot(..., payload_mass=...))")
+                raise ViewerError(
+                    f"robot {self.name!r} has no payload body to scale; load it with a payload "
+                    f"(load_robot(..., payload_mass=...))"
+                )
             scale = np.clip(np.nan_to_num(pm / pl.mass, nan=0.0), 1e-3, None) ** (1.0 / 3.0)
         idx, fps, duration = frame_samples(t, speed, fps, max_frames)
 
@@ -860,7 +929,8 @@ class Viewer:
                         if scale is not None:
                             s = float(scale[k])
                             frame[f"{_ROOT}/robot/visuals/payload/<object>"].set_property(
-                                "scale", "vector3", [s, s, s])
+                                "scale", "vector3", [s, s, s]
+                            )
                         if show_ghost:
                             self._ghost.viewer = frame
                             self._ghost.display(qd[k])
@@ -926,10 +996,21 @@ class Viewer:
         if exe is None:
             raise ViewerError("no Chromium found (install Debian's `chromium` or set $ARC_PIN_CHROMIUM)")
         with tempfile.TemporaryDirectory(prefix="arc_pin_chromium_") as profile:
-            cmd = [exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--window-size={width},{height}",
-                   "--remote-debugging-port=0", self.url]
-            proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                    stderr=subprocess.DEVNULL, start_new_session=True)
+            cmd = [
+                exe,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={profile}",
+                f"--window-size={width},{height}",
+                "--remote-debugging-port=0",
+                self.url,
+            ]
+            proc = subprocess.Popen(
+                cmd,
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                start_new_session=True,
+            )
             self._browser = proc
             try:
                 yield self
@@ -939,8 +1020,15 @@ class Viewer:
                     os.killpg(proc.pid, signal.SIGKILL)  # its own session: the browser and its helpers
                 proc.wait()
 
-    def screenshot(self, path=None, *, width: int = 800, height: int = 600, chromium: str | None = None,
-                   timeout: float = 120.0) -> np.ndarray:
+    def screenshot(
+        self,
+        path=None,
+        *,
+        width: int = 800,
+        height: int = 600,
+        chromium: str | None = None,
+        timeout: float = 120.0,
+    ) -> np.ndarray:
         """Render the scene in headless Chromium and return the WebGL canvas as RGBA (H, W, 4) uint8.
 
         Chromium opens :attr:`url`, receives the scene over the websocket, and answers Meshcat's
@@ -1016,17 +1104,27 @@ def _robot_of(result, robot=None):
         if spec is None and isinstance(v, str) and v:
             spec = v
     if spec is None:
-        raise ViewerError(f"cannot tell which robot a result belongs to: its meta has none of the keys "
-                          f"'urdf_path', 'robot', 'plant_robot', 'robot_name' (keys: {sorted(meta)})")
+        raise ViewerError(
+            f"cannot tell which robot a result belongs to: its meta has none of the keys "
+            f"'urdf_path', 'robot', 'plant_robot', 'robot_name' (keys: {sorted(meta)})"
+        )
     try:
         return _as_robot(spec)
     except FileNotFoundError as exc:
-        raise ViewerError(f"cannot load the robot {spec!r} named in the result's meta ({exc}); "
-                          f"pass robot= to serve_results") from None
+        raise ViewerError(
+            f"cannot load the robot {spec!r} named in the result's meta ({exc}); pass robot= to serve_results"
+        ) from None
 
 
-def serve_results(results: dict, *, robot=None, speed: float = 1.0, port: int | None = None,
-                  max_cycles: int | None = None, pause_s: float = 1.0) -> None:
+def serve_results(
+    results: dict,
+    *,
+    robot=None,
+    speed: float = 1.0,
+    port: int | None = None,
+    max_cycles: int | None = None,
+    pause_s: float = 1.0,
+) -> None:
     """Serve a Meshcat playback of ``results`` on 127.0.0.1, one after the other, until Ctrl-C.
 
     Used by ``arc-pin reproduce ... --view`` and ``arc-pin run ... --view``. The robot is the one
@@ -1044,8 +1142,10 @@ def serve_results(results: dict, *, robot=None, speed: float = 1.0, port: int | 
     """
     playable = {k: r for k, r in dict(results).items() if hasattr(r, "q") and hasattr(r, "t")}
     if not playable:
-        raise ViewerError(f"no playable results (robot motions with t and q) among {list(results)[:6]}; "
-                          f"--view shows arm simulations (table-7.1, run), not the Part I examples")
+        raise ViewerError(
+            f"no playable results (robot motions with t and q) among {list(results)[:6]}; "
+            f"--view shows arm simulations (table-7.1, run), not the Part I examples"
+        )
     first = next(iter(playable.values()))
     viewer = Viewer(_robot_of(first, robot), port=port)
     try:
@@ -1054,8 +1154,11 @@ def serve_results(results: dict, *, robot=None, speed: float = 1.0, port: int | 
         while max_cycles is None or cycle < max_cycles:
             for name, res in playable.items():
                 if np.asarray(res.q).shape[1:] != (viewer.model.nq,):
-                    print(f"arc-pin: skipping {name}: q has shape {np.asarray(res.q).shape[1:]}, "
-                          f"the robot has nq = {viewer.model.nq}", flush=True)
+                    print(
+                        f"arc-pin: skipping {name}: q has shape {np.asarray(res.q).shape[1:]}, "
+                        f"the robot has nq = {viewer.model.nq}",
+                        flush=True,
+                    )
                     continue
                 print(f"arc-pin: playing {name}", flush=True)
                 time.sleep(viewer.play(res, speed=speed) + pause_s)

@@ -34,8 +34,8 @@ def show(fig):
     fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
     display(Image(data=buf.getvalue()))'''
 
-SHOW_FIGURES = '''for f in report.figures:
-    display(Image(filename=str(f)))'''
+SHOW_FIGURES = """for f in report.figures:
+    display(Image(filename=str(f)))"""
 
 
 def nb(cells: list[tuple[str, str]]) -> nbformat.NotebookNode:
@@ -76,20 +76,23 @@ Three controllers of `arc_pin.theory.first_order.FirstOrderController`:
   $\varepsilon_\theta$: the DRC guarantee (Theorem 4 A, the bound (2.19)) **and** asymptotic tracking
   when $\Delta = 0$ (Theorem 4 B).
 """),
-    code(SETUP + '''
+    code(
+        SETUP
+        + """
 
 from arc_pin.plots.common import new_figure
 from arc_pin.theory.first_order import FirstOrderController, FirstOrderSystem, theorem2_bound
 from arc_pin.theory.sampled import simulate_sampled
 
-T_FINAL = 4.0 if QUICK else 10.0   # [s]'''),
+T_FINAL = 4.0 if QUICK else 10.0   # [s]"""
+    ),
     md(r"""
 The plant: $\varphi(x,t) = [x^2, \sin t]$, true $\theta = (1, -0.5)$ inside
 $\Omega_\theta = [0, 2]\times[-1, 1]$, and a disturbance $\Delta = 0.5\sin 5t + 0.3\cos x$ with the
 known bound $\delta = 0.8$. The desired trajectory is $x_d = \sin t$; the run starts from
 $x(0) = 0.6$ (a real transient) with the estimate at the corner $\hat\theta(0) = (2, 1)$ of $\Omega_\theta$.
 """),
-    code('''THETA = np.array([1.0, -0.5])
+    code("""THETA = np.array([1.0, -0.5])
 system = FirstOrderSystem(lambda x, t: np.array([x * x, np.sin(t)]),
                           theta_min=[0.0, -1.0], theta_max=[2.0, 1.0], delta=0.8)
 
@@ -125,7 +128,7 @@ for case, runs in (("with disturbance", with_d), ("without disturbance", without
         e = r.x[:, 0] - np.sin(r.t)
         print(f"{case:20s} {name:4s} max|e| = {np.abs(e).max():.4f}   "
               f"|e| over the last second = {np.abs(e[r.t > r.t[-1] - 1]).max():.5f}   "
-              f"theta_hat(T) = {np.round(r.theta_hat[-1], 3)}")'''),
+              f"theta_hat(T) = {np.round(r.theta_hat[-1], 3)}")"""),
     md(r"""
 ### Tracking errors
 
@@ -135,14 +138,14 @@ asymptotic tracking, slow here because of the moderate adaptation rate); DRC's e
 so its error does not shrink (compare the printed errors over the last second; set `QUICK = False`
 for the 10 s run).
 """),
-    code('''fig, axes = new_figure(1, 2, figsize=(11, 3.6), sharex=False)
+    code("""fig, axes = new_figure(1, 2, figsize=(11, 3.6), sharex=False)
 for ax, (title, runs) in zip(axes[0], (("with disturbance", with_d), ("without disturbance", without_d))):
     for (name, r), ls in zip(runs.items(), ("-", "--", "-.")):
         ax.plot(r.t, r.x[:, 0] - np.sin(r.t), ls, label=name)
     ax.set(title=f"tracking error e = x - x_d, {title}", xlabel="t [s]", ylabel="e", ylim=(-0.35, 0.65))
     ax.grid(alpha=0.3)
     ax.legend()
-show(fig)'''),
+show(fig)"""),
     md(r"""
 ### The guaranteed transient (2.19)
 
@@ -151,7 +154,7 @@ $V_s(t) \le e^{-2kt}V_s(0) + \int_0^t e^{-2k(t-\nu)}\varepsilon(\nu)\,d\nu$
 whatever the disturbance and the estimate. `theorem2_bound` evaluates the right-hand side; the
 simulated ARC and DRC stay under it.
 """),
-    code('''fig, axes = new_figure(1, 1, figsize=(7, 3.6))
+    code("""fig, axes = new_figure(1, 1, figsize=(7, 3.6))
 ax = axes[0, 0]
 for name, ls in (("ARC", "-"), ("DRC", "--")):
     r = with_d[name]
@@ -163,14 +166,14 @@ ax.semilogy(r.t, bound, "k:", label="bound (2.19)")
 ax.set(xlabel="t [s]", ylabel="V_s", title="ARC/DRC stay below the bound (2.19), with disturbance")
 ax.grid(alpha=0.3)
 ax.legend()
-show(fig)'''),
+show(fig)"""),
     md(r"""
 ### Parameter estimates
 
 The projection keeps ARC's $\hat\theta_\pi$ inside $\Omega_\theta$ (the smooth projection (2.30)
 allows a margin $\varepsilon_\theta$); AC's estimate is free to wander when the disturbance acts.
 """),
-    code('''fig, axes = new_figure(1, 2, figsize=(11, 3.4), sharex=False)
+    code("""fig, axes = new_figure(1, 2, figsize=(11, 3.4), sharex=False)
 for i, ax in enumerate(axes[0]):
     for name, ls in (("AC", "--"), ("ARC", "-")):
         r = with_d[name]
@@ -180,7 +183,7 @@ for i, ax in enumerate(axes[0]):
     ax.set(title=f"estimate of θ{i + 1} (with disturbance)", xlabel="t [s]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small")
-show(fig)'''),
+show(fig)"""),
 ]
 
 # ------------------------------------------------------------------------------------------------
@@ -198,13 +201,16 @@ The controllers are built symbolically by `arc_pin.theory.backstepping` (the rec
 §3.3, with sympy for the partial derivatives); `experiments.get("fig-3")` runs the nine cases,
 checks the dissertation's claims and draws Figs 3.1–3.9.
 """),
-    code(SETUP + '''
+    code(
+        SETUP
+        + """
 
 from arc_pin import experiments
-from arc_pin.plots.common import new_figure'''),
-    code('''fig3 = experiments.get("fig-3")
+from arc_pin.plots.common import new_figure"""
+    ),
+    code("""fig3 = experiments.get("fig-3")
 report = fig3.reproduce(FIG_DIR, quick=QUICK, progress=False, sensitivity=not QUICK)
-print(report.text)'''),
+print(report.text)"""),
     md("The figures, in the dissertation's numbering:"),
     code(SHOW_FIGURES),
     md(r"""
@@ -213,7 +219,7 @@ print(report.text)'''),
 AC is exact without disturbance but loses accuracy as soon as $d \ne 0$; ARC keeps DRC's
 guaranteed bound and adds the adaptation's accuracy.
 """),
-    code('''fig, axes = new_figure(1, 1, figsize=(7, 3.6))
+    code("""fig, axes = new_figure(1, 1, figsize=(7, 3.6))
 ax = axes[0, 0]
 for m, ls in (("ARC", "-"), ("DRC", "--"), ("AC", "-.")):
     r = report.results[f"0.02/{m}"]
@@ -221,7 +227,7 @@ for m, ls in (("ARC", "-"), ("DRC", "--"), ("AC", "-.")):
 ax.set(xlabel="t [s]", ylabel="z1", title="tracking error, d1 = d2 = 0.02")
 ax.grid(alpha=0.3)
 ax.legend()
-show(fig)'''),
+show(fig)"""),
 ]
 
 # ------------------------------------------------------------------------------------------------
@@ -237,13 +243,16 @@ a less rich $y_d$ (case ``exp``). The controllers come from `arc_pin.theory.mimo
 prints PASS/FAIL beside each; with the short horizon of the test suite some final-accuracy
 claims are only indicative) and draws Figs 6.1–6.13.
 """),
-    code(SETUP + '''
+    code(
+        SETUP
+        + """
 
 from arc_pin import experiments
-from arc_pin.plots.common import new_figure'''),
-    code('''fig6 = experiments.get("fig-6")
+from arc_pin.plots.common import new_figure"""
+    ),
+    code("""fig6 = experiments.get("fig-6")
 report = fig6.reproduce(FIG_DIR, quick=QUICK, progress=False, sensitivity=not QUICK)
-print(report.text)'''),
+print(report.text)"""),
     md("The figures, in the dissertation's numbering:"),
     code(SHOW_FIGURES),
     md(r"""
@@ -252,7 +261,7 @@ print(report.text)'''),
 DRC's estimate is fixed, so only its robust feedback fights the disturbance; ARC adds the projected
 adaptation on top and ends with the smallest error.
 """),
-    code('''fig, axes = new_figure(1, 1, figsize=(7, 3.6))
+    code("""fig, axes = new_figure(1, 1, figsize=(7, 3.6))
 ax = axes[0, 0]
 for m, ls in (("ARC", "-"), ("DRC", "--"), ("AC", "-.")):
     r = report.results[f"2/{m}"]
@@ -260,7 +269,7 @@ for m, ls in (("ARC", "-"), ("DRC", "--"), ("AC", "-.")):
 ax.set(xlabel="t [s]", ylabel="||e||", title="tracking error norm, d1 = d2 = 2")
 ax.grid(alpha=0.3)
 ax.legend()
-show(fig)'''),
+show(fig)"""),
 ]
 
 # ------------------------------------------------------------------------------------------------
@@ -274,33 +283,36 @@ the SCARA model (7.80) in Pinocchio (bundled as `ucb_nsk_scara`), encoder quanti
 (153,600 counts/rev), 1 ms sampling, torque saturation, joint friction; the ten controllers are
 presets of one composable ARC law (`make_controller`).
 """),
-    code(SETUP + '''
+    code(
+        SETUP
+        + """
 
 from arc_pin import experiments, load_robot
 from arc_pin.plots.common import plot_estimates, plot_tracking_errors
-from arc_pin.viz import Viewer'''),
+from arc_pin.viz import Viewer"""
+    ),
     md("## The robot"),
-    code('''robot = load_robot("ucb_nsk_scara")
+    code("""robot = load_robot("ucb_nsk_scara")
 print(robot)
-print("joints:", robot.joint_names, " effort limits [N·m]:", robot.effort_limit)'''),
+print("joints:", robot.joint_names, " effort limits [N·m]:", robot.effort_limit)"""),
     md(r"""
 ## Table 7.1
 
 `reproduce(quick=True)` uses a 1.5 s horizon (the indexes are then not comparable with the
 dissertation's 10 s); set `QUICK = False` above for the full run (about ten seconds on two cores).
 """),
-    code('''table = experiments.get("table-7.1")
+    code("""table = experiments.get("table-7.1")
 report = table.reproduce(FIG_DIR, quick=QUICK, progress=False)
-print(report.text)'''),
+print(report.text)"""),
     md("## Figures 7.3–7.11"),
     code(SHOW_FIGURES),
     md("## Payload estimates of the adaptive controllers (cf. Fig. 7.8)"),
-    code('''adaptive = {n: report.results[n] for n in ("DCARC", "ASMC", "DCAL", "SLAC")}
+    code("""adaptive = {n: report.results[n] for n in ("DCARC", "ASMC", "DCAL", "SLAC")}
 fig, ax = plot_estimates(adaptive, true_value=table.TRUE_PAYLOAD, ylabel="payload estimate [kg]",
                          title="payload estimate (true 1 kg, start 9 kg)")
 show(fig)
 fig, axes = plot_tracking_errors({n: report.results[n] for n in ("DCARC", "DCRC(I)")})
-show(fig)'''),
+show(fig)"""),
     md(r"""
 ## 3D playback
 
@@ -309,14 +321,14 @@ the browser (the ghost is the desired trajectory, blue/red lines the desired/act
 orange sphere the payload, sized by DCARC's estimate). Open `viewer.url` in a browser or use the
 inline cell below.
 """),
-    code('''plant = table.plant_robot()                 # the SCARA with its (true) 1 kg payload
+    code("""plant = table.plant_robot()                 # the SCARA with its (true) 1 kg payload
 viewer = Viewer(plant)
 dcarc = report.results["DCARC"]
 duration = viewer.play(dcarc, payload_mass=dcarc.theta_hat[:, 0])
 print(f"viewer at {viewer.url}, animation of {duration:.1f} s")
-viewer.jupyter_cell()'''),
+viewer.jupyter_cell()"""),
     md("Close the viewer when done (this ends its Meshcat server):"),
-    code('''viewer.close()'''),
+    code("""viewer.close()"""),
 ]
 
 # ------------------------------------------------------------------------------------------------
@@ -335,7 +347,9 @@ The same ARC law works on any URDF arm. The worked case is the Franka Panda of e
    adaptation);
 5. simulate, compare the §7.4.1 indexes, and watch the estimate converge in the 3D view.
 """),
-    code(SETUP + '''
+    code(
+        SETUP
+        + """
 
 from arc_pin import load_robot, make_controller, make_parameter_space, simulate, tracking_indexes
 from arc_pin.experiments.run_arm import arm_trajectory
@@ -343,21 +357,22 @@ from arc_pin.plots.common import plot_estimates, plot_torques, plot_tracking_err
 from arc_pin.viz import Viewer
 
 T_FINAL = 3.0 if QUICK else 10.0   # [s]
-PAYLOAD_KG = 2.0'''),
-    code('''robot = load_robot("panda")                 # nominal model: no payload
+PAYLOAD_KG = 2.0"""
+    ),
+    code("""robot = load_robot("panda")                 # nominal model: no payload
 print(robot, "\\nURDF:", robot.urdf_path)
 print("tip frame:", robot.tip_frame, " effort limits [N·m]:", robot.effort_limit)
 plant = robot.with_payload_mass(PAYLOAD_KG)  # the "real" arm: payload at the tip frame
-print("true payload:", plant.payload)'''),
+print("true payload:", plant.payload)"""),
     md(r"""
 A URDF path works the same way (here the gripper's finger joints are kept, so the arm has 9 joints):
 """),
-    code('''print(load_robot(robot.urdf_path))'''),
+    code("""print(load_robot(robot.urdf_path))"""),
     md(r"""
 The desired trajectory is a seeded multi-sine inside the joint limits (persistently exciting for the
 payload); θ = payload mass with the default bounds of the `"payload"` parameter space.
 """),
-    code('''trajectory = arm_trajectory(robot)
+    code("""trajectory = arm_trajectory(robot)
 space = make_parameter_space(robot, "payload")
 print("theta:", space.names, " bounds:", space.lower, space.upper)
 
@@ -368,28 +383,28 @@ for name in ("DCARC", "DCRC(I)"):
     ix = tracking_indexes(results[name], t_final_window=min(3.0, 0.3 * T_FINAL))
     print(f"{name:8s} eM = {ix['eM']:.4f} rad  eF = {ix['eF']:.4f} rad  L2[e] = {ix['L2e']:.4f} rad  "
           f"cu = {ix['cu']:.2f}")
-print(f"DCARC payload estimate at T: {results['DCARC'].theta_hat[-1, 0]:.3f} kg (true {PAYLOAD_KG} kg)")'''),
-    code('''fig, axes = plot_tracking_errors(results)
+print(f"DCARC payload estimate at T: {results['DCARC'].theta_hat[-1, 0]:.3f} kg (true {PAYLOAD_KG} kg)")"""),
+    code("""fig, axes = plot_tracking_errors(results)
 show(fig)
 fig, ax = plot_estimates({"DCARC": results["DCARC"]}, true_value=PAYLOAD_KG, ylabel="payload estimate [kg]")
 show(fig)
 fig, axes = plot_torques(results)
-show(fig)'''),
+show(fig)"""),
     md(r"""
 ## Watch it in 3D
 
 The orange sphere at the hand is the payload, drawn with the size of DCARC's *estimate*: it grows from
 nothing towards the true 2 kg while the arm tracks the trajectory (translucent ghost: desired motion).
 """),
-    code('''viewer = Viewer(plant)
+    code("""viewer = Viewer(plant)
 dcarc = results["DCARC"]
 viewer.play(dcarc, payload_mass=dcarc.theta_hat[:, 0])
 print(viewer.url)
-viewer.jupyter_cell()'''),
+viewer.jupyter_cell()"""),
     md("Forces can be drawn too (used by the force-control chapters), e.g. the payload's weight:"),
-    code('''viewer.add_force_arrow(plant.tip_frame, [0.0, 0.0, -9.81 * PAYLOAD_KG])
-viewer.display(dcarc.q[-1])'''),
-    code('''viewer.close()'''),
+    code("""viewer.add_force_arrow(plant.tip_frame, [0.0, 0.0, -9.81 * PAYLOAD_KG])
+viewer.display(dcarc.q[-1])"""),
+    code("""viewer.close()"""),
 ]
 
 # ------------------------------------------------------------------------------------------------
@@ -427,7 +442,9 @@ With `ARC_PIN_QUICK=1` (the test suite) every run is short (0.5–0.6 s instead 
 claims about the long-horizon behaviour are reported `n/a`, not judged; set `QUICK = False` for the
 full runs (about 2 min on two cores).
 """),
-    code(SETUP + """
+    code(
+        SETUP
+        + """
 
 from arc_pin import experiments
 from arc_pin.constrained import Circle
@@ -439,7 +456,8 @@ def show_files(report, *stems):
     \"\"\"Display the report's figures whose file names start with one of ``stems``.\"\"\"
     for f in report.figures:
         if f.stem.startswith(stems):
-            display(Image(filename=str(f)))"""),
+            display(Image(filename=str(f)))"""
+    ),
     md(r"""
 ## §8.1.3 · The SCARA sliding on a rigid semicircle (fig-8.1)
 

@@ -21,12 +21,18 @@ def test_list_json_names_controllers_robots_experiments(capsys):
 
 def test_parser_knows_every_subcommand():
     p = build_parser()
-    for argv in (["list"], ["reproduce", "table-7.1", "--json", "x.json", "--out", "d"],
-                 ["run", "--robot", "panda"], ["bench", "--json", "b.json"], ["bench", "--only", "plant"]):
+    for argv in (
+        ["list"],
+        ["reproduce", "table-7.1", "--json", "x.json", "--out", "d"],
+        ["run", "--robot", "panda"],
+        ["bench", "--json", "b.json"],
+        ["bench", "--only", "plant"],
+    ):
         assert p.parse_args(argv).cmd == argv[0]
 
 
 def test_console_script_entry_point_runs():
-    out = subprocess.run([sys.executable, "-m", "arc_pin.cli", "--help"], capture_output=True, text=True,
-                         check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "arc_pin.cli", "--help"], capture_output=True, text=True, check=True
+    ).stdout
     assert "reproduce" in out and "bench" in out

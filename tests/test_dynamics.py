@@ -40,7 +40,7 @@ def _state(model, rng):
 
 
 def _rb_phi(model):
-    return dynamic_parameters(model)[:10 * (model.njoints - 1)]
+    return dynamic_parameters(model)[: 10 * (model.njoints - 1)]
 
 
 def test_standard_regressor_identity_against_rnea(arm, rng):
@@ -84,8 +84,9 @@ def test_pinocchio_coriolis_bilinear_map_is_symmetric(arm, rng):
     d = m.createData()
     for _ in range(5):
         q, v, w, _ = _state(m, rng)
-        np.testing.assert_allclose(coriolis_matrix(m, d, q, v) @ w, coriolis_matrix(m, d, q, w) @ v,
-                                   atol=1e-10)
+        np.testing.assert_allclose(
+            coriolis_matrix(m, d, q, v) @ w, coriolis_matrix(m, d, q, w) @ v, atol=1e-10
+        )
 
 
 def test_mdot_minus_2c_is_skew_by_central_differences(arm, rng):
@@ -115,18 +116,24 @@ def test_full_regressor_armature_and_friction_columns(arm, rng):
     for _ in range(4):
         q, dq, dqr, ddqr = _state(m, rng)
         W = full_regressor(m, d, q, dq, dqr, ddqr)
-        np.testing.assert_array_equal(W[:, k:k + nv], np.diag(ddqr))
-        np.testing.assert_array_equal(W[:, k + nv:k + 2 * nv], np.diag(dq))
-        np.testing.assert_array_equal(W[:, k + 2 * nv:], np.diag(np.sign(dq)))
+        np.testing.assert_array_equal(W[:, k : k + nv], np.diag(ddqr))
+        np.testing.assert_array_equal(W[:, k + nv : k + 2 * nv], np.diag(dq))
+        np.testing.assert_array_equal(W[:, k + 2 * nv :], np.diag(np.sign(dq)))
         M = mass_matrix(m, d, q)  # armature included
-        expected = (M @ ddqr + coriolis_matrix(m, d, q, dq) @ dqr + gravity(m, d, q)
-                    + m.damping * dq + m.friction * np.sign(dq))
+        expected = (
+            M @ ddqr
+            + coriolis_matrix(m, d, q, dq) @ dqr
+            + gravity(m, d, q)
+            + m.damping * dq
+            + m.friction * np.sign(dq)
+        )
         np.testing.assert_allclose(W @ phi, expected, atol=1e-10)
         # with the actual velocity as reference, W phi is rnea (armature included) + friction
         W2 = full_regressor(m, d, q, dq, dq, ddqr, out=W)
         assert W2 is W
-        np.testing.assert_allclose(W @ phi, pin.rnea(m, d, q, dq, ddqr) + m.damping * dq
-                                   + m.friction * np.sign(dq), atol=1e-10)
+        np.testing.assert_allclose(
+            W @ phi, pin.rnea(m, d, q, dq, ddqr) + m.damping * dq + m.friction * np.sign(dq), atol=1e-10
+        )
 
 
 def test_scara_coriolis_matches_7_80(scara, rng):
@@ -164,8 +171,10 @@ def test_unchecked_path_equals_checked(panda, rng):
     m = panda.model
     d = m.createData()
     q, dq, dqr, ddqr = _state(m, rng)
-    np.testing.assert_array_equal(slotine_li_regressor(m, d, q, dq, dqr, ddqr, check=False),
-                                  slotine_li_regressor(m, d, list(q), list(dq), list(dqr), list(ddqr)))
+    np.testing.assert_array_equal(
+        slotine_li_regressor(m, d, q, dq, dqr, ddqr, check=False),
+        slotine_li_regressor(m, d, list(q), list(dq), list(dqr), list(ddqr)),
+    )
 
 
 def test_benchmark_rows_have_the_registry_keys():

@@ -21,7 +21,7 @@ def test_sinusoidal_errors_give_known_norms():
     m = tracking_indexes((T, e, np.ones_like(e)))
     assert m["L2e"] == pytest.approx(math.sqrt((A * A + B * B) / 2), rel=1e-6)
     np.testing.assert_allclose(m["L2e_joint"], [A / math.sqrt(2), B / math.sqrt(2)], rtol=1e-6)
-    assert m["eM"] == pytest.approx(A + B, rel=1e-12)   # peaks at t = 0.25 s, 0 s are on the grid
+    assert m["eM"] == pytest.approx(A + B, rel=1e-12)  # peaks at t = 0.25 s, 0 s are on the grid
     assert m["eF"] == pytest.approx(A + B, rel=1e-12)
     # (1/3) ∫ over 3 whole periods of |A sin| = 2A/π
     assert m["Lef"] == pytest.approx(2 * (A + B) / math.pi, rel=1e-5)
@@ -30,8 +30,8 @@ def test_sinusoidal_errors_give_known_norms():
 
 def test_final_window_excludes_the_transient():
     e = np.zeros((T.size, 2))
-    e[T < 6.99, 0] = 0.5         # a transient that ends before the last 3 s
-    e[T > 9.0, 1] = 0.01         # final error on joint 2
+    e[T < 6.99, 0] = 0.5  # a transient that ends before the last 3 s
+    e[T > 9.0, 1] = 0.01  # final error on joint 2
     m = tracking_indexes((T, e, np.ones((T.size, 2))))
     assert m["eM"] == pytest.approx(0.51)
     assert m["eF"] == pytest.approx(0.01)
@@ -49,12 +49,12 @@ def test_constant_torque_has_no_chattering():
 
 def test_square_waves_give_computable_increments():
     a = 3.0
-    fast = a * (-1.0) ** np.arange(T.size)                 # switches at every sample
-    slow = np.where((np.arange(T.size) // 100) % 2 == 0, 2.0, -2.0)   # switches every 100 samples
+    fast = a * (-1.0) ** np.arange(T.size)  # switches at every sample
+    slow = np.where((np.arange(T.size) // 100) % 2 == 0, 2.0, -2.0)  # switches every 100 samples
     u = np.column_stack([fast, slow])
     m = tracking_indexes((T, np.zeros_like(u), u))
     assert m["n_increments"] == 10000
-    assert m["Ldu"][0] == pytest.approx(2 * a)             # 10000 jumps of 2a over 10000 increments
+    assert m["Ldu"][0] == pytest.approx(2 * a)  # 10000 jumps of 2a over 10000 increments
     # samples 0..10000 fall in 101 blocks of 100: 100 jumps of 4 N·m
     assert m["Ldu"][1] == pytest.approx(100 * 4.0 / 10000)
     assert m["Lu"] == pytest.approx([a, 2.0])
@@ -87,14 +87,17 @@ def test_result_and_mapping_inputs_agree_and_measured_option():
     assert tracking_indexes(res, t_final_window=3.0)["window"] == pytest.approx(2.0)
 
 
-@pytest.mark.parametrize("bad, err", [
-    ((T[:5], np.zeros((4, 2)), np.zeros((5, 2))), ShapeError),
-    ((T[:3], np.zeros((3, 2)), np.full((3, 2), np.nan)), NonFiniteError),
-    ((T[:1], np.zeros((1, 2)), np.zeros((1, 2))), ShapeError),
-    ((T[:3][::-1], np.zeros((3, 2)), np.zeros((3, 2))), ShapeError),
-    ({"t": T[:3], "u": np.zeros((3, 2))}, ShapeError),
-    ("a string", ShapeError),
-])
+@pytest.mark.parametrize(
+    "bad, err",
+    [
+        ((T[:5], np.zeros((4, 2)), np.zeros((5, 2))), ShapeError),
+        ((T[:3], np.zeros((3, 2)), np.full((3, 2), np.nan)), NonFiniteError),
+        ((T[:1], np.zeros((1, 2)), np.zeros((1, 2))), ShapeError),
+        ((T[:3][::-1], np.zeros((3, 2)), np.zeros((3, 2))), ShapeError),
+        ({"t": T[:3], "u": np.zeros((3, 2))}, ShapeError),
+        ("a string", ShapeError),
+    ],
+)
 def test_bad_inputs(bad, err):
     with pytest.raises(err):
         tracking_indexes(bad)

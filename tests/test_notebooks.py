@@ -30,27 +30,38 @@ def _viz_servers_of(parent_pid: int) -> list[int]:
             state = (d / "stat").read_text().rsplit(")", 1)[1].split()[0]
         except OSError:
             continue
-        if ("arc_pin.viz" in args and "--parent-pid" in args and state != "Z"
-                and args[args.index("--parent-pid") + 1] == str(parent_pid)):
+        if (
+            "arc_pin.viz" in args
+            and "--parent-pid" in args
+            and state != "Z"
+            and args[args.index("--parent-pid") + 1] == str(parent_pid)
+        ):
             out.append(int(d.name))
     return out
 
 
 def test_there_are_notebooks():
     names = {p.name for p in NOTEBOOKS}
-    assert {"01_first_order_arc.ipynb", "02_siso_backstepping.ipynb", "04_scara_table_7_1.ipynb",
-            "05_your_own_arm.ipynb", "06_force_control.ipynb"} <= names, names
+    assert {
+        "01_first_order_arc.ipynb",
+        "02_siso_backstepping.ipynb",
+        "04_scara_table_7_1.ipynb",
+        "05_your_own_arm.ipynb",
+        "06_force_control.ipynb",
+    } <= names, names
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs_top_to_bottom(path, tmp_path, monkeypatch):
     book = nbformat.read(path, as_version=4)
     # committed without outputs
-    assert all(not c.get("outputs") and c.get("execution_count") is None
-               for c in book.cells if c.cell_type == "code"), f"{path.name} has outputs; strip them"
+    assert all(
+        not c.get("outputs") and c.get("execution_count") is None for c in book.cells if c.cell_type == "code"
+    ), f"{path.name} has outputs; strip them"
     monkeypatch.setenv("ARC_PIN_QUICK", "1")
-    client = nbclient.NotebookClient(book, timeout=CELL_TIMEOUT_S, kernel_name="python3",
-                                     resources={"metadata": {"path": str(tmp_path)}})
+    client = nbclient.NotebookClient(
+        book, timeout=CELL_TIMEOUT_S, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    )
     with client.setup_kernel(env=dict(os.environ)):
         kernel_pid = client.km.provisioner.pid
         for i, cell in enumerate(book.cells):

@@ -11,8 +11,8 @@ from arc_pin.errors import ParameterError, ShapeError
 from arc_pin.parameters import PRESETS, ParameterSpace, make_parameter_space
 
 ROBOTS = ("scara", "ur5", "panda")
-PA = np.array([3.1623, 0.1062, 0.17285])      # (7.80) robot parameters [kg·m²]
-CP = np.array([0.194, 0.0644, 0.0864])        # (7.80) payload coefficients [m²]
+PA = np.array([3.1623, 0.1062, 0.17285])  # (7.80) robot parameters [kg·m²]
+CP = np.array([0.194, 0.0644, 0.0864])  # (7.80) payload coefficients [m²]
 
 
 def _plant(robot):
@@ -28,8 +28,13 @@ def _plant(robot):
 
 def _dynamics(m, d, q, dq, dqr, ddqr):
     """M q̈r + C(q, q̇) q̇r + G + friction at q̇ (armature inside crba's M)."""
-    return (mass_matrix(m, d, q) @ ddqr + coriolis_matrix(m, d, q, dq) @ dqr
-            + pin.computeGeneralizedGravity(m, d, q) + m.damping * dq + m.friction * np.sign(dq))
+    return (
+        mass_matrix(m, d, q) @ ddqr
+        + coriolis_matrix(m, d, q, dq) @ dqr
+        + pin.computeGeneralizedGravity(m, d, q)
+        + m.damping * dq
+        + m.friction * np.sign(dq)
+    )
 
 
 def _states(model, rng, n=4):
@@ -56,9 +61,11 @@ def test_nominal_regressor_reproduces_the_plant(request, name, kind, rng):
         np.testing.assert_allclose(f0 + Y @ space.nominal, _dynamics(m, d, q, dq, dqr, ddqr), atol=1e-9)
         # at the actual velocity: rnea (armature included) + friction
         f0, Y = space.regressor(m, d, q, dq, dq, ddqr)
-        np.testing.assert_allclose(f0 + Y @ space.nominal,
-                                   pin.rnea(m, d, q, dq, ddqr) + m.damping * dq + m.friction * np.sign(dq),
-                                   atol=1e-9)
+        np.testing.assert_allclose(
+            f0 + Y @ space.nominal,
+            pin.rnea(m, d, q, dq, ddqr) + m.damping * dq + m.friction * np.sign(dq),
+            atol=1e-9,
+        )
 
 
 @pytest.mark.parametrize("kind", ["payload", "links", "friction", "payload_inertial"])
@@ -99,8 +106,12 @@ def test_scara_payload_space_is_chapter_7(scara, rng):
         c, s = np.cos(q[1]), np.sin(q[1])
         W1 = np.array([ddqr[0], 0.0])
         W2 = np.array([ddqr[1], ddqr[0] + ddqr[1]])
-        W3 = np.array([c * (2 * ddqr[0] + ddqr[1]) - s * (dq[1] * dqr[0] + (dq[0] + dq[1]) * dqr[1]),
-                       c * ddqr[0] + s * dq[0] * dqr[0]])
+        W3 = np.array(
+            [
+                c * (2 * ddqr[0] + ddqr[1]) - s * (dq[1] * dqr[0] + (dq[0] + dq[1]) * dqr[1]),
+                c * ddqr[0] + s * dq[0] * dqr[0],
+            ]
+        )
         Wm = np.column_stack([W1, W2, W3])
         f0, Y = space.regressor(m, d, q, dq, dqr, ddqr)
         np.testing.assert_allclose(f0, Wm @ PA, atol=1e-12)
@@ -115,11 +126,12 @@ def test_scara_p_space_is_the_lumped_parameters(scara, rng):
         np.testing.assert_allclose(space.nominal, PA + CP * mp, atol=1e-12)
     m = robot.model
     d = m.createData()
-    theta = np.array([3.694, 0.353, 0.363])   # chapter 8's true values
+    theta = np.array([3.694, 0.353, 0.363])  # chapter 8's true values
     for q, dq, dqr, ddqr in _states(m, rng):
         c, s = np.cos(q[1]), np.sin(q[1])
-        M = np.array([[theta[0] + 2 * theta[2] * c, theta[1] + theta[2] * c],
-                      [theta[1] + theta[2] * c, theta[1]]])
+        M = np.array(
+            [[theta[0] + 2 * theta[2] * c, theta[1] + theta[2] * c], [theta[1] + theta[2] * c, theta[1]]]
+        )
         C = np.array([[-theta[2] * dq[1] * s, -theta[2] * (dq[0] + dq[1]) * s], [theta[2] * dq[0] * s, 0]])
         f0, Y = space.regressor(m, d, q, dq, dqr, ddqr)
         np.testing.assert_allclose(f0 + Y @ theta, M @ ddqr + C @ dqr, atol=1e-12)
@@ -128,7 +140,7 @@ def test_scara_p_space_is_the_lumped_parameters(scara, rng):
 def test_links_bounds_use_relative_margin_and_absolute_floor(ur5):
     space = make_parameter_space(ur5, "links", margin=0.2, floor=1e-3)
     nom = space.nominal
-    np.testing.assert_allclose(nom, dynamic_parameters(ur5.model)[:space.p])
+    np.testing.assert_allclose(nom, dynamic_parameters(ur5.model)[: space.p])
     half = np.maximum(0.2 * np.abs(nom), 1e-3)
     np.testing.assert_allclose(space.upper - nom, half)
     np.testing.assert_allclose(nom - space.lower, half)
@@ -142,13 +154,13 @@ def test_base_parameters_reproduce_torques_at_fresh_states(request, name):
     m = robot.model
     d = m.createData()
     assert space.p == space.info["rank"] < space.info["n_columns"]
-    rng = np.random.default_rng(99)   # states never seen by the decomposition
+    rng = np.random.default_rng(99)  # states never seen by the decomposition
     for q, dq, dqr, ddqr in _states(m, rng, 6):
         f0, Y = space.regressor(m, d, q, dq, dqr, ddqr)
         np.testing.assert_allclose(f0 + Y @ space.nominal, _dynamics(m, d, q, dq, dqr, ddqr), atol=1e-8)
     # the base columns are independent: the stacked Y has full column rank
     Ys = np.vstack([space.regressor(m, d, *s)[1] for s in _states(m, rng, 40)])
-    Ys /= np.linalg.norm(Ys, axis=0)   # columns of very different scales
+    Ys /= np.linalg.norm(Ys, axis=0)  # columns of very different scales
     assert np.linalg.matrix_rank(Ys) == space.p
 
 

@@ -31,17 +31,29 @@ JOINT = """  <joint name="{name}" type="{jtype}">
 """
 
 
-def two_link_urdf(*, mass2="1.0", inertia2=("0.01", "0.02", "0.02"), axis2="0 0 1", lower2="-2",
-                  upper2="2", jtype2="revolute", tail="</robot>") -> str:
+def two_link_urdf(
+    *,
+    mass2="1.0",
+    inertia2=("0.01", "0.02", "0.02"),
+    axis2="0 0 1",
+    lower2="-2",
+    upper2="2",
+    jtype2="revolute",
+    tail="</robot>",
+) -> str:
     ixx, iyy, izz = inertia2
-    return ('<?xml version="1.0"?>\n<robot name="two_link">\n  <link name="base"/>\n'
-            + LINK.format(name="l1", com=0.2, mass=2.0, ixx=0.01, iyy=0.03, izz=0.03)
-            + LINK.format(name="l2", com=0.1, mass=mass2, ixx=ixx, iyy=iyy, izz=izz)
-            + JOINT.format(name="j1", jtype="revolute", parent="base", child="l1", x=0, axis="0 0 1",
-                           lower=-2, upper=2)
-            + JOINT.format(name="j2", jtype=jtype2, parent="l1", child="l2", x=0.4, axis=axis2,
-                           lower=lower2, upper=upper2)
-            + tail)
+    return (
+        '<?xml version="1.0"?>\n<robot name="two_link">\n  <link name="base"/>\n'
+        + LINK.format(name="l1", com=0.2, mass=2.0, ixx=0.01, iyy=0.03, izz=0.03)
+        + LINK.format(name="l2", com=0.1, mass=mass2, ixx=ixx, iyy=iyy, izz=izz)
+        + JOINT.format(
+            name="j1", jtype="revolute", parent="base", child="l1", x=0, axis="0 0 1", lower=-2, upper=2
+        )
+        + JOINT.format(
+            name="j2", jtype=jtype2, parent="l1", child="l2", x=0.4, axis=axis2, lower=lower2, upper=upper2
+        )
+        + tail
+    )
 
 
 def _write(tmp_path, text, name="arm.urdf"):
@@ -59,7 +71,7 @@ def test_scara_description(scara):
     np.testing.assert_array_equal(scara.effort_limit, [245.0, 39.2])
     np.testing.assert_allclose(scara.velocity_limit, 2 * np.pi * 1.1)
     np.testing.assert_array_equal(scara.armature, [0.267, 0.0])
-    np.testing.assert_array_equal(scara.viscous, [1.0, 0.3])      # from the URDF <dynamics>
+    np.testing.assert_array_equal(scara.viscous, [1.0, 0.3])  # from the URDF <dynamics>
     np.testing.assert_array_equal(scara.coulomb, [3.0, 1.0])
     assert scara.metadata["encoder_counts_per_rev"] == [153600, 153600]
     assert scara.tip_frame == "tip"
@@ -174,8 +186,8 @@ def test_ur5_and_catalogue(ur5):
 def test_friction_and_armature_options_override_the_file(tmp_path):
     path = _write(tmp_path, two_link_urdf())
     r = load_robot(path)
-    np.testing.assert_array_equal(r.viscous, [0.5, 0.5])     # URDF <dynamics damping>
-    np.testing.assert_array_equal(r.coulomb, [0.25, 0.25])   # URDF <dynamics friction>
+    np.testing.assert_array_equal(r.viscous, [0.5, 0.5])  # URDF <dynamics damping>
+    np.testing.assert_array_equal(r.coulomb, [0.25, 0.25])  # URDF <dynamics friction>
     np.testing.assert_array_equal(r.armature, [0.0, 0.0])
     r = load_robot(str(path), armature=[0.1, 0.2], viscous=0.0, coulomb=[1.0, 2.0])
     np.testing.assert_array_equal(r.armature, [0.1, 0.2])
@@ -184,7 +196,8 @@ def test_friction_and_armature_options_override_the_file(tmp_path):
     np.testing.assert_array_equal(r.effort_limit, [10.0, 10.0])
     # the side-car JSON supplies what the URDF cannot carry
     (tmp_path / "arm.json").write_text(
-        '{"armature": [0.3, 0.4], "metadata": {"encoder_counts_per_rev": [4096, 4096]}}')
+        '{"armature": [0.3, 0.4], "metadata": {"encoder_counts_per_rev": [4096, 4096]}}'
+    )
     r = load_robot(path)
     np.testing.assert_array_equal(r.armature, [0.3, 0.4])
     assert r.metadata["encoder_counts_per_rev"] == [4096, 4096]
@@ -226,18 +239,27 @@ def test_parameter_space_and_robot_errors_are_rooted_at_arcpinerror():
 def _robot_case(text, **kw):
     def run(tmp_path, scara):
         load_robot(_write(tmp_path, text), geometry=False, **kw)
+
     return run
 
 
 def _call(fn):
     def run(tmp_path, scara):
         fn(scara)
+
     return run
 
 
 def _space(**kw):
-    base = dict(names=["a", "b"], nominal=[1.0, 1.0], lower=[0.0, 0.0], upper=[2.0, 2.0],
-                phi0=np.zeros(26), P=np.zeros((26, 2)), nv=2)
+    base = dict(
+        names=["a", "b"],
+        nominal=[1.0, 1.0],
+        lower=[0.0, 0.0],
+        upper=[2.0, 2.0],
+        phi0=np.zeros(26),
+        P=np.zeros((26, 2)),
+        nv=2,
+    )
     base.update(kw)
     return _call(lambda scara: ParameterSpace(**base))
 
@@ -245,48 +267,97 @@ def _space(**kw):
 def _regress(**bad):
     def fn(scara):
         from arc_pin.dynamics import slotine_li_regressor
+
         args = dict(q=np.zeros(2), dq=np.zeros(2), dqr=np.zeros(2), ddqr=np.zeros(2))
         args.update(bad)
         slotine_li_regressor(scara.model, scara.model.createData(), **args)
+
     return _call(fn)
 
 
 BAD = [
-    ("missing file", lambda tmp_path, scara: load_robot(tmp_path / "nope.urdf"),
-     errors.RobotNotFoundError, "does not exist"),
+    (
+        "missing file",
+        lambda tmp_path, scara: load_robot(tmp_path / "nope.urdf"),
+        errors.RobotNotFoundError,
+        "does not exist",
+    ),
     ("bad XML", _robot_case(two_link_urdf(tail="</robt>")), errors.URDFError, "not well-formed"),
     ("not a robot", _robot_case("<?xml version='1.0'?><sdf/>"), errors.URDFError, "expected <robot>"),
     ("bad number", _robot_case(two_link_urdf(mass2="heavy")), errors.URDFError, "expected 1 number"),
     ("negative mass", _robot_case(two_link_urdf(mass2="-1.0")), errors.InertiaError, "expected a positive"),
     ("NaN mass", _robot_case(two_link_urdf(mass2="nan")), errors.InertiaError, "finite"),
-    ("inconsistent inertia", _robot_case(two_link_urdf(inertia2=("0.01", "0.01", "0.05"))),
-     errors.InertiaError, "triangle inequalities"),
-    ("negative inertia", _robot_case(two_link_urdf(inertia2=("-0.01", "0.02", "0.02"))),
-     errors.InertiaError, "pseudo-inertia"),
+    (
+        "inconsistent inertia",
+        _robot_case(two_link_urdf(inertia2=("0.01", "0.01", "0.05"))),
+        errors.InertiaError,
+        "triangle inequalities",
+    ),
+    (
+        "negative inertia",
+        _robot_case(two_link_urdf(inertia2=("-0.01", "0.02", "0.02"))),
+        errors.InertiaError,
+        "pseudo-inertia",
+    ),
     ("zero axis", _robot_case(two_link_urdf(axis2="0 0 0")), errors.JointError, "non-zero vector"),
-    ("lower > upper", _robot_case(two_link_urdf(lower2="1.5", upper2="-1.5")), errors.JointError,
-     "above upper limit"),
+    (
+        "lower > upper",
+        _robot_case(two_link_urdf(lower2="1.5", upper2="-1.5")),
+        errors.JointError,
+        "above upper limit",
+    ),
     ("continuous joint", _robot_case(two_link_urdf(jtype2="continuous")), errors.JointError, "nq=2"),
-    ("unknown robot", lambda tmp_path, scara: load_robot("no_such_arm"), errors.RobotNotFoundError,
-     "ucb_nsk_scara"),
-    ("bad tip frame", lambda tmp_path, scara: load_robot("ucb_nsk_scara", tip_frame="hand", geometry=False),
-     errors.FrameError, "does not exist"),
-    ("armature shape", lambda tmp_path, scara: load_robot("ucb_nsk_scara", armature=[1, 2, 3]),
-     errors.ShapeError, "shape (2,)"),
-    ("negative friction", lambda tmp_path, scara: load_robot("ucb_nsk_scara", coulomb=-1.0),
-     errors.ParameterError, ">= 0"),
-    ("payload and payload_mass", lambda tmp_path, scara: load_robot("ucb_nsk_scara", payload_mass=1,
-                                                                    payload=Payload(1.0)),
-     errors.ParameterError, "not both"),
+    (
+        "unknown robot",
+        lambda tmp_path, scara: load_robot("no_such_arm"),
+        errors.RobotNotFoundError,
+        "ucb_nsk_scara",
+    ),
+    (
+        "bad tip frame",
+        lambda tmp_path, scara: load_robot("ucb_nsk_scara", tip_frame="hand", geometry=False),
+        errors.FrameError,
+        "does not exist",
+    ),
+    (
+        "armature shape",
+        lambda tmp_path, scara: load_robot("ucb_nsk_scara", armature=[1, 2, 3]),
+        errors.ShapeError,
+        "shape (2,)",
+    ),
+    (
+        "negative friction",
+        lambda tmp_path, scara: load_robot("ucb_nsk_scara", coulomb=-1.0),
+        errors.ParameterError,
+        ">= 0",
+    ),
+    (
+        "payload and payload_mass",
+        lambda tmp_path, scara: load_robot("ucb_nsk_scara", payload_mass=1, payload=Payload(1.0)),
+        errors.ParameterError,
+        "not both",
+    ),
     ("payload negative mass", _call(lambda scara: Payload(-1.0)), errors.InertiaError, ">= 0"),
     ("payload NaN mass", _call(lambda scara: Payload(float("nan"))), errors.InertiaError, "finite"),
     ("payload com shape", _call(lambda scara: Payload(1.0, com=[0, 0])), errors.ShapeError, "(3,)"),
-    ("payload inertia shape", _call(lambda scara: Payload(1.0, inertia=np.eye(2))), errors.ShapeError,
-     "(3, 3)"),
-    ("payload inconsistent", _call(lambda scara: Payload(1.0, inertia=np.diag([0.1, 0.1, 0.5]))),
-     errors.InertiaError, "triangle"),
-    ("payload unknown frame", _call(lambda scara: scara.with_payload(Payload(1.0, frame="hand"))),
-     errors.FrameError, "does not exist"),
+    (
+        "payload inertia shape",
+        _call(lambda scara: Payload(1.0, inertia=np.eye(2))),
+        errors.ShapeError,
+        "(3, 3)",
+    ),
+    (
+        "payload inconsistent",
+        _call(lambda scara: Payload(1.0, inertia=np.diag([0.1, 0.1, 0.5]))),
+        errors.InertiaError,
+        "triangle",
+    ),
+    (
+        "payload unknown frame",
+        _call(lambda scara: scara.with_payload(Payload(1.0, frame="hand"))),
+        errors.FrameError,
+        "does not exist",
+    ),
     ("unknown frame", _call(lambda scara: scara.frame_id("hand")), errors.FrameError, "frames:"),
     ("bounds lower >= upper", _space(lower=[0.0, 2.0]), errors.BoundsError, "lower bounds must be < upper"),
     ("nominal outside bounds", _space(nominal=[1.0, 3.0]), errors.BoundsError, "b (3.0 not in [0.0, 2.0])"),
@@ -295,16 +366,36 @@ BAD = [
     ("phi0 shape", _space(phi0=np.zeros(25)), errors.ShapeError, "phi0"),
     ("NaN nominal", _space(nominal=[np.nan, 1.0]), errors.NonFiniteError, "finite"),
     ("duplicate names", _space(names=["a", "a"]), errors.ParameterError, "unique"),
-    ("unknown preset", _call(lambda scara: make_parameter_space(scara, "everything")), errors.ParameterError,
-     "expected one of"),
-    ("unknown option", _call(lambda scara: make_parameter_space(scara, "payload", margn=0.1)),
-     errors.ParameterError, "margn"),
-    ("preset bounds inverted", _call(lambda scara: make_parameter_space(scara, "payload", bounds=(5.0, 1.0))),
-     errors.BoundsError, "m_p"),
-    ("preset nominal outside", _call(lambda scara: make_parameter_space(scara, "payload", nominal=11.0)),
-     errors.BoundsError, "m_p"),
-    ("negative margin", _call(lambda scara: make_parameter_space(scara, "links", margin=-0.1)),
-     errors.ParameterError, "margin"),
+    (
+        "unknown preset",
+        _call(lambda scara: make_parameter_space(scara, "everything")),
+        errors.ParameterError,
+        "expected one of",
+    ),
+    (
+        "unknown option",
+        _call(lambda scara: make_parameter_space(scara, "payload", margn=0.1)),
+        errors.ParameterError,
+        "margn",
+    ),
+    (
+        "preset bounds inverted",
+        _call(lambda scara: make_parameter_space(scara, "payload", bounds=(5.0, 1.0))),
+        errors.BoundsError,
+        "m_p",
+    ),
+    (
+        "preset nominal outside",
+        _call(lambda scara: make_parameter_space(scara, "payload", nominal=11.0)),
+        errors.BoundsError,
+        "m_p",
+    ),
+    (
+        "negative margin",
+        _call(lambda scara: make_parameter_space(scara, "links", margin=-0.1)),
+        errors.ParameterError,
+        "margin",
+    ),
     ("regressor q shape", _regress(q=np.zeros(3)), errors.ShapeError, "q must have shape (2,)"),
     ("regressor NaN velocity", _regress(dq=np.array([0.0, np.nan])), errors.NonFiniteError, "dq"),
     ("regressor inf acceleration", _regress(ddqr=np.array([np.inf, 0.0])), errors.NonFiniteError, "ddqr"),

@@ -139,12 +139,15 @@ def test_function_trajectory_wraps_and_checks():
         as_trajectory(wrapped, nv=2)
 
 
-@pytest.mark.parametrize("fn, match", [
-    (lambda t: (np.zeros(2), np.zeros(3), np.zeros(2)), r"dqd.*expected shape \(2,\)"),
-    (lambda t: (np.zeros(2), np.zeros(2), np.array([np.nan, 0.0])), "ddqd.*finite"),
-    (lambda t: (np.zeros(2), np.zeros(2)), "tuple"),
-    (lambda t: None, "tuple"),
-])
+@pytest.mark.parametrize(
+    "fn, match",
+    [
+        (lambda t: (np.zeros(2), np.zeros(3), np.zeros(2)), r"dqd.*expected shape \(2,\)"),
+        (lambda t: (np.zeros(2), np.zeros(2), np.array([np.nan, 0.0])), "ddqd.*finite"),
+        (lambda t: (np.zeros(2), np.zeros(2)), "tuple"),
+        (lambda t: None, "tuple"),
+    ],
+)
 def test_bad_trajectory_outputs_raise(fn, match):
     traj = FunctionTrajectory(fn, nv=2)
     with pytest.raises(TrajectoryError, match=match):

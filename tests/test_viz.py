@@ -26,8 +26,9 @@ from arc_pin.viz import CHROMIUM_FLAGS, Viewer, find_chromium, serve_results
 CHROMIUM = find_chromium()
 # Skipped on a developer machine without chromium; under CI (CI=true, where .ci/run installs it) the
 # browser check must run, so a missing browser fails there instead of passing silently.
-needs_chromium = pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"),
-                                    reason="no chromium executable (apt-get install chromium)")
+needs_chromium = pytest.mark.skipif(
+    CHROMIUM is None and not os.environ.get("CI"), reason="no chromium executable (apt-get install chromium)"
+)
 
 
 def _robot():
@@ -40,9 +41,16 @@ def _robot():
         import example_robot_data as erd
 
         r = erd.load("ur5")
-        return SimpleNamespace(name="ur5", model=r.model, visual_model=r.visual_model,
-                               collision_model=r.collision_model, urdf_path=None, package_dirs=[],
-                               tip_frame="tool0", payload=None)
+        return SimpleNamespace(
+            name="ur5",
+            model=r.model,
+            visual_model=r.visual_model,
+            collision_model=r.collision_model,
+            urdf_path=None,
+            package_dirs=[],
+            tip_frame="tool0",
+            payload=None,
+        )
 
 
 @pytest.fixture(scope="module")
@@ -173,9 +181,20 @@ def test_static_page_screenshot_with_chromium_cli(robot, tmp_path):
 
         out = page.with_suffix(".png")
         with tempfile.TemporaryDirectory() as profile:
-            subprocess.run([CHROMIUM, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--screenshot={out}",
-                            "--window-size=640,480", "--virtual-time-budget=4000", page.as_uri()],
-                           check=True, capture_output=True, timeout=120)
+            subprocess.run(
+                [
+                    CHROMIUM,
+                    *CHROMIUM_FLAGS,
+                    f"--user-data-dir={profile}",
+                    f"--screenshot={out}",
+                    "--window-size=640,480",
+                    "--virtual-time-budget=4000",
+                    page.as_uri(),
+                ],
+                check=True,
+                capture_output=True,
+                timeout=120,
+            )
         return np.asarray(Image.open(out).convert("RGB"))
 
     img, empty = shot(tmp_path / "robot.html"), shot(tmp_path / "empty.html")
@@ -204,8 +223,16 @@ def test_missing_mesh_warns_and_robot_is_still_drawn(tmp_path):
     <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="3"/></joint>
 </robot>""")
     model = pin.buildModelFromUrdf(str(urdf))
-    broken = SimpleNamespace(name="broken", model=model, visual_model=None, collision_model=None,
-                             urdf_path=urdf, package_dirs=[str(tmp_path)], tip_frame="l2", payload=None)
+    broken = SimpleNamespace(
+        name="broken",
+        model=model,
+        visual_model=None,
+        collision_model=None,
+        urdf_path=urdf,
+        package_dirs=[str(tmp_path)],
+        tip_frame="l2",
+        payload=None,
+    )
     with pytest.warns(UserWarning, match="missing_link1.stl"):
         v = Viewer(broken, ghost=False)
     try:
@@ -259,11 +286,14 @@ endsolid t
 def test_user_urdf_with_package_meshes_in_a_ros_layout_is_drawn(tmp_path):
     """<ws>/mypkg/urdf/arm.urdf referencing package://mypkg/meshes/link.stl (a user's own arm)."""
     from arc_pin.robot import load_robot
+
     (tmp_path / "mypkg" / "urdf").mkdir(parents=True)
     (tmp_path / "mypkg" / "meshes").mkdir()
     (tmp_path / "mypkg" / "meshes" / "link.stl").write_text(_STL)
-    inertial = ('<inertial><origin xyz="0.15 0 0"/><mass value="1"/>'
-                '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>')
+    inertial = (
+        '<inertial><origin xyz="0.15 0 0"/><mass value="1"/>'
+        '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>'
+    )
     urdf = tmp_path / "mypkg" / "urdf" / "arm.urdf"
     urdf.write_text(f"""<?xml version="1.0"?>
 <robot name="myarm">
@@ -293,8 +323,16 @@ def test_user_urdf_with_package_meshes_in_a_ros_layout_is_drawn(tmp_path):
 
 
 def test_no_visual_geometry_at_all_falls_back_to_simple_shapes(robot):
-    bare = SimpleNamespace(name="bare", model=robot.model, visual_model=None, collision_model=None,
-                           urdf_path=None, package_dirs=[], tip_frame=None, payload=None)
+    bare = SimpleNamespace(
+        name="bare",
+        model=robot.model,
+        visual_model=None,
+        collision_model=None,
+        urdf_path=None,
+        package_dirs=[],
+        tip_frame=None,
+        payload=None,
+    )
     with pytest.warns(UserWarning, match="no visual geometry"), Viewer(bare, ghost=False) as v:
         assert v.visual_model.ngeoms >= robot.model.njoints - 1
 
@@ -359,9 +397,13 @@ def test_use_after_close_is_a_viewer_error(robot):
     v.close()
     v.close()  # idempotent
     assert v.closed
-    for call in (lambda: v.display(np.zeros(robot.model.nq)), lambda: v.url,
-                 lambda: v.play(_fake_result(robot.model.nq)), lambda: v.static_html(),
-                 lambda: v.add_force_arrow(robot.tip_frame, [0, 0, 1.0])):
+    for call in (
+        lambda: v.display(np.zeros(robot.model.nq)),
+        lambda: v.url,
+        lambda: v.play(_fake_result(robot.model.nq)),
+        lambda: v.static_html(),
+        lambda: v.add_force_arrow(robot.tip_frame, [0, 0, 1.0]),
+    ):
         with pytest.raises(ViewerError, match="closed"):
             call()
     assert "closed" in v._repr_html_()
@@ -411,11 +453,18 @@ def test_server_exits_when_its_owner_dies_without_close():
     import sys
     import time
 
-    code = ("import sys; import example_robot_data as erd; from arc_pin.viz import Viewer; "
-            "r = erd.load('double_pendulum'); v = Viewer(r, ghost=False); "
-            "print(v.server_pid, flush=True); sys.stdin.read()")
-    owner = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                             stderr=subprocess.DEVNULL, text=True)
+    code = (
+        "import sys; import example_robot_data as erd; from arc_pin.viz import Viewer; "
+        "r = erd.load('double_pendulum'); v = Viewer(r, ghost=False); "
+        "print(v.server_pid, flush=True); sys.stdin.read()"
+    )
+    owner = subprocess.Popen(
+        [sys.executable, "-c", code],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
     try:
         server = int(owner.stdout.readline())
         assert Path(f"/proc/{server}").exists()
@@ -459,7 +508,7 @@ def test_failed_constructor_leaves_no_server(robot):
 def test_frames_show_the_sample_at_the_real_time_base():
     from arc_pin.viz import frame_samples
 
-    t = np.arange(50) * 0.02                        # 0 .. 0.98 s
+    t = np.arange(50) * 0.02  # 0 .. 0.98 s
     idx, fps, duration = frame_samples(t, 2.0, 30.0, 6000)
     assert fps == 30.0 and duration == pytest.approx(0.49)
     # frame i at wall time i/30 s shows simulated time 2 i/30 s: the nearest sample is round(i/15 / 0.02)

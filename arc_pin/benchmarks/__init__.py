@@ -33,8 +33,13 @@ def run_all(*, quick: bool = False, progress: bool = True, only: tuple[str, ...]
     head = f"{'benchmark':44s} {'robot':14s} {'p50 [us]':>10s} {'p99 [us]':>10s} {'ratio':>8s}  note"
     lines = [head, "-" * len(head)]
     for r in rows:
-        lines.append(f"{r['name']:44s} {r['robot']:14s} {r['us_p50']:10.2f} {r['us_p99']:10.2f} "
-                     f"{r.get('ratio', float('nan')):8.2f}  {r.get('note', '')}")
-    machine = {"python": platform.python_version(), "machine": platform.machine(),
-               "processor": platform.processor()}
+        lines.append(
+            f"{r['name']:44s} {r['robot']:14s} {r['us_p50']:10.2f} {r['us_p99']:10.2f} "
+            f"{r.get('ratio', float('nan')):8.2f}  {r.get('note', '')}"
+        )
+    machine = {
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "processor": platform.processor(),
+    }
     return {"rows": rows, "text": "\n".join(lines), "machine": machine}

@@ -50,7 +50,7 @@ def _time_preset(name, robot, uncertain, traj, n_steps, dt, rng):
     qs = qd + 1e-3 * rng.standard_normal(qd.shape)
     dqs = dqd + 1e-2 * rng.standard_normal(dqd.shape)
     ctrl.reset(0.0, qs[0], dqs[0])
-    ctrl.precompute(n_steps * dt)   # desired trajectory (and, for "desired" laws, Y(qd, ...)) on the grid
+    ctrl.precompute(n_steps * dt)  # desired trajectory (and, for "desired" laws, Y(qd, ...)) on the grid
     model = robot.model
     data = model.createData()
     ref = np.empty(n_steps)
@@ -67,8 +67,12 @@ def _time_preset(name, robot, uncertain, traj, n_steps, dt, rng):
         ref[k] = t1 - t0
         st[k] = t2 - t1
     warm = min(50, n_steps // 10)
-    return st[warm:] * 1e-3, ref[warm:] * 1e-3, ctrl.p, ("numba" if getattr(ctrl, "uses_kernel", False)
-                                                          else "numpy")
+    return (
+        st[warm:] * 1e-3,
+        ref[warm:] * 1e-3,
+        ctrl.p,
+        ("numba" if getattr(ctrl, "uses_kernel", False) else "numpy"),
+    )
 
 
 def run(quick: bool = False, progress: bool = True) -> list[dict]:
@@ -88,8 +92,17 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
             st, ref, p, path = _time_preset(name, robot, uncertain, traj, n_steps, dt, rng)
             ref_all.append(ref)
             p50, p99, r50 = float(np.percentile(st, 50)), float(np.percentile(st, 99)), float(np.median(ref))
-            row = {"name": f"controller step {name}", "robot": robot_name, "us_p50": p50, "us_p99": p99,
-                   "ratio": p50 / r50, "uncertain": uncertain, "p": int(p), "ref_us_p50": r50, "path": path}
+            row = {
+                "name": f"controller step {name}",
+                "robot": robot_name,
+                "us_p50": p50,
+                "us_p99": p99,
+                "ratio": p50 / r50,
+                "uncertain": uncertain,
+                "p": int(p),
+                "ref_us_p50": r50,
+                "path": path,
+            }
             goal = GOALS.get((robot_name, name))
             notes = [f"uncertain={uncertain} p={p} path={path}"]
             if goal is not None:
@@ -100,10 +113,20 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
             row["note"] = "; ".join(notes)
             rows.append(row)
             if progress:
-                print(f"  {robot_name:14s} {name:9s} p50 {p50:7.1f} us  p99 {p99:7.1f} us  "
-                      f"ratio {p50 / r50:5.2f}  ({path})", flush=True)
+                print(
+                    f"  {robot_name:14s} {name:9s} p50 {p50:7.1f} us  p99 {p99:7.1f} us  "
+                    f"ratio {p50 / r50:5.2f}  ({path})",
+                    flush=True,
+                )
         ref = np.concatenate(ref_all)
-        rows.append({"name": "pin.computeJointTorqueRegressor (reference)", "robot": robot_name,
-                     "us_p50": float(np.percentile(ref, 50)), "us_p99": float(np.percentile(ref, 99)),
-                     "ratio": 1.0, "note": "timed interleaved with the steps above"})
+        rows.append(
+            {
+                "name": "pin.computeJointTorqueRegressor (reference)",
+                "robot": robot_name,
+                "us_p50": float(np.percentile(ref, 50)),
+                "us_p99": float(np.percentile(ref, 99)),
+                "ratio": 1.0,
+                "note": "timed interleaved with the steps above",
+            }
+        )
     return rows

@@ -51,15 +51,20 @@ def _candidates(robot) -> dict:
     return {
         "pin.computeJointTorqueRegressor": std,
         "slotine_li_regressor": lambda q, dq, dqr, ddqr: slotine_li_regressor(
-            model, data, q, dq, dqr, ddqr, check=False),
+            model, data, q, dq, dqr, ddqr, check=False
+        ),
         "slotine_li_regressor (checked)": lambda q, dq, dqr, ddqr: slotine_li_regressor(
-            model, data, q, dq, dqr, ddqr),
+            model, data, q, dq, dqr, ddqr
+        ),
         "full_regressor": lambda q, dq, dqr, ddqr: full_regressor(
-            model, data, q, dq, dqr, ddqr, out=out, check=False),
+            model, data, q, dq, dqr, ddqr, out=out, check=False
+        ),
         "ParameterSpace.regressor payload": lambda q, dq, dqr, ddqr: payload.regressor(
-            model, data, q, dq, dqr, ddqr, check=False),
+            model, data, q, dq, dqr, ddqr, check=False
+        ),
         f"ParameterSpace.regressor links (p={links.p})": lambda q, dq, dqr, ddqr: links.regressor(
-            model, data, q, dq, dqr, ddqr, check=False),
+            model, data, q, dq, dqr, ddqr, check=False
+        ),
     }
 
 
@@ -72,13 +77,22 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
     it = ROBOTS
     if progress:
         from tqdm.auto import tqdm
+
         it = tqdm(ROBOTS, desc="bench dynamics", leave=False)
     for name in it:
         try:
             robot = load_robot(name, geometry=False, payload_mass=0.5)
         except Exception as exc:  # a missing robot is reported, not fatal
-            rows.append({"name": "dynamics", "robot": name, "us_p50": float("nan"),
-                         "us_p99": float("nan"), "ratio": float("nan"), "note": f"skipped: {exc}"})
+            rows.append(
+                {
+                    "name": "dynamics",
+                    "robot": name,
+                    "us_p50": float("nan"),
+                    "us_p99": float("nan"),
+                    "ratio": float("nan"),
+                    "note": f"skipped: {exc}",
+                }
+            )
             continue
         model = robot.model
         rng = np.random.default_rng(0)
@@ -99,9 +113,14 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
         entry = getattr(model, _CACHE_ATTR, None)
         pol = "numba" if entry is not None and entry[4] is not None else "numpy"
         for k in cands:
-            row = {"name": k, "robot": f"{name} ({model.nv})", "us_p50": float(np.percentile(times[k], 50)),
-                   "us_p99": float(np.percentile(times[k], 99)), "ratio": float(np.median(ratios[k])),
-                   "note": ""}
+            row = {
+                "name": k,
+                "robot": f"{name} ({model.nv})",
+                "us_p50": float(np.percentile(times[k], 50)),
+                "us_p99": float(np.percentile(times[k], 99)),
+                "ratio": float(np.median(ratios[k])),
+                "note": "",
+            }
             if k == "slotine_li_regressor":
                 row["goal"] = SL_GOAL
                 row["note"] = f"polarize={pol}"

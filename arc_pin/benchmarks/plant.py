@@ -65,13 +65,22 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
     it = names
     if progress:
         from tqdm.auto import tqdm
+
         it = tqdm(names, desc="bench plant", leave=False)
     for name in it:
         try:
             robot = _load(name)
         except Exception as exc:  # a missing robot is reported, not fatal
-            rows.append({"name": "plant step rk4 dt=1ms", "robot": name, "us_p50": float("nan"),
-                         "us_p99": float("nan"), "ratio": float("nan"), "note": f"skipped: {exc}"})
+            rows.append(
+                {
+                    "name": "plant step rk4 dt=1ms",
+                    "robot": name,
+                    "us_p50": float("nan"),
+                    "us_p99": float("nan"),
+                    "ratio": float("nan"),
+                    "note": f"skipped: {exc}",
+                }
+            )
             continue
         model = robot.model
         data = model.createData()
@@ -79,28 +88,43 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
         q = pin.randomConfiguration(model)
         v = rng.normal(size=model.nv) * 0.5
         a = rng.normal(size=model.nv)
+
         def regressor(model=model, data=data, q=q, v=v, a=a):
             return pin.computeJointTorqueRegressor(model, data, q, v, a)
 
         ref = _time_per_call(regressor, batch=batch, repeats=repeats)
         ref50 = float(np.median(ref))
         rname = getattr(robot, "name", name)
-        rows.append({"name": "pin.computeJointTorqueRegressor (reference)", "robot": rname,
-                     "us_p50": ref50, "us_p99": float(np.percentile(ref, 99)), "ratio": 1.0,
-                     "note": f"nv={model.nv}"})
+        rows.append(
+            {
+                "name": "pin.computeJointTorqueRegressor (reference)",
+                "robot": rname,
+                "us_p50": ref50,
+                "us_p99": float(np.percentile(ref, 99)),
+                "ratio": 1.0,
+                "note": f"nv={model.nv}",
+            }
+        )
         tau = pin.computeGeneralizedGravity(model, data, q).copy()
         for integ in ("rk4", "semi_implicit"):
             plant = Plant(robot, integrator=integ)
+
             def plant_step(p=plant, q=q, v=v, tau=tau):
                 return p.step(0.0, q, v, tau, 1e-3)
 
             times = _time_per_call(plant_step, batch=batch, repeats=repeats)
             p50 = float(np.median(times))
             rtf = 1e3 / p50
-            row = {"name": f"plant step {integ} dt=1ms", "robot": rname, "us_p50": p50,
-                   "us_p99": float(np.percentile(times, 99)), "ratio": p50 / ref50, "rtf": rtf,
-                   "note": f"{rtf:.0f}x real time"}
-            if integ == "rk4" and rname == "panda":   # the goal is stated for the 7-DoF Panda
+            row = {
+                "name": f"plant step {integ} dt=1ms",
+                "robot": rname,
+                "us_p50": p50,
+                "us_p99": float(np.percentile(times, 99)),
+                "ratio": p50 / ref50,
+                "rtf": rtf,
+                "note": f"{rtf:.0f}x real time",
+            }
+            if integ == "rk4" and rname == "panda":  # the goal is stated for the 7-DoF Panda
                 row["goal"] = f">= {RTF_GOAL:.0f}x real time"
                 row["goal_met"] = bool(rtf >= RTF_GOAL)
                 row["note"] += f" (goal >= {RTF_GOAL:.0f}x: {'met' if rtf >= RTF_GOAL else 'NOT met'})"
@@ -112,12 +136,26 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
             t_final = 0.2 if quick else 1.0
             per = []
             for _ in range(3):
-                res = simulate(robot, _ZeroController(model.nv, traj), t_final, sensor=Sensor(153_600),
-                               q0=q0, dq0=np.zeros(model.nv))
+                res = simulate(
+                    robot,
+                    _ZeroController(model.nv, traj),
+                    t_final,
+                    sensor=Sensor(153_600),
+                    q0=q0,
+                    dq0=np.zeros(model.nv),
+                )
                 per.append(res.meta["wall_time_s"] / (res.n_samples - 1) * 1e6)
             per = np.array(per)
             p50 = float(np.median(per))
-            rows.append({"name": "simulate() per 1 ms period, zero ctrl, rk4", "robot": rname,
-                         "us_p50": p50, "us_p99": float(per.max()), "ratio": p50 / ref50,
-                         "rtf": 1e3 / p50, "note": f"{1e3 / p50:.0f}x real time, loop + sensor + records"})
+            rows.append(
+                {
+                    "name": "simulate() per 1 ms period, zero ctrl, rk4",
+                    "robot": rname,
+                    "us_p50": p50,
+                    "us_p99": float(per.max()),
+                    "ratio": p50 / ref50,
+                    "rtf": 1e3 / p50,
+                    "note": f"{1e3 / p50:.0f}x real time, loop + sensor + records",
+                }
+            )
     return rows

@@ -192,8 +192,9 @@ class CompliantPlant:
         """One RK4 step of length ``dt`` [s] with ``u`` held; positions advanced by ``pin.integrate``."""
         q, dq, u = self._check(q, dq, u)
         m, f = self.model, self.acceleration
-        return rk4_step(lambda tt, qq, vv: f(tt, qq, vv, u), lambda qq, dv: pin.integrate(m, qq, dv),
-                        t, q, dq, dt)
+        return rk4_step(
+            lambda tt, qq, vv: f(tt, qq, vv, u), lambda qq, dv: pin.integrate(m, qq, dv), t, q, dq, dt
+        )
 
     def static_configuration(self, r_p, f_n: float, q_guess) -> np.ndarray:
         r"""Joint positions with the tip at :math:`r_p` pressed so that the static force is ``f_n`` [N].

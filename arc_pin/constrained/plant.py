@@ -154,8 +154,14 @@ class ConstrainedPlant:
     def step(self, t: float, q, dq, u, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """One RK4 step of length ``dt`` [s] with ``u`` held; positions advanced by ``pin.integrate``."""
         m = self.model
-        return rk4_step(lambda tt, qq, vv: self.evaluate(tt, qq, vv, u)["ddq"],
-                        lambda qq, dv: pin.integrate(m, qq, dv), t, q, dq, dt)
+        return rk4_step(
+            lambda tt, qq, vv: self.evaluate(tt, qq, vv, u)["ddq"],
+            lambda qq, dv: pin.integrate(m, qq, dv),
+            t,
+            q,
+            dq,
+            dt,
+        )
 
     def energy(self, q, dq) -> float:
         r"""Kinetic plus potential energy [J] (``pin.computeKineticEnergy`` + ``computePotentialEnergy``)."""

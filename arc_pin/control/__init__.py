@@ -15,7 +15,17 @@ from arc_pin.control.robust import BoundaryLayer, ModifiedBoundaryLayer, NoRobus
 from arc_pin.control.sliding import DynamicCompensator, solve_lyapunov
 
 __all__ = [
-    "ARCController", "GainAdaptation", "PARTS", "PRESET_NAMES", "make_controller", "BoxProjection",
-    "SmoothProjection", "BoundaryLayer", "ModifiedBoundaryLayer", "NoRobust", "TanhRobust",
-    "DynamicCompensator", "solve_lyapunov",
+    "ARCController",
+    "GainAdaptation",
+    "PARTS",
+    "PRESET_NAMES",
+    "make_controller",
+    "BoxProjection",
+    "SmoothProjection",
+    "BoundaryLayer",
+    "ModifiedBoundaryLayer",
+    "NoRobust",
+    "TanhRobust",
+    "DynamicCompensator",
+    "solve_lyapunov",
 ]

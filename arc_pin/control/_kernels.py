@@ -74,7 +74,7 @@ REG_GENERIC, REG_IDENTITY, REG_PRODUCT = 0, 1, 2
 def _v(ws, ic, slot, size):
     """The view ws[ic[slot]:ic[slot] + size] (indexing a view by a range index lets LLVM vectorize)."""
     o = ic[slot]
-    return ws[o:o + size]
+    return ws[o : o + size]
 
 
 @njit(cache=True, nogil=True, fastmath=_FM)
@@ -85,7 +85,7 @@ def _prologue_impl(ws, ic, q, dq, tr):
     nh = ic[NH]
     w = _v(ws, ic, OW, m)
     qd = tr[:n]
-    dqd = tr[n:2 * n]
+    dqd = tr[n : 2 * n]
     de2 = 0.0
     for i in range(n):
         a = dq[i] - dqd[i]
@@ -100,7 +100,7 @@ def _prologue_impl(ws, ic, q, dq, tr):
     ws[ic[OSC] + S_XS2] = xs2
     H = _v(ws, ic, OH, nh * m).reshape((nh, m))
     y = _v(ws, ic, OY, nh)
-    for r in range(nh):                       # y = H w
+    for r in range(nh):  # y = H w
         s = 0.0
         for c in range(m):
             s += H[r, c] * w[c]
@@ -113,7 +113,7 @@ def _prologue_impl(ws, ic, q, dq, tr):
         for i in range(n):
             dqr[i] = dqd[i] - y[2 * n + i]
             ddqr[i] = tr[2 * n + i] - y[3 * n + i]
-            uh[i] = (dq[i] + dqr[i]) * 0.5    # the polarization of slotine_li_regressor
+            uh[i] = (dq[i] + dqr[i]) * 0.5  # the polarization of slotine_li_regressor
             wh[i] = uh[i] - dqr[i]
     return 0
 
@@ -192,9 +192,9 @@ def _fused_regressor(ws, ic, dq, Ya, Yb):
     p = ic[P]
     nk = Ya.shape[1]
     Y = _v(ws, ic, OYB, n * p).reshape((n, p))
-    if ic[REGMODE] != REG_IDENTITY:            # identity: Y = Ya - Yb is formed on the fly
+    if ic[REGMODE] != REG_IDENTITY:  # identity: Y = Ya - Yb is formed on the fly
         nrr = ic[RR1]
-        rr = _v(ws, ic, RR0, nrr)               # rows of P used (column indices of Y_SL)
+        rr = _v(ws, ic, RR0, nrr)  # rows of P used (column indices of Y_SL)
         P_rr = _v(ws, ic, OPRR, nrr * p).reshape((nrr, p))
         for i in range(n):
             for j in range(p):
@@ -236,7 +236,7 @@ def _desired_model(ws, ic, tr, u):
     y = _v(ws, ic, OY, 2 * n)
     th = _theta_pi(ws, ic, p)
     o = 3 * n
-    Yf = tr[o:o + n * (p + 1)].reshape((n, p + 1))
+    Yf = tr[o : o + n * (p + 1)].reshape((n, p + 1))
     for i in range(n):
         s = 0.0
         for j in range(p):
@@ -303,7 +303,7 @@ def _rest(ws, ic, dq, tr, h_th, u):
             eps1 = ws[sc + S_EPS1]
             if ns > delta / (h_s + eps1):
                 ks = tmp[:n]
-                _matvec(_v(ws, ic, OKS, n * n).reshape((n, n)), sig, ks)     # Ks sigma
+                _matvec(_v(ws, ic, OKS, n * n).reshape((n, n)), sig, ks)  # Ks sigma
                 dh = delta / (h_s + eps1)
                 eps2 = ws[sc + S_EPS2]
                 for i in range(n):
@@ -346,25 +346,25 @@ def _rest(ws, ic, dq, tr, h_th, u):
     if nc:
         w = _v(ws, ic, OW, 2 * n + nc)
         zt = tmp[:nc]
-        _matvec(_v(ws, ic, OABD, nc * (nc + n)).reshape((nc, nc + n)), w[n:], zt)   # exact ZOH of (7.5)
+        _matvec(_v(ws, ic, OABD, nc * (nc + n)).reshape((nc, nc + n)), w[n:], zt)  # exact ZOH of (7.5)
         for i in range(nc):
             w[n + i] = zt[i]
     if adapt != 0:
         th = _v(ws, ic, OTH, p)
-        if comp == 1:                                       # dt Gamma Y^T sigma (7.24)
+        if comp == 1:  # dt Gamma Y^T sigma (7.24)
             dtg = _v(ws, ic, ODTG, p)
             tau = _v(ws, ic, OTAU, p)
             for j in range(p):
                 th[j] -= dtg[j] * tau[j]
-        else:                                               # cached dt Gamma Y^T(qd, ...) (7.36)
+        else:  # cached dt Gamma Y^T(qd, ...) (7.36)
             og = 3 * n + n * (p + 1) + 1
-            YG = tr[og:og + p * n].reshape((p, n))
+            YG = tr[og : og + p * n].reshape((p, n))
             for j in range(p):
                 s = 0.0
                 for i in range(n):
                     s += YG[j, i] * sig[i]
                 th[j] -= s
-        if adapt == 1:                                      # discrete (7.28): clip onto the box
+        if adapt == 1:  # discrete (7.28): clip onto the box
             lo = _v(ws, ic, OLO, p)
             up = _v(ws, ic, OUP, p)
             for j in range(p):
@@ -374,7 +374,7 @@ def _rest(ws, ic, dq, tr, h_th, u):
                 if v > up[j]:
                     v = up[j]
                 th[j] = v
-    if ga != 0:                                             # forward Euler of (7.55)/(7.66)
+    if ga != 0:  # forward Euler of (7.55)/(7.66)
         dt = ws[sc + S_DT]
         K0 = _v(ws, ic, OK0, n)
         rk = _v(ws, ic, ORATEK, n)
@@ -497,8 +497,12 @@ def robust_kind(rb) -> int | None:
     """The kernel code of a robust term of :mod:`arc_pin.control.robust` (exact class), else ``None``."""
     from arc_pin.control.robust import BoundaryLayer, ModifiedBoundaryLayer, NoRobust, TanhRobust
 
-    return {NoRobust: ROB_NONE, ModifiedBoundaryLayer: ROB_MODIFIED, BoundaryLayer: ROB_BL,
-            TanhRobust: ROB_TANH}.get(type(rb))
+    return {
+        NoRobust: ROB_NONE,
+        ModifiedBoundaryLayer: ROB_MODIFIED,
+        BoundaryLayer: ROB_BL,
+        TanhRobust: ROB_TANH,
+    }.get(type(rb))
 
 
 def build(ctrl, fused=None) -> tuple[np.ndarray, np.ndarray]:
@@ -518,7 +522,7 @@ def build(ctrl, fused=None) -> tuple[np.ndarray, np.ndarray]:
     m = 2 * n + nc
     H = ctrl._H
     ic = np.zeros(N_IC, dtype=np.int64)
-    chunks: list[np.ndarray] = [np.zeros(N_IC)]      # the int64 header (filled at the end)
+    chunks: list[np.ndarray] = [np.zeros(N_IC)]  # the int64 header (filled at the end)
     size = [N_IC]
 
     def put(slot, arr):
@@ -590,7 +594,7 @@ def build(ctrl, fused=None) -> tuple[np.ndarray, np.ndarray]:
             put(slot, v if v is not None else z)
         if fused["mode"] == REG_PRODUCT:
             rr = np.asarray(fused["rr"], dtype=float)
-            put(RR0, rr)                             # offset of the row indices (exact as floats)
+            put(RR0, rr)  # offset of the row indices (exact as floats)
             ic[RR1] = rr.size
             put(OPRR, fused["P_rr"])
         else:
@@ -611,7 +615,7 @@ def build(ctrl, fused=None) -> tuple[np.ndarray, np.ndarray]:
     put(OYB, np.zeros(n * p if fused is not None else 0))
     put(OTHP, np.zeros(p))
     put(OTAU, np.zeros(p))
-    put(OGX, ga._x if ga is not None else np.zeros(1))   # the gain law's state (rebound to ws)
+    put(OGX, ga._x if ga is not None else np.zeros(1))  # the gain law's state (rebound to ws)
     ws = np.concatenate(chunks)
     ws[:N_IC] = ic.view(np.float64)
     return ws, ws[:N_IC].view(np.int64)

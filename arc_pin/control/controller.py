@@ -114,12 +114,15 @@ def as_gain_matrix(name: str, value, n: int, *, allow_zero: bool = False) -> np.
         a = float(a) * np.eye(n)
     elif a.ndim == 1:
         if a.shape != (n,):
-            raise GainError(f"{name} must be a scalar, a diagonal of length {n} or an ({n},{n}) matrix; "
-                            f"got shape {a.shape}")
+            raise GainError(
+                f"{name} must be a scalar, a diagonal of length {n} or an ({n},{n}) matrix; "
+                f"got shape {a.shape}"
+            )
         a = np.diag(a)
     if a.shape != (n, n):
-        raise GainError(f"{name} must be a scalar, a diagonal of length {n} or an ({n},{n}) matrix; "
-                        f"got shape {a.shape}")
+        raise GainError(
+            f"{name} must be a scalar, a diagonal of length {n} or an ({n},{n}) matrix; got shape {a.shape}"
+        )
     if not np.all(np.isfinite(a)):
         raise GainError(f"{name} must be finite; got {a}")
     if not np.allclose(a, a.T, rtol=1e-10, atol=1e-12):
@@ -161,12 +164,31 @@ class ARCController:
         name: label (the preset name).
     """
 
-    def __init__(self, nv: int, trajectory, compensator: DynamicCompensator, K_sigma, *, K_x=None,
-                 gamma5: float = 0.0, compensation: str = "none", regressor: Regressor | None = None,
-                 theta0=None, lower=None, upper=None, adaptation: str = "off", Gamma=None,
-                 eps_theta=1e-5, robust=None, h_f: float = 0.0, f_c=None,
-                 gain_adaptation: GainAdaptation | None = None, control_dt: float = 1e-3,
-                 torque_limit=None, name: str = "ARC"):
+    def __init__(
+        self,
+        nv: int,
+        trajectory,
+        compensator: DynamicCompensator,
+        K_sigma,
+        *,
+        K_x=None,
+        gamma5: float = 0.0,
+        compensation: str = "none",
+        regressor: Regressor | None = None,
+        theta0=None,
+        lower=None,
+        upper=None,
+        adaptation: str = "off",
+        Gamma=None,
+        eps_theta=1e-5,
+        robust=None,
+        h_f: float = 0.0,
+        f_c=None,
+        gain_adaptation: GainAdaptation | None = None,
+        control_dt: float = 1e-3,
+        torque_limit=None,
+        name: str = "ARC",
+    ):
         n = self.nv = int(nv)
         self.name = name
         if not callable(trajectory):
@@ -241,8 +263,10 @@ class ARCController:
             if not np.all(np.isfinite(th0)):
                 raise NonFiniteError(f"theta0 must be finite; got {th0}")
             if np.any(th0 < self.lower) or np.any(th0 > self.upper):
-                raise BoundsError(f"theta0 must lie in Omega_theta = [lower, upper]; got {th0} with "
-                                  f"lower={self.lower}, upper={self.upper}")
+                raise BoundsError(
+                    f"theta0 must lie in Omega_theta = [lower, upper]; got {th0} with "
+                    f"lower={self.lower}, upper={self.upper}"
+                )
             self.theta0 = th0
             self._box = proj
         eps = np.broadcast_to(np.asarray(eps_theta, dtype=float), (self.p,)).copy()
@@ -256,13 +280,17 @@ class ARCController:
             g = np.asarray(Gamma if Gamma is not None else 1.0, dtype=float)
             if g.ndim == 2:
                 if g.shape != (self.p, self.p) or np.count_nonzero(g - np.diag(np.diag(g))):
-                    raise GainError(f"Gamma must be diagonal ({self.p},{self.p}) (the box projection (7.28) "
-                                    f"is componentwise); got {g.shape}")
+                    raise GainError(
+                        f"Gamma must be diagonal ({self.p},{self.p}) (the box projection (7.28) "
+                        f"is componentwise); got {g.shape}"
+                    )
                 g = np.diag(g)
             g = np.broadcast_to(g, (self.p,)).copy() if g.ndim == 0 or g.shape == (self.p,) else g
             if g.shape != (self.p,):
-                raise GainError(f"Gamma must be a scalar, ({self.p},) or diagonal ({self.p},{self.p}); "
-                                f"got shape {g.shape}")
+                raise GainError(
+                    f"Gamma must be a scalar, ({self.p},) or diagonal ({self.p},{self.p}); "
+                    f"got shape {g.shape}"
+                )
             if not np.all(np.isfinite(g)) or np.any(g <= 0):
                 raise GainError(f"Gamma must be finite and > 0; got {g}")
             self.Gamma = g
@@ -295,13 +323,15 @@ class ARCController:
             L += self.robust.Ks @ S
         blocks = [S, L]
         if compensation == "actual":
-            blocks += [np.hstack([np.zeros((n, n)), comp.Cz, comp.Dz]),
-                       np.hstack([comp.Dz, comp.Cz @ comp.Az, comp.Cz @ comp.Bz])]
+            blocks += [
+                np.hstack([np.zeros((n, n)), comp.Cz, comp.Dz]),
+                np.hstack([comp.Dz, comp.Cz @ comp.Az, comp.Cz @ comp.Bz]),
+            ]
         self._H = np.ascontiguousarray(np.vstack(blocks))
         Ad, Bd = comp.discretize(self.control_dt)
-        self._ABd = np.ascontiguousarray(np.hstack([Ad, Bd])) if nc else None   # z+ = [Ad | Bd] x_sigma
+        self._ABd = np.ascontiguousarray(np.hstack([Ad, Bd])) if nc else None  # z+ = [Ad | Bd] x_sigma
         self._w = np.zeros(m)
-        self._theta_a = np.zeros(self.p + 1)        # [theta_hat; 1] for [Y | f0] @ theta_a
+        self._theta_a = np.zeros(self.p + 1)  # [theta_hat; 1] for [Y | f0] @ theta_a
         self._theta_a[-1] = 1.0
         self._fc = self.f_c if (self.f_c is not None and np.any(self.f_c)) else None
         self._dtGamma = self.control_dt * self.Gamma
@@ -324,8 +354,12 @@ class ARCController:
             import warnings
 
             self._kern = self._fused = self._fz = None
-            warnings.warn(f"{name}: the compiled kernel is not used ({type(exc).__name__}: {exc}); "
-                          "running the NumPy path", RuntimeWarning, stacklevel=2)
+            warnings.warn(
+                f"{name}: the compiled kernel is not used ({type(exc).__name__}: {exc}); "
+                "running the NumPy path",
+                RuntimeWarning,
+                stacklevel=2,
+            )
 
     # --- optional compiled kernel ------------------------------------------------------------------
     @property
@@ -349,7 +383,7 @@ class ARCController:
         n, nc, p = self.nv, self.compensator.nc, self.p
 
         def view(slot, size):
-            return ws[ic[slot]:ic[slot] + size]
+            return ws[ic[slot] : ic[slot] + size]
 
         # the states live in ws: the properties (z, theta_hat, state()) read them there
         view(K.OW, self._w.size)[:] = self._w
@@ -362,7 +396,7 @@ class ARCController:
         self._dqr, self._ddqr = view(K.ODQR, n), view(K.ODDQR, n)
         self._uh, self._wh = view(K.OUH, n), view(K.OWH, n)
         ga = self.gain_adaptation
-        if ga is not None:      # the gain law's state now lives in ws (its properties read it there)
+        if ga is not None:  # the gain law's state now lives in ws (its properties read it there)
             ga._x = view(K.OGX, ga._x.size)
         # compile (or load from numba's cache) with the real types, on copies: no state changes;
         # then call the compiled entry points directly (skips the dispatcher's type resolution)
@@ -372,19 +406,33 @@ class ARCController:
         if self.compensation == "actual":
             self._k_pro = K.compiled(K.prologue, ws.copy(), z, z, tr)
             if fused:
-                self._k_fin = K.compiled(K.finish_fused, ws.copy(), z, np.zeros((n, nk)), np.zeros((n, nk)),
-                                         np.empty(n))
+                self._k_fin = K.compiled(
+                    K.finish_fused, ws.copy(), z, np.zeros((n, nk)), np.zeros((n, nk)), np.empty(n)
+                )
             else:
-                self._k_fin = K.compiled(K.finish_generic, ws.copy(), z, np.zeros(n), np.zeros((n, p)),
-                                         np.empty(n))
+                self._k_fin = K.compiled(
+                    K.finish_generic, ws.copy(), z, np.zeros(n), np.zeros((n, p)), np.empty(n)
+                )
         else:
             self._k_step = K.compiled(K.step, ws.copy(), z, z, tr, np.empty(n))
         if fused:
             import pinocchio as pin
 
             model, data, m0, d0, zeros = fused["pin"]
-            self._fused = (ws, self._k_pro, self._k_fin, pin.computeJointTorqueRegressor, model, data, m0,
-                           d0, zeros, self._uh, self._ddqr, self._wh)
+            self._fused = (
+                ws,
+                self._k_pro,
+                self._k_fin,
+                pin.computeJointTorqueRegressor,
+                model,
+                data,
+                m0,
+                d0,
+                zeros,
+                self._uh,
+                self._ddqr,
+                self._wh,
+            )
         self._kern = K
 
     def _fused_regressor(self, K) -> dict | None:
@@ -404,12 +452,19 @@ class ARCController:
 
         reg = self.regressor
         space = getattr(reg, "space", None)
-        model = getattr(reg, "model", None)   # make_regressor attaches its space and model
+        model = getattr(reg, "model", None)  # make_regressor attaches its space and model
         if not isinstance(space, ParameterSpace) or not isinstance(model, pin.Model):
             return None
         n, p = self.nv, self.p
-        if model.nv != n or model.nq != n or space.nv != n or space.p != p or space._n_tail \
-                or not space._need_rb or model.njoints - 1 != space.nb:
+        if (
+            model.nv != n
+            or model.nq != n
+            or space.nv != n
+            or space.p != p
+            or space._n_tail
+            or not space._need_rb
+            or model.njoints - 1 != space.nb
+        ):
             return None
         if space._identity:
             mode, rr, P_rr = K.REG_IDENTITY, None, None
@@ -419,22 +474,33 @@ class ARCController:
         else:
             return None
         phi0 = space._phi0_rb if np.any(space._phi0_rb != 0.0) else None
-        kern = {"mode": mode, "nk": 10 * space.nb, "phi0": phi0, "arm": space._arm0, "visc": space._visc0,
-                "coul": space._coul0, "rr": rr, "P_rr": P_rr}
+        kern = {
+            "mode": mode,
+            "nk": 10 * space.nb,
+            "phi0": phi0,
+            "arm": space._arm0,
+            "visc": space._visc0,
+            "coul": space._coul0,
+            "rr": rr,
+            "P_rr": P_rr,
+        }
         m0 = _gravity_free(model)[0]
         data, d0 = model.createData(), m0.createData()
         zeros = np.zeros(n)
         # the same (f0, Y) as the regressor, at a seeded random state
         rng = np.random.default_rng(12345)
-        q = pin.randomConfiguration(model) if np.all(np.isfinite(model.upperPositionLimit)) \
+        q = (
+            pin.randomConfiguration(model)
+            if np.all(np.isfinite(model.upperPositionLimit))
             else rng.uniform(-np.pi, np.pi, n)
+        )
         dq, dqr, ddqr = rng.standard_normal((3, n))
         f0_ref, Y_ref = self._call_regressor(q, dq, dqr, ddqr)
         uh = (dq + dqr) * 0.5
         Ya = pin.computeJointTorqueRegressor(model, data, q, uh, ddqr)
         Yb = pin.computeJointTorqueRegressor(m0, d0, q, uh - dqr, zeros)
         if not all(isinstance(a, np.ndarray) and a.dtype == _F64 and a.flags.c_contiguous for a in (Ya, Yb)):
-            return None                      # the kernel's compiled signature expects this layout
+            return None  # the kernel's compiled signature expects this layout
         Ysl = Ya - Yb
         Y = Ysl if mode == K.REG_IDENTITY else Ysl[:, rr] @ P_rr
         f0 = Ysl @ phi0 if phi0 is not None else np.zeros(n)
@@ -442,14 +508,17 @@ class ARCController:
             if v is not None:
                 f0 = f0 + v * a
         scale = 1.0 + max(float(np.max(np.abs(Y_ref), initial=0.0)), float(np.max(np.abs(f0_ref))))
-        if Y_ref.shape != Y.shape or np.max(np.abs(Y - Y_ref), initial=0.0) > 1e-10 * scale \
-                or np.max(np.abs(f0 - f0_ref)) > 1e-10 * scale:
+        if (
+            Y_ref.shape != Y.shape
+            or np.max(np.abs(Y - Y_ref), initial=0.0) > 1e-10 * scale
+            or np.max(np.abs(f0 - f0_ref)) > 1e-10 * scale
+        ):
             return None
         return {"kernel": kern, "pin": (model, data, m0, d0, zeros)}
 
     def _step_kernel(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """:meth:`step` through the compiled kernel (same law; sums accumulated in another order)."""
-        kf = (t - self._t0) / self.control_dt       # the grid lookup of _at, inlined
+        kf = (t - self._t0) / self.control_dt  # the grid lookup of _at, inlined
         k = round(kf)
         if abs(kf - k) < 1e-6:
             try:
@@ -466,8 +535,9 @@ class ARCController:
                 f0, Y = self._call_regressor(q, dq, self._dqr.copy(), self._ddqr.copy())
                 n = self.nv
                 if Y.shape != (n, self.p) or f0.shape != (n,):
-                    raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got "
-                                     f"{f0.shape}, {Y.shape}")
+                    raise ShapeError(
+                        f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got {f0.shape}, {Y.shape}"
+                    )
                 st = self._k_fin(ws, dq, np.ascontiguousarray(f0), np.ascontiguousarray(Y), u)
         else:
             st = self._k_step(ws, q, dq, tr, u)
@@ -487,15 +557,17 @@ class ARCController:
         return q, dq
 
     def _raise_nonfinite_torque(self, t: float):
-        raise NonFiniteError(f"{self.name}: the control law produced a non-finite torque at t={t} "
-                             f"(sigma={self._ws_sigma}, theta_hat={self._theta_a[:self.p]}); check "
-                             f"gains and bounds")
+        raise NonFiniteError(
+            f"{self.name}: the control law produced a non-finite torque at t={t} "
+            f"(sigma={self._ws_sigma}, theta_hat={self._theta_a[: self.p]}); check "
+            f"gains and bounds"
+        )
 
     @property
     def z(self) -> np.ndarray:
         """Compensator state :math:`z` (n_c,) (a copy)."""
         n = self.nv
-        return self._w[n:n + self.compensator.nc].copy()
+        return self._w[n : n + self.compensator.nc].copy()
 
     # --- trajectory and desired regressor ------------------------------------------------------------
     def _eval_traj(self, t: float) -> tuple:
@@ -503,45 +575,50 @@ class ARCController:
         try:
             qd, dqd, ddqd = out
         except (TypeError, ValueError):
-            raise TrajectoryError(f"trajectory({t}) must return (qd, dqd, ddqd); got "
-                                  f"{type(out).__name__}") from None
+            raise TrajectoryError(
+                f"trajectory({t}) must return (qd, dqd, ddqd); got {type(out).__name__}"
+            ) from None
         qd = np.asarray(qd, dtype=float)
         dqd = np.asarray(dqd, dtype=float)
         ddqd = np.asarray(ddqd, dtype=float)
         n = self.nv
         if qd.shape != (n,) or dqd.shape != (n,) or ddqd.shape != (n,):
-            raise TrajectoryError(f"trajectory({t}) must return three arrays of shape ({n},); got "
-                                  f"{qd.shape}, {dqd.shape}, {ddqd.shape}")
+            raise TrajectoryError(
+                f"trajectory({t}) must return three arrays of shape ({n},); got "
+                f"{qd.shape}, {dqd.shape}, {ddqd.shape}"
+            )
         if not (np.all(np.isfinite(qd)) and np.all(np.isfinite(dqd)) and np.all(np.isfinite(ddqd))):
-            raise TrajectoryError(f"trajectory({t}) returned non-finite values: qd={qd}, dqd={dqd}, "
-                                  f"ddqd={ddqd}")
+            raise TrajectoryError(
+                f"trajectory({t}) returned non-finite values: qd={qd}, dqd={dqd}, ddqd={ddqd}"
+            )
         # one packed array per grid point, tr = [qd, dqd, ddqd (, [Y | f0] (n, p+1), h_theta,
         # dt Gamma Y^T (p, n))], read by the compiled kernel; the NumPy path uses views of it
         p = self.p
         if self.compensation == "desired":
             f0, Y = self._call_regressor(qd, dqd, dqd, ddqd)
             if Y.shape != (n, p) or f0.shape != (n,):
-                raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {p}); got "
-                                 f"{f0.shape}, {Y.shape}")
+                raise ShapeError(
+                    f"regressor must return f0 ({n},) and Y ({n}, {p}); got {f0.shape}, {Y.shape}"
+                )
             if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(f0))):
                 raise NonFiniteError(f"the regressor returned non-finite values at the desired state t={t}")
             h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M)) if self._has_robust else 0.0
             o = 3 * n + n * (p + 1)
             tr = np.empty(o + 1 + p * n)
-            Yf = tr[3 * n:o].reshape(n, p + 1)
-            Yf[:, :p] = Y                                                  # [Y | f0]
+            Yf = tr[3 * n : o].reshape(n, p + 1)
+            Yf[:, :p] = Y  # [Y | f0]
             Yf[:, p] = f0
             tr[o] = h_th
-            YG = tr[o + 1:].reshape(p, n)
-            np.multiply(self._dtGamma[:, None], Y.T, out=YG)               # dt Gamma Y^T (7.36)
+            YG = tr[o + 1 :].reshape(p, n)
+            np.multiply(self._dtGamma[:, None], Y.T, out=YG)  # dt Gamma Y^T (7.36)
         else:
             tr = np.empty(3 * n)
             Yf = YG = None
             h_th = 0.0
         tr[:n] = qd
-        tr[n:2 * n] = dqd
-        tr[2 * n:3 * n] = ddqd
-        return tr[:n], tr[n:2 * n], tr[2 * n:3 * n], Yf, h_th, YG, tr
+        tr[n : 2 * n] = dqd
+        tr[2 * n : 3 * n] = ddqd
+        return tr[:n], tr[n : 2 * n], tr[2 * n : 3 * n], Yf, h_th, YG, tr
 
     def _call_regressor(self, q, dq, dqr, ddqr):
         f0, Y = self.regressor(q, dq, dqr, ddqr)
@@ -604,8 +681,8 @@ class ARCController:
         e0, de0 = q - qd, dq - dqd
         n, nc = self.nv, self.compensator.nc
         self._w[:] = 0.0
-        self._w[n:n + nc] = self.compensator.initial_state(e0, de0)
-        self._theta_a[:self.p] = self.theta0
+        self._w[n : n + nc] = self.compensator.initial_state(e0, de0)
+        self._theta_a[: self.p] = self.theta0
         if self.gain_adaptation is not None:
             self.gain_adaptation.reset()
         self._sigma = np.zeros(n)
@@ -615,8 +692,16 @@ class ARCController:
             self._ws[self._o_hs] = 0.0
             self._sigma = self._ws_sigma
         if self._fused is not None:
-            self._fz = self._fused + (self._shape, self._t0, self.control_dt, self._cache, np.empty, _ND,
-                                      _F64, _S8)
+            self._fz = self._fused + (
+                self._shape,
+                self._t0,
+                self.control_dt,
+                self._cache,
+                np.empty,
+                _ND,
+                _F64,
+                _S8,
+            )
 
     def _check_state(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
         q = np.asarray(q, dtype=float)
@@ -633,7 +718,7 @@ class ARCController:
         r"""The estimate used by the law, :math:`\hat\theta_\pi` [units of θ], shape (p,) (a copy)."""
         if self._t0 is None:
             return self.theta0.copy()
-        th = self._theta_a[:self.p]
+        th = self._theta_a[: self.p]
         if self._smooth is not None:
             return self._smooth(th)
         return th.copy()
@@ -648,8 +733,10 @@ class ARCController:
         ga = self.gain_adaptation
         if ga is None:
             return {}
-        out = {"K_hat": ga.K_hat.copy() if ga.T is None else np.diag(ga.K_matrix()).copy(),
-               "gamma5_hat": np.array([ga.gamma5_hat])}
+        out = {
+            "K_hat": ga.K_hat.copy() if ga.T is None else np.diag(ga.K_matrix()).copy(),
+            "gamma5_hat": np.array([ga.gamma5_hat]),
+        }
         if ga.T is not None:
             out["theta_K"] = ga.K_hat.copy()
         if ga.adapt_fc:
@@ -664,7 +751,7 @@ class ARCController:
         out = {"z": self.z, "sigma": np.array(self._sigma, dtype=float), "h_s": np.array([h_s])}
         out.update(self.gain_hat)
         if self._smooth is not None:
-            out["theta_raw"] = self._theta_a[:self.p].copy()
+            out["theta_raw"] = self._theta_a[: self.p].copy()
         return out
 
     def step(self, t: float, q, dq) -> np.ndarray:
@@ -678,14 +765,42 @@ class ARCController:
             TrajectoryError: if the trajectory returns a wrong shape or non-finite values.
         """
         fz = self._fz
-        if fz is not None:      # compiled kernel + the Slotine-Li regressor's two Pinocchio calls
-            ws, pro, fin, reg, model, data, m0, d0, zeros, uh, ddqr, wh, shp, t0, dt, cache, empty, nd, \
-                f64, s8 = fz   # everything as locals (set at reset)
+        if fz is not None:  # compiled kernel + the Slotine-Li regressor's two Pinocchio calls
+            (
+                ws,
+                pro,
+                fin,
+                reg,
+                model,
+                data,
+                m0,
+                d0,
+                zeros,
+                uh,
+                ddqr,
+                wh,
+                shp,
+                t0,
+                dt,
+                cache,
+                empty,
+                nd,
+                f64,
+                s8,
+            ) = fz  # everything as locals (set at reset)
             # float64 C-contiguous (n,) vectors (the compiled signature), else converted and checked
-            if type(q) is not nd or type(dq) is not nd or q.dtype is not f64 or dq.dtype is not f64 \
-                    or q.strides != s8 or dq.strides != s8 or q.shape != shp or dq.shape != shp:
+            if (
+                type(q) is not nd
+                or type(dq) is not nd
+                or q.dtype is not f64
+                or dq.dtype is not f64
+                or q.strides != s8
+                or dq.strides != s8
+                or q.shape != shp
+                or dq.shape != shp
+            ):
                 q, dq = self._vectors(q, dq)
-            kf = (t - t0) / dt                           # the grid lookup of _at, inlined
+            kf = (t - t0) / dt  # the grid lookup of _at, inlined
             k = round(kf)
             tr = cache.get(k) if abs(kf - k) < 1e-6 else None
             tr = tr[6] if tr is not None else self._at(t)[6]
@@ -700,12 +815,24 @@ class ARCController:
         if self._kern is not None:
             # float64 C-contiguous (n,) vectors (the compiled signature), else converted and checked
             shp = self._shape
-            if type(q) is not _ND or type(dq) is not _ND or q.dtype is not _F64 or dq.dtype is not _F64 \
-                    or q.strides != _S8 or dq.strides != _S8 or q.shape != shp or dq.shape != shp:
+            if (
+                type(q) is not _ND
+                or type(dq) is not _ND
+                or q.dtype is not _F64
+                or dq.dtype is not _F64
+                or q.strides != _S8
+                or dq.strides != _S8
+                or q.shape != shp
+                or dq.shape != shp
+            ):
                 q, dq = self._vectors(q, dq)
             return self._step_kernel(t, q, dq)
-        if type(q) is not np.ndarray or type(dq) is not np.ndarray or q.dtype != np.float64 \
-                or dq.dtype != np.float64:
+        if (
+            type(q) is not np.ndarray
+            or type(dq) is not np.ndarray
+            or q.dtype != np.float64
+            or dq.dtype != np.float64
+        ):
             q = np.asarray(q, dtype=float)
             dq = np.asarray(dq, dtype=float)
         n = self.nv
@@ -715,8 +842,8 @@ class ARCController:
         w = self._w
         nc = self.compensator.nc
         np.subtract(dq, dqd, out=w[:n])
-        np.subtract(q, qd, out=w[n + nc:])
-        x = w[n:]                                   # x_sigma = [z; e]
+        np.subtract(q, qd, out=w[n + nc :])
+        x = w[n:]  # x_sigma = [z; e]
         xs2 = float(x @ x)
         de = w[:n]
         if not math.isfinite(xs2 + float(de @ de)):  # NaN/inf in q or dq (z is finite)
@@ -732,21 +859,22 @@ class ARCController:
             if self._smooth is None:
                 u = Yf @ ta
             else:
-                u = Yf[:, :self.p] @ self._smooth(ta[:self.p]) + Yf[:, self.p]
-            u -= y[n:2 * n]
+                u = Yf[:, : self.p] @ self._smooth(ta[: self.p]) + Yf[:, self.p]
+            u -= y[n : 2 * n]
         elif comp_mode == "actual":
-            f0, Y = self._call_regressor(q, dq, dqd - y[2 * n:3 * n], ddqd - y[3 * n:4 * n])
+            f0, Y = self._call_regressor(q, dq, dqd - y[2 * n : 3 * n], ddqd - y[3 * n : 4 * n])
             if Y.shape != (n, self.p) or f0.shape != (n,):
-                raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got "
-                                 f"{f0.shape}, {Y.shape}")
-            th = ta[:self.p] if self._smooth is None else self._smooth(ta[:self.p])
+                raise ShapeError(
+                    f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got {f0.shape}, {Y.shape}"
+                )
+            th = ta[: self.p] if self._smooth is None else self._smooth(ta[: self.p])
             u = Y @ th
             u += f0
-            u -= y[n:2 * n]
+            u -= y[n : 2 * n]
             if self._has_robust:
                 h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M))
         else:
-            u = -y[n:2 * n]
+            u = -y[n : 2 * n]
         # feedback -K_sigma sigma - K_x x_sigma (in y) - gamma5 ||x_sigma||^2 sigma, f_c (7.48)
         ga = self.gain_adaptation
         if ga is not None:
@@ -773,8 +901,10 @@ class ARCController:
                 u += rb(sigma, h_s)
 
         if self._check_out and not math.isfinite(float(u @ u)):
-            raise NonFiniteError(f"{self.name}: the control law produced a non-finite torque at t={t} "
-                                 f"(sigma={sigma}, theta_hat={ta[:self.p]}); check gains and bounds")
+            raise NonFiniteError(
+                f"{self.name}: the control law produced a non-finite torque at t={t} "
+                f"(sigma={sigma}, theta_hat={ta[: self.p]}); check gains and bounds"
+            )
         lim = self.torque_limit
         if lim is not None:
             np.minimum(u, lim, out=u)
@@ -782,14 +912,14 @@ class ARCController:
 
         # --- advance the states to t + dt ------------------------------------------------------
         if nc:
-            w[n:n + nc] = self._ABd @ x             # exact ZOH of (7.5)
+            w[n : n + nc] = self._ABd @ x  # exact ZOH of (7.5)
         if self.adaptation != "off":
-            th = ta[:self.p]
-            if YG is None:                           # dt Gamma tau, tau = Y^T sigma (7.24)
+            th = ta[: self.p]
+            if YG is None:  # dt Gamma tau, tau = Y^T sigma (7.24)
                 th -= self._dtGamma * (Y.T @ sigma)
-            else:                                    # tau = Y^T(qd, ...) sigma (7.36), cached
+            else:  # tau = Y^T(qd, ...) sigma (7.36), cached
                 th -= YG @ sigma
-            if self.adaptation == "projection":      # discrete (7.28): clip onto the closed box
+            if self.adaptation == "projection":  # discrete (7.28): clip onto the closed box
                 np.maximum(th, self.lower, out=th)
                 np.minimum(th, self.upper, out=th)
         if ga is not None:

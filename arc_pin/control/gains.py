@@ -46,8 +46,10 @@ def _vec(name: str, value, n: int, *, positive: bool = True) -> np.ndarray:
             raise GainError(f"{name} must be diagonal (gain adaptation uses diagonal rates); got {a}")
         a = np.diag(a).copy()
     if a.shape != (n,):
-        raise GainError(f"{name} must be a scalar, a vector of length {n} or a diagonal ({n},{n}) "
-                        f"matrix; got shape {a.shape}")
+        raise GainError(
+            f"{name} must be a scalar, a vector of length {n} or a diagonal ({n},{n}) "
+            f"matrix; got shape {a.shape}"
+        )
     if not np.all(np.isfinite(a)):
         raise GainError(f"{name} must be finite; got {a}")
     if positive and np.any(a <= 0):
@@ -73,8 +75,20 @@ class GainAdaptation:
             (\hat\theta_K)S^{1/2}` (see the module docstring).
     """
 
-    def __init__(self, nv: int, K0, rate_K, leak_K, gamma5_0: float, rate_gamma5: float,
-                 leak_gamma5: float, fc0=None, rate_fc=None, leak_fc=None, shape=None):
+    def __init__(
+        self,
+        nv: int,
+        K0,
+        rate_K,
+        leak_K,
+        gamma5_0: float,
+        rate_gamma5: float,
+        leak_gamma5: float,
+        fc0=None,
+        rate_fc=None,
+        leak_fc=None,
+        shape=None,
+    ):
         n = self.nv = int(nv)
         if shape is None:
             self.T = None
@@ -103,11 +117,16 @@ class GainAdaptation:
 
     def check_step(self, dt: float) -> None:
         """Refuse a control period for which the forward-Euler leakage overshoots (dt Γ'Γ'' ≥ 1)."""
-        worst = max(float(np.max(self.rate_K * self.leak_K)), self.rate_gamma5 * self.leak_gamma5,
-                    float(np.max(self.rate_fc * self.leak_fc)) if self.adapt_fc else 0.0)
+        worst = max(
+            float(np.max(self.rate_K * self.leak_K)),
+            self.rate_gamma5 * self.leak_gamma5,
+            float(np.max(self.rate_fc * self.leak_fc)) if self.adapt_fc else 0.0,
+        )
         if dt * worst >= 1.0:
-            raise GainError(f"gain adaptation too fast for control_dt={dt} s: max Gamma'*Gamma'' = {worst} "
-                            f"needs dt*Gamma'*Gamma'' < 1")
+            raise GainError(
+                f"gain adaptation too fast for control_dt={dt} s: max Gamma'*Gamma'' = {worst} "
+                f"needs dt*Gamma'*Gamma'' < 1"
+            )
 
     def reset(self) -> None:
         r"""Start from the initial estimates :math:`\theta_{K0}, \gamma_{50}, f_{c0}`."""
@@ -119,16 +138,16 @@ class GainAdaptation:
             x = self._x = np.zeros(2 * n + 1)
         x[:n] = self.K0
         x[n] = self.gamma5_0
-        x[n + 1:] = self.fc0 if self.adapt_fc else 0.0
+        x[n + 1 :] = self.fc0 if self.adapt_fc else 0.0
 
     @property
     def K_hat(self) -> np.ndarray:
         r""":math:`\hat\theta_K` (n,) (a view of the state: updated in place)."""
-        return self._x[:self.nv]
+        return self._x[: self.nv]
 
     @K_hat.setter
     def K_hat(self, value) -> None:
-        self._x[:self.nv] = value
+        self._x[: self.nv] = value
 
     @property
     def gamma5_hat(self) -> float:
@@ -142,13 +161,13 @@ class GainAdaptation:
     @property
     def fc_hat(self) -> np.ndarray | None:
         r""":math:`\hat f_c` (n,) (a view of the state), ``None`` for (7.66)."""
-        return self._x[self.nv + 1:] if self.adapt_fc else None
+        return self._x[self.nv + 1 :] if self.adapt_fc else None
 
     @fc_hat.setter
     def fc_hat(self, value) -> None:
         if not self.adapt_fc:
             raise GainError("this gain law (7.66) has no f_c estimate")
-        self._x[self.nv + 1:] = value
+        self._x[self.nv + 1 :] = value
 
     def feedback(self, sigma: np.ndarray) -> np.ndarray:
         r""":math:`\hat K_\sigma\sigma = Y_K(\sigma)\hat\theta_K` (7.54)."""

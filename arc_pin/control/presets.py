@@ -86,8 +86,18 @@ from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, TrajectoryError, UnknownControllerError
 
 #: The ten controllers of Table 7.1, in the table's order.
-PRESET_NAMES = ("ASMC", "SLAC", "DCARC", "DCAL", "DCRC(I)", "DCRC(NI)", "NPID(I)", "NPID(NI)", "PIDAC",
-                "ARCAG")
+PRESET_NAMES = (
+    "ASMC",
+    "SLAC",
+    "DCARC",
+    "DCAL",
+    "DCRC(I)",
+    "DCRC(NI)",
+    "NPID(I)",
+    "NPID(NI)",
+    "PIDAC",
+    "ARCAG",
+)
 
 #: Parts per preset (see the module docstring).
 PARTS = {
@@ -99,32 +109,81 @@ PARTS = {
     "DCRC(NI)": dict(compensation="desired", adaptation="off", integrator=False, robust=True, kx=True),
     "NPID(I)": dict(compensation="none", adaptation="off", integrator=True, robust=False, kx=True),
     "NPID(NI)": dict(compensation="none", adaptation="off", integrator=False, robust=False, kx=True),
-    "PIDAC": dict(compensation="none", adaptation="off", integrator=True, robust=False, kx=True,
-                  gain_law="7.55"),
-    "ARCAG": dict(compensation="desired", adaptation="projection", integrator=True, robust=True, kx=True,
-                  gain_law="7.66"),
+    "PIDAC": dict(
+        compensation="none", adaptation="off", integrator=True, robust=False, kx=True, gain_law="7.55"
+    ),
+    "ARCAG": dict(
+        compensation="desired",
+        adaptation="projection",
+        integrator=True,
+        robust=True,
+        kx=True,
+        gain_law="7.66",
+    ),
 }
 
 #: SCARA joint-1 inertia M11(0) [kg·m²] that the §7.4.2 gains were tuned for.
 SCARA_M11 = 3.508
 
 #: §7.4.2 values on the SCARA joint 1 (divided by SCARA_M11 to give per-unit-inertia defaults).
-_K_SIGMA = {"ASMC": 40.0, "SLAC": 180.0, "DCARC": 100.0, "DCAL": 170.0, "DCRC(I)": 100.0,
-            "DCRC(NI)": 100.0, "NPID(I)": 160.0, "NPID(NI)": 160.0}
+_K_SIGMA = {
+    "ASMC": 40.0,
+    "SLAC": 180.0,
+    "DCARC": 100.0,
+    "DCAL": 170.0,
+    "DCRC(I)": 100.0,
+    "DCRC(NI)": 100.0,
+    "NPID(I)": 160.0,
+    "NPID(NI)": 160.0,
+}
 #: sigma-bar [rad/s]: the default Delta of (7.22) keeps ||sigma|| <= sigma-bar in the linear part
 _SIGMA_BAR = {"ASMC": 7.5}  # others 5.0 (section 7.4.2: Delta = 300 and 200 on the SCARA)
 
 #: keyword overrides accepted by :func:`make_controller`
-GAIN_KEYS = ("K_sigma", "K_x", "Q_sigma", "gamma5", "omega_sigma", "kp", "ki", "Dz", "compensator",
-             "Gamma", "lambda_theta", "theta0", "lower", "upper", "eps_theta", "adaptation", "robust",
-             "Ks", "delta", "eps1", "eps2", "h_f", "f_c", "K0", "rate_K", "leak_K", "gamma5_0",
-             "rate_gamma5", "leak_gamma5", "fc0", "rate_fc", "leak_fc", "shape", "torque_limit", "space")
+GAIN_KEYS = (
+    "K_sigma",
+    "K_x",
+    "Q_sigma",
+    "gamma5",
+    "omega_sigma",
+    "kp",
+    "ki",
+    "Dz",
+    "compensator",
+    "Gamma",
+    "lambda_theta",
+    "theta0",
+    "lower",
+    "upper",
+    "eps_theta",
+    "adaptation",
+    "robust",
+    "Ks",
+    "delta",
+    "eps1",
+    "eps2",
+    "h_f",
+    "f_c",
+    "K0",
+    "rate_K",
+    "leak_K",
+    "gamma5_0",
+    "rate_gamma5",
+    "leak_gamma5",
+    "fc0",
+    "rate_fc",
+    "leak_fc",
+    "shape",
+    "torque_limit",
+    "space",
+)
 
 
 def _check_name(name: str) -> str:
     if name not in PARTS:
-        raise UnknownControllerError(f"unknown controller {name!r}; expected one of: "
-                                     f"{', '.join(PRESET_NAMES)}")
+        raise UnknownControllerError(
+            f"unknown controller {name!r}; expected one of: {', '.join(PRESET_NAMES)}"
+        )
     return name
 
 
@@ -162,7 +221,7 @@ def make_regressor(space, model):
     """The (f0, Y) callable of ``space`` on ``model`` with its own ``pin.Data`` (7.2)."""
     data = model.createData()
     z = np.zeros(model.nv)
-    space.regressor(model, data, pin_neutral(model), z, z, z, check=True)   # validate the pairing once
+    space.regressor(model, data, pin_neutral(model), z, z, z, check=True)  # validate the pairing once
 
     def regressor(q, dq, dqr, ddqr):
         return space.regressor(model, data, q, dq, dqr, ddqr, check=False)
@@ -172,8 +231,9 @@ def make_regressor(space, model):
     return regressor
 
 
-def regressor_statistics(regressor, trajectory, theta_M, *, t_span: float = 2.0,
-                         n_samples: int = 41) -> tuple[np.ndarray, float]:
+def regressor_statistics(
+    regressor, trajectory, theta_M, *, t_span: float = 2.0, n_samples: int = 41
+) -> tuple[np.ndarray, float]:
     r"""Regressor statistics along the first ``t_span`` [s] of the desired trajectory.
 
     Returns the mean regressor energy
@@ -184,8 +244,9 @@ def regressor_statistics(regressor, trajectory, theta_M, *, t_span: float = 2.0,
     hmax = 0.0
     for t in np.linspace(0.0, t_span, n_samples):
         qd, dqd, ddqd = trajectory(float(t))
-        _, Y = regressor(np.asarray(qd, float), np.asarray(dqd, float), np.asarray(dqd, float),
-                         np.asarray(ddqd, float))
+        _, Y = regressor(
+            np.asarray(qd, float), np.asarray(dqd, float), np.asarray(dqd, float), np.asarray(ddqd, float)
+        )
         Y = np.asarray(Y, dtype=float)
         r = np.einsum("ij,ij->j", Y, Y)
         R = r if R is None else R + r
@@ -197,8 +258,9 @@ def _joint_gain(name, value, n):
     return as_gain_matrix(name, value, n)
 
 
-def make_controller(name: str, robot, trajectory, uncertain="payload", *, control_dt: float = 1e-3,
-                    **gains) -> ARCController:
+def make_controller(
+    name: str, robot, trajectory, uncertain="payload", *, control_dt: float = 1e-3, **gains
+) -> ARCController:
     r"""Build preset ``name`` (one of :data:`PRESET_NAMES`) for ``robot`` tracking ``trajectory``.
 
     Args:
@@ -230,8 +292,9 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
     parts = PARTS[_check_name(name)]
     unknown = sorted(set(gains) - set(GAIN_KEYS))
     if unknown:
-        raise GainError(f"unknown gain keyword(s) {unknown} for {name}; expected some of: "
-                        f"{', '.join(GAIN_KEYS)}")
+        raise GainError(
+            f"unknown gain keyword(s) {unknown} for {name}; expected some of: {', '.join(GAIN_KEYS)}"
+        )
     n = robot.nv
     g = dict(gains)
     traj0 = trajectory(0.0)
@@ -295,24 +358,46 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
     # default: shaped gains K_hat = Mbar^(1/2) diag(theta_K) Mbar^(1/2), theta_K in [1/s]; an explicit
     # shape=None (or any per-joint K0 with shape=None) gives the dissertation's diagonal gains
     shape = g.pop("shape", Mbar) if gl is not None else g.pop("shape", None)
-    if shape is not None:     # theta_K are rates [1/s]: K0 = k s, Gamma' = r s^2, Gamma'' = l / s^2
+    if shape is not None:  # theta_K are rates [1/s]: K0 = k s, Gamma' = r s^2, Gamma'' = l / s^2
         k_sc, r_sc, l_sc = s * np.ones(n), s * s * np.ones(n), np.ones(n) / (s * s)
-    else:                     # diagonal gains [N·m·s/rad] scaled with the joint inertias d
+    else:  # diagonal gains [N·m·s/rad] scaled with the joint inertias d
         k_sc, r_sc, l_sc = s * d, s * d, 1.0 / (s * d)
     if gl == "7.55":
         gain_adaptation = GainAdaptation(
-            n, g.pop("K0", 80.0 * k_sc), g.pop("rate_K", 1000.0 * r_sc),
-            g.pop("leak_K", 0.0002 * l_sc), g.pop("gamma5_0", 1000.0 * s * dmin),
-            g.pop("rate_gamma5", 1e4 * s * dmin), g.pop("leak_gamma5", 2e-5 / (s * dmin)),
-            fc0=g.pop("fc0", np.zeros(n)), rate_fc=g.pop("rate_fc", 10.0 * s * d),
-            leak_fc=g.pop("leak_fc", 0.1 * np.ones(n)), shape=shape)
+            n,
+            g.pop("K0", 80.0 * k_sc),
+            g.pop("rate_K", 1000.0 * r_sc),
+            g.pop("leak_K", 0.0002 * l_sc),
+            g.pop("gamma5_0", 1000.0 * s * dmin),
+            g.pop("rate_gamma5", 1e4 * s * dmin),
+            g.pop("leak_gamma5", 2e-5 / (s * dmin)),
+            fc0=g.pop("fc0", np.zeros(n)),
+            rate_fc=g.pop("rate_fc", 10.0 * s * d),
+            leak_fc=g.pop("leak_fc", 0.1 * np.ones(n)),
+            shape=shape,
+        )
     elif gl == "7.66":
         gain_adaptation = GainAdaptation(
-            n, g.pop("K0", 50.0 * k_sc), g.pop("rate_K", 1000.0 * r_sc),
-            g.pop("leak_K", 0.00003 * l_sc), g.pop("gamma5_0", 500.0 * s * dmin),
-            g.pop("rate_gamma5", 1e4 * s * dmin), g.pop("leak_gamma5", 1e-4 / (s * dmin)), shape=shape)
-    for k in ("K0", "rate_K", "leak_K", "gamma5_0", "rate_gamma5", "leak_gamma5", "fc0", "rate_fc",
-              "leak_fc"):
+            n,
+            g.pop("K0", 50.0 * k_sc),
+            g.pop("rate_K", 1000.0 * r_sc),
+            g.pop("leak_K", 0.00003 * l_sc),
+            g.pop("gamma5_0", 500.0 * s * dmin),
+            g.pop("rate_gamma5", 1e4 * s * dmin),
+            g.pop("leak_gamma5", 1e-4 / (s * dmin)),
+            shape=shape,
+        )
+    for k in (
+        "K0",
+        "rate_K",
+        "leak_K",
+        "gamma5_0",
+        "rate_gamma5",
+        "leak_gamma5",
+        "fc0",
+        "rate_fc",
+        "leak_fc",
+    ):
         if k in g:
             raise GainError(f"{name} has no gain adaptation; {k} is not used")
 
@@ -337,8 +422,9 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
         if lower.shape != (space.p,) or upper.shape != (space.p,):
             raise BoundsError(f"lower/upper must have shape ({space.p},); got {lower.shape}, {upper.shape}")
         if np.any(lower >= upper):
-            raise BoundsError(f"expected theta_min < theta_max componentwise; got lower={lower}, "
-                              f"upper={upper}")
+            raise BoundsError(
+                f"expected theta_min < theta_max componentwise; got lower={lower}, upper={upper}"
+            )
         theta0 = np.asarray(g.pop("theta0", np.clip(space.nominal, lower, upper)), dtype=float)
         theta_M = upper - lower + np.broadcast_to(np.asarray(eps_theta, dtype=float), lower.shape)
         R, h_th_max = regressor_statistics(regressor, trajectory, theta_M)
@@ -392,8 +478,26 @@ def make_controller(name: str, robot, trajectory, uncertain="payload", *, contro
         lim = np.where((el > 0) & np.isfinite(el), el, np.inf)
     if g:
         raise GainError(f"gain keyword(s) {sorted(g)} are not used by {name}")
-    return ARCController(n, trajectory, comp, K_sigma if K_sigma is not None else 1.0, K_x=K_x, gamma5=gamma5,
-                         compensation=parts["compensation"], regressor=regressor, theta0=theta0, lower=lower,
-                         upper=upper, adaptation=adaptation, Gamma=Gamma, eps_theta=eps_theta, robust=robust,
-                         h_f=h_f, f_c=f_c, gain_adaptation=gain_adaptation, control_dt=control_dt,
-                         torque_limit=lim, name=name)
+    return ARCController(
+        n,
+        trajectory,
+        comp,
+        K_sigma if K_sigma is not None else 1.0,
+        K_x=K_x,
+        gamma5=gamma5,
+        compensation=parts["compensation"],
+        regressor=regressor,
+        theta0=theta0,
+        lower=lower,
+        upper=upper,
+        adaptation=adaptation,
+        Gamma=Gamma,
+        eps_theta=eps_theta,
+        robust=robust,
+        h_f=h_f,
+        f_c=f_c,
+        gain_adaptation=gain_adaptation,
+        control_dt=control_dt,
+        torque_limit=lim,
+        name=name,
+    )

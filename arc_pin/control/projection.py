@@ -48,8 +48,10 @@ def _as_bounds(lower, upper) -> tuple[np.ndarray, np.ndarray]:
         raise NonFiniteError(f"bounds must be finite; got lower={lo}, upper={up}")
     if np.any(lo >= up):
         bad = np.flatnonzero(lo >= up)
-        raise BoundsError(f"expected theta_min < theta_max componentwise; violated at index {bad.tolist()} "
-                          f"(lower={lo[bad].tolist()}, upper={up[bad].tolist()})")
+        raise BoundsError(
+            f"expected theta_min < theta_max componentwise; violated at index {bad.tolist()} "
+            f"(lower={lo[bad].tolist()}, upper={up[bad].tolist()})"
+        )
     return lo, up
 
 
@@ -235,8 +237,8 @@ class SmoothProjectionCk(SmoothProjection):
             raise ParameterError(f"smoothness order k must be an integer >= 1; got {k!r}")
         self.k = int(k)
         self.max_order = self.k + 1
-        dg = 1.0 - _smoothstep(self.k)(np.polynomial.Polynomial([0.0, 0.5]))   # g'(u) on [0, 2]
-        self._g = [dg.integ()]                                                  # g, g(0) = 0
+        dg = 1.0 - _smoothstep(self.k)(np.polynomial.Polynomial([0.0, 0.5]))  # g'(u) on [0, 2]
+        self._g = [dg.integ()]  # g, g(0) = 0
         self._g.append(dg)
         for _ in range(self.max_order + 1):
             self._g.append(self._g[-1].deriv())
@@ -245,7 +247,7 @@ class SmoothProjectionCk(SmoothProjection):
         """:math:`g^{(order)}(u)` for u >= 0 (constant 1 / 0 beyond u = 2)."""
         poly = self._g[order] if order < len(self._g) else np.polynomial.Polynomial([0.0])
         out = poly(np.minimum(u, 2.0))
-        if order == 0:   # g rises monotonically to exactly 1; the clip removes polynomial rounding above 1
+        if order == 0:  # g rises monotonically to exactly 1; the clip removes polynomial rounding above 1
             return np.where(u >= 2.0, 1.0, np.minimum(out, 1.0))
         return np.where(u >= 2.0, 0.0, out)
 
@@ -269,8 +271,11 @@ class SmoothProjectionCk(SmoothProjection):
         e = self.eps
         d[hi] = self._g_of((th[hi] - self.upper[hi]) / e[hi], order) / e[hi] ** (order - 1)
         # below the box pi = lower - e g(-(x - lower)/e): the j-th derivative carries (-1)^(j+1)
-        d[lo] = (-1.0) ** (order + 1) * self._g_of((self.lower[lo] - th[lo]) / e[lo], order) \
+        d[lo] = (
+            (-1.0) ** (order + 1)
+            * self._g_of((self.lower[lo] - th[lo]) / e[lo], order)
             / e[lo] ** (order - 1)
+        )
         return d
 
     def lyapunov(self, theta_hat, theta, gamma) -> float:
@@ -282,10 +287,22 @@ class SmoothProjectionCk(SmoothProjection):
         total = 0.0
         for i in range(th.size):
             # integrate piecewise: the integrand is a polynomial on each piece, so the rule is exact
-            knots = sorted({t[i], th[i], *(b for b in (self.lower[i], self.upper[i],
-                                                       self.upper[i] + 2 * self.eps[i],
-                                                       self.lower[i] - 2 * self.eps[i])
-                                          if min(t[i], th[i]) < b < max(t[i], th[i]))})
+            knots = sorted(
+                {
+                    t[i],
+                    th[i],
+                    *(
+                        b
+                        for b in (
+                            self.lower[i],
+                            self.upper[i],
+                            self.upper[i] + 2 * self.eps[i],
+                            self.lower[i] - 2 * self.eps[i],
+                        )
+                        if min(t[i], th[i]) < b < max(t[i], th[i])
+                    ),
+                }
+            )
             sign = 1.0 if th[i] >= t[i] else -1.0
             for a, b in zip(knots[:-1], knots[1:], strict=False):
                 s = 0.5 * (b - a) * x + 0.5 * (a + b)

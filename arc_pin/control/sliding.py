@@ -59,8 +59,10 @@ def _matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
     elif a.ndim == 1 and shape[0] == shape[1] and a.shape[0] == shape[0]:
         a = np.diag(a)
     if a.shape != shape:
-        raise ShapeError(f"{name} must have shape {shape} (or be a scalar/diagonal of length {shape[0]} "
-                         f"when square); got {a.shape}")
+        raise ShapeError(
+            f"{name} must have shape {shape} (or be a scalar/diagonal of length {shape[0]} "
+            f"when square); got {a.shape}"
+        )
     if not np.all(np.isfinite(a)):
         raise NonFiniteError(f"{name} must be finite; got {a}")
     return a
@@ -81,12 +83,16 @@ def solve_lyapunov(A_sigma: np.ndarray, Q_sigma: np.ndarray) -> np.ndarray:
     m = A.shape[0]
     Q = _matrix("Q_sigma", Q_sigma, (m, m))
     if not np.allclose(Q, Q.T) or np.linalg.eigvalsh(0.5 * (Q + Q.T)).min() <= 0:
-        raise GainError(f"Q_sigma must be symmetric positive definite; eigenvalues "
-                        f"{np.linalg.eigvalsh(0.5 * (Q + Q.T)).tolist()}")
+        raise GainError(
+            f"Q_sigma must be symmetric positive definite; eigenvalues "
+            f"{np.linalg.eigvalsh(0.5 * (Q + Q.T)).tolist()}"
+        )
     ev = np.linalg.eigvals(A)
     if np.any(ev.real >= 0):
-        raise GainError(f"A_sigma must be Hurwitz for (7.11) to have an s.p.d. solution; eigenvalues "
-                        f"{ev.tolist()} (are D_z and the compensator gains positive?)")
+        raise GainError(
+            f"A_sigma must be Hurwitz for (7.11) to have an s.p.d. solution; eigenvalues "
+            f"{ev.tolist()} (are D_z and the compensator gains positive?)"
+        )
     P = scipy.linalg.solve_continuous_lyapunov(A.T, -Q)
     return 0.5 * (P + P.T)
 
@@ -126,8 +132,10 @@ class DynamicCompensator:
         self.C_sigma = np.hstack([np.zeros((n, nc)), np.eye(n)])
         ev = np.linalg.eigvals(self.A_sigma)
         if np.any(ev.real >= 0):
-            raise GainError(f"the dynamic sliding mode G_sigma^-1(s) must be stable: A_sigma has eigenvalues "
-                            f"{np.round(ev, 6).tolist()} with non-negative real part (7.9)-(7.10)")
+            raise GainError(
+                f"the dynamic sliding mode G_sigma^-1(s) must be stable: A_sigma has eigenvalues "
+                f"{np.round(ev, 6).tolist()} with non-negative real part (7.9)-(7.10)"
+            )
         mats = (self.Dz,) if nc == 0 else (self.Az, self.Bz, self.Cz, self.Dz)
         #: True when every matrix is square diagonal (the fused element-wise path of the controller)
         self._diag = nc in (0, n) and all(np.count_nonzero(m - np.diag(np.diag(m))) == 0 for m in mats)

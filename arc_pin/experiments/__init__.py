@@ -34,5 +34,6 @@ def get(name: str) -> ModuleType:
         mod = REGISTRY[name]
     except KeyError:
         raise UnknownExperimentError(
-            f"unknown experiment {name!r}; expected one of: {', '.join(names())}") from None
+            f"unknown experiment {name!r}; expected one of: {', '.join(names())}"
+        ) from None
     return importlib.import_module(f"{__name__}.{mod}")

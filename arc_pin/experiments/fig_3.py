@@ -41,21 +41,31 @@ ETA_DEFAULT = KAPPA
 ETA_ALTERNATIVE = 0.4
 
 
-def make_controllers(eta: float = ETA_DEFAULT, d1M: float = 2.0, d2M: float = 2.0,
-                     dt: float = 1e-3) -> dict[str, BacksteppingController]:
+def make_controllers(
+    eta: float = ETA_DEFAULT, d1M: float = 2.0, d2M: float = 2.0, dt: float = 1e-3
+) -> dict[str, BacksteppingController]:
     r"""The three controllers of §3.5 with :math:`\\varepsilon = (0.5\\eta, \\eta)` (reading of U1)."""
     S = section_3_5_system(d1M, d2M)
     yd = 0.1 * sp.sin(0.5 * sp.pi * S.ts)
-    common = dict(k=[5.0, 5.0], eps=[0.5 * eta, eta], w=[1.0, 0.5], gamma=[5e5, 1.5e5],
-                  theta_hat0=[0.0, 0.0], eps_theta=[1.0, 1.0], filter_beta=[80.0, 1600.0], dt=dt)
+    common = dict(
+        k=[5.0, 5.0],
+        eps=[0.5 * eta, eta],
+        w=[1.0, 0.5],
+        gamma=[5e5, 1.5e5],
+        theta_hat0=[0.0, 0.0],
+        eps_theta=[1.0, 1.0],
+        filter_beta=[80.0, 1600.0],
+        dt=dt,
+    )
     return {m: BacksteppingController(S, yd, mode=m, **common) for m in CONTROLLERS}
 
 
 def run(controller: BacksteppingController, d: float, t_final: float) -> SampledResult:
     """One run of a controller on (3.52) with :math:`d_1 = d_2 = d`, from :math:`x(0) = 0`."""
     plant = controller.system.plant(THETA_TRUE, section_3_5_disturbance(d, d))
-    return simulate_sampled(plant, controller, np.zeros(2), t_final, substeps=4, guard=1e8,
-                            stop_on_divergence=False)
+    return simulate_sampled(
+        plant, controller, np.zeros(2), t_final, substeps=4, guard=1e8, stop_on_divergence=False
+    )
 
 
 def chatter_index(t: np.ndarray, u: np.ndarray, t_from: float = 0.1) -> float:
@@ -80,14 +90,20 @@ def metrics(r: SampledResult) -> dict:
     """
     z1 = np.abs(r.z[:, 0])
     n = z1.size
-    return {"max_error": float(z1.max()), "final_error": float(z1[(3 * n) // 4:].max()),
-            "theta_final": r.theta_hat[-1].tolist(), "theta_max_abs": float(np.abs(r.theta_hat).max()),
-            "u_max_abs": float(np.abs(r.u).max()), "chatter": chatter_index(r.t, r.u),
-            "diverged_at": r.diverged_at}
+    return {
+        "max_error": float(z1.max()),
+        "final_error": float(z1[(3 * n) // 4 :].max()),
+        "theta_final": r.theta_hat[-1].tolist(),
+        "theta_max_abs": float(np.abs(r.theta_hat).max()),
+        "u_max_abs": float(np.abs(r.u).max()),
+        "chatter": chatter_index(r.t, r.u),
+        "diverged_at": r.diverged_at,
+    }
 
 
-def run_all(eta: float = ETA_DEFAULT, t_final: float = T_FINAL, progress: bool = False,
-            cases=None) -> tuple[dict, dict]:
+def run_all(
+    eta: float = ETA_DEFAULT, t_final: float = T_FINAL, progress: bool = False, cases=None
+) -> tuple[dict, dict]:
     """All cases × controllers: returns (data, results) keyed ``[case][controller]``."""
     ctrls = make_controllers(eta)
     data, results = {}, {}
@@ -116,56 +132,108 @@ def check_claims(data: dict, quick_horizon: float | None = None) -> list[tuple[s
         return data[c][m][k]
 
     a, d_, c = (g("0", m, "final_error") for m in CONTROLLERS)
-    out.append(("d=0: ARC has a much better final accuracy than DRC (ARC < DRC/2)", a < 0.5 * d_,
-                f"final |z1|: ARC {a:.3g}, DRC {d_:.3g}", FULL_HORIZON))
+    out.append(
+        (
+            "d=0: ARC has a much better final accuracy than DRC (ARC < DRC/2)",
+            a < 0.5 * d_,
+            f"final |z1|: ARC {a:.3g}, DRC {d_:.3g}",
+            FULL_HORIZON,
+        )
+    )
     th, th0 = np.array(THETA_TRUE), np.zeros(2)
     tf = np.array(g("0", "ARC", "theta_final"))
-    out.append(("d=0: ARC's estimates approach the true values (each error at least halved)",
-                bool(np.all(np.abs(tf - th) <= 0.5 * np.abs(th0 - th))),
-                f"ARC theta_final {np.round(tf, 3).tolist()} from {th0.tolist()}, true {list(THETA_TRUE)}",
-                FULL_HORIZON))
+    out.append(
+        (
+            "d=0: ARC's estimates approach the true values (each error at least halved)",
+            bool(np.all(np.abs(tf - th) <= 0.5 * np.abs(th0 - th))),
+            f"ARC theta_final {np.round(tf, 3).tolist()} from {th0.tolist()}, true {list(THETA_TRUE)}",
+            FULL_HORIZON,
+        )
+    )
     a, c = g("0", "ARC", "max_error"), g("0", "AC", "max_error")
     out.append(("d=0: ARC has a better transient than AC (max |z1|)", a < c, f"ARC {a:.3g}, AC {c:.3g}"))
     c0, c1 = g("0", "AC", "final_error"), g("0.02", "AC", "final_error")
-    out.append(("d=0.02: AC's accuracy degrades a lot (final error x3 or more)", c1 > 3 * c0,
-                f"AC final |z1|: d=0 {c0:.3g} -> d=0.02 {c1:.3g}", FULL_HORIZON))
+    out.append(
+        (
+            "d=0.02: AC's accuracy degrades a lot (final error x3 or more)",
+            c1 > 3 * c0,
+            f"AC final |z1|: d=0 {c0:.3g} -> d=0.02 {c1:.3g}",
+            FULL_HORIZON,
+        )
+    )
     d0, d1 = g("0", "DRC", "max_error"), g("0.02", "DRC", "max_error")
-    out.append(("d=0.02: DRC roughly unchanged (within 20 %)", abs(d1 - d0) <= 0.2 * d0,
-                f"DRC max |z1|: {d0:.3g} -> {d1:.3g}"))
+    out.append(
+        (
+            "d=0.02: DRC roughly unchanged (within 20 %)",
+            abs(d1 - d0) <= 0.2 * d0,
+            f"DRC max |z1|: {d0:.3g} -> {d1:.3g}",
+        )
+    )
     vals = {m: g("0.02", m, "final_error") for m in CONTROLLERS}
-    out.append(("d=0.02: ARC still the best (final error)", vals["ARC"] <= min(vals["DRC"], vals["AC"]),
-                ", ".join(f"{m} {v:.3g}" for m, v in vals.items()), FULL_HORIZON))
+    out.append(
+        (
+            "d=0.02: ARC still the best (final error)",
+            vals["ARC"] <= min(vals["DRC"], vals["AC"]),
+            ", ".join(f"{m} {v:.3g}" for m, v in vals.items()),
+            FULL_HORIZON,
+        )
+    )
     a, d_ = g("2", "ARC", "max_error"), g("2", "DRC", "max_error")
-    out.append(("d=2: ARC about the same tracking as DRC (within 20 %)", abs(a - d_) <= 0.2 * d_,
-                f"max |z1|: ARC {a:.3g}, DRC {d_:.3g}"))
+    out.append(
+        (
+            "d=2: ARC about the same tracking as DRC (within 20 %)",
+            abs(a - d_) <= 0.2 * d_,
+            f"max |z1|: ARC {a:.3g}, DRC {d_:.3g}",
+        )
+    )
     vals = {m: g("2", m, "max_error") for m in CONTROLLERS}
-    out.append(("d=2: AC has the worst tracking", vals["AC"] >= max(vals["ARC"], vals["DRC"]),
-                ", ".join(f"{m} {v:.3g}" for m, v in vals.items())))
+    out.append(
+        (
+            "d=2: AC has the worst tracking",
+            vals["AC"] >= max(vals["ARC"], vals["DRC"]),
+            ", ".join(f"{m} {v:.3g}" for m, v in vals.items()),
+        )
+    )
     ua, ur = g("2", "AC", "u_max_abs"), g("2", "ARC", "u_max_abs")
     ta = g("2", "AC", "theta_max_abs")
-    out.append(("d=2: AC has a large control effort and very large estimates (|theta| > 10x true)",
-                ua > ur and ta > 10 * max(abs(v) for v in THETA_TRUE),
-                f"max |u|: AC {ua:.3g}, ARC {ur:.3g}; AC max |theta_hat| {ta:.3g}"))
+    out.append(
+        (
+            "d=2: AC has a large control effort and very large estimates (|theta| > 10x true)",
+            ua > ur and ta > 10 * max(abs(v) for v in THETA_TRUE),
+            f"max |u|: AC {ua:.3g}, ARC {ur:.3g}; AC max |theta_hat| {ta:.3g}",
+        )
+    )
     ch = {f"{m}@{c}": g(c, m, "chatter") for c in CASES for m in ("ARC", "DRC")}
-    out.append(("ARC and DRC inputs do not chatter (sign changes of du in < 5 % of samples)",
-                max(ch.values()) < 0.05, f"max index {max(ch.values()):.3g}"))
+    out.append(
+        (
+            "ARC and DRC inputs do not chatter (sign changes of du in < 5 % of samples)",
+            max(ch.values()) < 0.05,
+            f"max index {max(ch.values()):.3g}",
+        )
+    )
     return judge(out, quick_horizon, T_FINAL)
 
 
 def _table(data: dict) -> str:
-    lines = [f"{'case':>6s} {'ctrl':>4s} {'max|z1|':>10s} {'final|z1|':>10s} {'theta_final':>22s} "
-             f"{'max|th|':>9s} {'max|u|':>8s} {'chatter':>8s}"]
+    lines = [
+        f"{'case':>6s} {'ctrl':>4s} {'max|z1|':>10s} {'final|z1|':>10s} {'theta_final':>22s} "
+        f"{'max|th|':>9s} {'max|u|':>8s} {'chatter':>8s}"
+    ]
     for c in CASES:
         for m in CONTROLLERS:
             v = data[c][m]
             th = ", ".join(f"{x:.3g}" for x in v["theta_final"])
-            lines.append(f"{c:>6s} {m:>4s} {v['max_error']:10.3e} {v['final_error']:10.3e} {th:>22s} "
-                         f"{v['theta_max_abs']:9.3g} {v['u_max_abs']:8.3g} {v['chatter']:8.4f}")
+            lines.append(
+                f"{c:>6s} {m:>4s} {v['max_error']:10.3e} {v['final_error']:10.3e} {th:>22s} "
+                f"{v['theta_max_abs']:9.3g} {v['u_max_abs']:8.3g} {v['chatter']:8.4f}"
+            )
     return "\n".join(lines)
 
 
-NOTE = ("Readings (DIGEST U1/U2): eps1 = 0.5*kappa, eps2 = kappa (kappa = 0.2785); x(0) = 0; "
-        "RK4 plant, ZOH input, Euler adaptation at 1 ms.")
+NOTE = (
+    "Readings (DIGEST U1/U2): eps1 = 0.5*kappa, eps2 = kappa (kappa = 0.2785); x(0) = 0; "
+    "RK4 plant, ZOH input, Euler adaptation at 1 ms."
+)
 
 
 def write_figures(results: dict, out_dir: Path, note: str = NOTE) -> list[Path]:
@@ -177,21 +245,51 @@ def write_figures(results: dict, out_dir: Path, note: str = NOTE) -> list[Path]:
     labels = {"0": "d1 = d2 = 0", "0.02": "d1 = d2 = 0.02", "2": "d1 = d2 = 2"}
     for i, c in enumerate(CASES):
         n0 = 3 * i + 1
-        figs.append(part1.plot_signal(results[c], "z", 0, out_dir / f"fig_3_{n0}.png",
-                                      title=f"Fig. 3.{n0}: tracking error z1, {labels[c]}", ylabel="z1",
-                                      note=note))
-        figs.append(part1.plot_estimates(results[c], THETA_TRUE, out_dir / f"fig_3_{n0 + 1}.png",
-                                         title=f"Fig. 3.{n0 + 1}: estimated parameters, {labels[c]}",
-                                         note=note))
+        figs.append(
+            part1.plot_signal(
+                results[c],
+                "z",
+                0,
+                out_dir / f"fig_3_{n0}.png",
+                title=f"Fig. 3.{n0}: tracking error z1, {labels[c]}",
+                ylabel="z1",
+                note=note,
+            )
+        )
+        figs.append(
+            part1.plot_estimates(
+                results[c],
+                THETA_TRUE,
+                out_dir / f"fig_3_{n0 + 1}.png",
+                title=f"Fig. 3.{n0 + 1}: estimated parameters, {labels[c]}",
+                note=note,
+            )
+        )
         ctr = ("ARC", "DRC") if c == "2" else CONTROLLERS
-        figs.append(part1.plot_signal(results[c], "u", 0, out_dir / f"fig_3_{n0 + 2}.png",
-                                      title=f"Fig. 3.{n0 + 2}: control input, {labels[c]}", ylabel="u",
-                                      note=note, controllers=ctr, t_max=0.8))
+        figs.append(
+            part1.plot_signal(
+                results[c],
+                "u",
+                0,
+                out_dir / f"fig_3_{n0 + 2}.png",
+                title=f"Fig. 3.{n0 + 2}: control input, {labels[c]}",
+                ylabel="u",
+                note=note,
+                controllers=ctr,
+                t_max=0.8,
+            )
+        )
     return figs
 
 
-def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: bool = True,
-              eta: float = ETA_DEFAULT, sensitivity: bool | None = None) -> Report:
+def reproduce(
+    out_dir: Path | None = None,
+    *,
+    quick: bool = False,
+    progress: bool = True,
+    eta: float = ETA_DEFAULT,
+    sensitivity: bool | None = None,
+) -> Report:
     r"""Run §3.5 (3 cases × ARC/DRC/AC), check the claims, write Figs 3.1-3.9 into ``out_dir``.
 
     Args:
@@ -209,12 +307,24 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     data, results = run_all(eta, tf, progress)
     qh = tf if quick else None
     claims = check_claims(data, qh)
-    text = [f"fig-3 (Sec. 3.5), horizon {tf} s, eps = (0.5*eta, eta) with eta = {eta:.4g}", _table(data),
-            "", "Claims of the dissertation:"]
+    text = [
+        f"fig-3 (Sec. 3.5), horizon {tf} s, eps = (0.5*eta, eta) with eta = {eta:.4g}",
+        _table(data),
+        "",
+        "Claims of the dissertation:",
+    ]
     text += [f"  [{verdict(ok)}] {c}: {d}" for c, ok, d in claims]
     out = {c: data[c] for c in CASES}
-    out["readings"] = {"eps": [0.5 * eta, eta], "eta": eta, "x0": [0.0, 0.0], "d1M": 2.0, "d2M": 2.0,
-                       "t_final": tf, "dt": 1e-3, "substeps": 4}
+    out["readings"] = {
+        "eps": [0.5 * eta, eta],
+        "eta": eta,
+        "x0": [0.0, 0.0],
+        "d1M": 2.0,
+        "d2M": 2.0,
+        "t_final": tf,
+        "dt": 1e-3,
+        "substeps": 4,
+    }
     out["claims"] = claim_records(claims)
     if sensitivity:
         alt = ETA_ALTERNATIVE if eta != ETA_ALTERNATIVE else ETA_DEFAULT
@@ -224,9 +334,13 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         text += ["", f"Sensitivity to the reading of U1: eta = {alt:.4g} instead of {eta:.4g}:"]
         text += [f"  [{verdict(ok)}] {c}: {d}" for c, ok, d in claims2]
         text.append(f"  same verdicts for {sum(same)}/{len(same)} claims")
-        out["sensitivity"] = {"eta": alt, "cases": {c: data2[c] for c in CASES},
-                              "claims": claim_records(claims2),
-                              "same_verdicts": int(sum(same)), "n_claims": len(same)}
+        out["sensitivity"] = {
+            "eta": alt,
+            "cases": {c: data2[c] for c in CASES},
+            "claims": claim_records(claims2),
+            "same_verdicts": int(sum(same)),
+            "n_claims": len(same),
+        }
     figures = write_figures(results, out_dir) if out_dir is not None else []
     flat = {f"{c}/{m}": results[c][m] for c in CASES for m in CONTROLLERS}
     return Report(name=NAME, text="\n".join(text), data=out, figures=figures, results=flat)

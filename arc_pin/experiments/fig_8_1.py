@@ -169,6 +169,8 @@ def run(
 # metrics, checks, figures
 # --------------------------------------------------------------------------------------------
 REVERSALS = (2.0, 4.0, 6.0)
+
+
 #: how a check's ``status`` is printed
 def metrics(res) -> dict:
     """Max / RMS / final errors of one run: e_p [m], e_f [N]; "late" = second half of the horizon."""

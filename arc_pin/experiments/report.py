@@ -63,8 +63,9 @@ def claim_records(claims) -> list[dict]:
     return [{"claim": c, "pass": ok, "status": verdict(ok).lower(), "detail": d} for c, ok, d in claims]
 
 
-def judge_checks(checks: dict[str, bool], full_horizon: tuple[str, ...], t_quick: float | None,
-                 t_full: float) -> tuple[dict[str, bool | None], dict[str, str], str]:
+def judge_checks(
+    checks: dict[str, bool], full_horizon: tuple[str, ...], t_quick: float | None, t_full: float
+) -> tuple[dict[str, bool | None], dict[str, str], str]:
     """Verdicts of named checks; on a quick run (``t_quick`` [s]) those in ``full_horizon`` are not judged.
 
     Returns:

@@ -56,13 +56,24 @@ def arm_trajectory(robot, seed: int = 0):
     """The exciting multi-sine used by :func:`run` (0.2 Hz fundamental, 4 harmonics, within limits)."""
     from arc_pin.trajectories import exciting_trajectory
 
-    return exciting_trajectory(robot, n_harmonics=4, base_freq_hz=0.2, position_fraction=0.5,
-                               velocity_fraction=0.4, seed=seed)
+    return exciting_trajectory(
+        robot, n_harmonics=4, base_freq_hz=0.2, position_fraction=0.5, velocity_fraction=0.4, seed=seed
+    )
 
 
-def run(robot="panda", controller: str = "DCARC", uncertain: str = "payload", t_final: float = 10.0,
-        payload_mass: float = 2.0, out_dir: Path | None = None, progress: bool = True, *,
-        control_dt: float = 1e-3, seed: int = 0, **gains) -> Report:
+def run(
+    robot="panda",
+    controller: str = "DCARC",
+    uncertain: str = "payload",
+    t_final: float = 10.0,
+    payload_mass: float = 2.0,
+    out_dir: Path | None = None,
+    progress: bool = True,
+    *,
+    control_dt: float = 1e-3,
+    seed: int = 0,
+    **gains,
+) -> Report:
     """Simulate ``controller`` on ``robot`` carrying an unknown ``payload_mass`` [kg].
 
     Args:
@@ -104,28 +115,42 @@ def run(robot="panda", controller: str = "DCARC", uncertain: str = "payload", t_
         gains["theta0"] = np.zeros(1)
     ctrl = make_controller(controller, nominal, traj, space, control_dt=control_dt, **gains)
     if progress:
-        print(f"run: {controller} on {nominal.name} (nv={nominal.nv}), uncertain={uncertain} (p={ctrl.p}), "
-              f"true payload {payload_mass} kg, {t_final} s ...", flush=True)
+        print(
+            f"run: {controller} on {nominal.name} (nv={nominal.nv}), uncertain={uncertain} (p={ctrl.p}), "
+            f"true payload {payload_mass} kg, {t_final} s ...",
+            flush=True,
+        )
     res = simulate(plant, ctrl, t_final, control_dt=control_dt, physics_dt=control_dt / n_sub)
     ix = tracking_indexes(res, t_final_window=min(3.0, 0.3 * t_final))
-    data = {"robot": nominal.name, "controller": controller, "uncertain": uncertain, "t_final": t_final,
-            "payload_true": payload_mass, "physics_substeps": n_sub, "friction_compensated": include_friction}
+    data = {
+        "robot": nominal.name,
+        "controller": controller,
+        "uncertain": uncertain,
+        "t_final": t_final,
+        "payload_true": payload_mass,
+        "physics_substeps": n_sub,
+        "friction_compensated": include_friction,
+    }
     for k in ("eM", "eF", "Lef", "L2e", "cu"):
         data[k] = float(ix[k])
     data["Lu"] = [float(x) for x in np.atleast_1d(ix["Lu"])]
     e = res.q - res.qd
     data["e_max_per_joint"] = np.abs(e).max(axis=0).tolist()
-    lines = [f"{controller} on {nominal.name} ({nominal.nv} joints), uncertain = {uncertain}, "
-             f"true payload {payload_mass} kg, Tf = {t_final} s",
-             f"  eM = {ix['eM']:.5f} rad, eF = {ix['eF']:.5f} rad, L[ef] = {ix['Lef']:.5f} rad, "
-             f"L2[e] = {ix['L2e']:.5f} rad, cu = {ix['cu']:.3f}",
-             "  L[u] = " + ", ".join(f"{x:.2f}" for x in data["Lu"]) + " N·m"]
+    lines = [
+        f"{controller} on {nominal.name} ({nominal.nv} joints), uncertain = {uncertain}, "
+        f"true payload {payload_mass} kg, Tf = {t_final} s",
+        f"  eM = {ix['eM']:.5f} rad, eF = {ix['eF']:.5f} rad, L[ef] = {ix['Lef']:.5f} rad, "
+        f"L2[e] = {ix['L2e']:.5f} rad, cu = {ix['cu']:.3f}",
+        "  L[u] = " + ", ".join(f"{x:.2f}" for x in data["Lu"]) + " N·m",
+    ]
     if ctrl.p:
         th = res.theta_hat[-1]
         if uncertain == "payload":
             data["payload_final"] = float(th[0])
-            lines.append(f"  payload estimate: {res.theta_hat[0, 0]:.3f} kg -> {th[0]:.3f} kg at Tf "
-                         f"(true {payload_mass} kg)")
+            lines.append(
+                f"  payload estimate: {res.theta_hat[0, 0]:.3f} kg -> {th[0]:.3f} kg at Tf "
+                f"(true {payload_mass} kg)"
+            )
         else:
             total = float(np.sum(th[[i for i, n in enumerate(space.names) if n.endswith(".m")]]))
             data["mass_sum_final"] = total
@@ -137,6 +162,10 @@ def run(robot="panda", controller: str = "DCARC", uncertain: str = "payload", t_
         from arc_pin.plots.chapter7 import errors_and_torques
 
         out_dir = Path(out_dir)
-        figures = errors_and_torques(res, out_dir / f"{controller}_{nominal.name}_errors.png",
-                                     out_dir / f"{controller}_{nominal.name}_torques.png", name=controller)
+        figures = errors_and_torques(
+            res,
+            out_dir / f"{controller}_{nominal.name}_errors.png",
+            out_dir / f"{controller}_{nominal.name}_torques.png",
+            name=controller,
+        )
     return Report(name=NAME, text="\n".join(lines), data=data, figures=figures, results={controller: res})

@@ -90,24 +90,78 @@ def _plain() -> DynamicCompensator:
 
 #: name -> the §7.4.2 keyword gains for :func:`~arc_pin.control.presets.make_controller`.
 GAINS: dict[str, dict] = {
-    "ASMC": dict(compensator="I", K_sigma=[40.0, 5.0], Gamma=10.0, Ks=_KS, eps1=1.0, eps2=0.5, delta=300.0,
-                 h_f=H_F),
+    "ASMC": dict(
+        compensator="I", K_sigma=[40.0, 5.0], Gamma=10.0, Ks=_KS, eps1=1.0, eps2=0.5, delta=300.0, h_f=H_F
+    ),
     "SLAC": dict(compensator="NI", K_sigma=[180.0, 15.0], Gamma=10.0),
-    "DCARC": dict(compensator="I", K_x=KX_INTEGRATOR, K_sigma=[100.0, 8.0], gamma5=1000.0, Ks=_KS, eps1=1.0,
-                  eps2=0.5, delta=200.0, h_f=H_F, Gamma=10.0),
+    "DCARC": dict(
+        compensator="I",
+        K_x=KX_INTEGRATOR,
+        K_sigma=[100.0, 8.0],
+        gamma5=1000.0,
+        Ks=_KS,
+        eps1=1.0,
+        eps2=0.5,
+        delta=200.0,
+        h_f=H_F,
+        Gamma=10.0,
+    ),
     "DCAL": dict(compensator="NI", K_x=KX_PLAIN, K_sigma=[170.0, 14.0], gamma5=1000.0, Gamma=10.0),
-    "DCRC(I)": dict(compensator="I", K_x=KX_INTEGRATOR, K_sigma=[100.0, 8.0], gamma5=1000.0, Ks=_KS, eps1=1.0,
-                    eps2=0.5, delta=200.0, h_f=H_F),
-    "DCRC(NI)": dict(compensator="NI", K_x=KX_PLAIN, K_sigma=[100.0, 8.0], gamma5=1000.0, Ks=_KS, eps1=1.0,
-                     eps2=0.5, delta=200.0, h_f=H_F),
+    "DCRC(I)": dict(
+        compensator="I",
+        K_x=KX_INTEGRATOR,
+        K_sigma=[100.0, 8.0],
+        gamma5=1000.0,
+        Ks=_KS,
+        eps1=1.0,
+        eps2=0.5,
+        delta=200.0,
+        h_f=H_F,
+    ),
+    "DCRC(NI)": dict(
+        compensator="NI",
+        K_x=KX_PLAIN,
+        K_sigma=[100.0, 8.0],
+        gamma5=1000.0,
+        Ks=_KS,
+        eps1=1.0,
+        eps2=0.5,
+        delta=200.0,
+        h_f=H_F,
+    ),
     "NPID(I)": dict(compensator="I", K_x=KX_INTEGRATOR, K_sigma=[160.0, 12.0], gamma5=1000.0, f_c=[0.0, 0.0]),
     "NPID(NI)": dict(compensator="NI", K_x=KX_PLAIN, K_sigma=[160.0, 12.0], gamma5=1000.0, f_c=[0.0, 0.0]),
-    "PIDAC": dict(compensator="I", K_x=KX_INTEGRATOR, K0=[10.0, 1.0], gamma5_0=1000.0, fc0=[0.0, 0.0],
-                  rate_fc=[10.0, 2.0], leak_fc=[0.1, 0.1], rate_K=[1000.0, 10.0], leak_K=[0.0002, 0.02],
-                  rate_gamma5=1e4, leak_gamma5=2e-5, shape=None),
-    "ARCAG": dict(compensator="I", K_x=KX_INTEGRATOR, Ks=_KS, eps1=1.0, eps2=0.5, delta=200.0, h_f=H_F,
-                  Gamma=10.0, K0=[20.0, 3.0], gamma5_0=500.0, rate_K=[1000.0, 10.0], leak_K=[0.00003, 0.003],
-                  rate_gamma5=1e4, leak_gamma5=1e-4, shape=None),
+    "PIDAC": dict(
+        compensator="I",
+        K_x=KX_INTEGRATOR,
+        K0=[10.0, 1.0],
+        gamma5_0=1000.0,
+        fc0=[0.0, 0.0],
+        rate_fc=[10.0, 2.0],
+        leak_fc=[0.1, 0.1],
+        rate_K=[1000.0, 10.0],
+        leak_K=[0.0002, 0.02],
+        rate_gamma5=1e4,
+        leak_gamma5=2e-5,
+        shape=None,
+    ),
+    "ARCAG": dict(
+        compensator="I",
+        K_x=KX_INTEGRATOR,
+        Ks=_KS,
+        eps1=1.0,
+        eps2=0.5,
+        delta=200.0,
+        h_f=H_F,
+        Gamma=10.0,
+        K0=[20.0, 3.0],
+        gamma5_0=500.0,
+        rate_K=[1000.0, 10.0],
+        leak_K=[0.00003, 0.003],
+        rate_gamma5=1e4,
+        leak_gamma5=1e-4,
+        shape=None,
+    ),
 }
 #: the fixed gains the adaptive-gain laws are compared with in §7.4.3 (d)
 FIXED_GAINS = {"PIDAC": ("NPID(I)", np.array([160.0, 12.0])), "ARCAG": ("DCARC", np.array([100.0, 8.0]))}
@@ -194,17 +248,34 @@ def _simulate_one(name: str, t_final: float, plant_options: dict | None = None) 
     t0 = time.perf_counter()
     plant = plant_robot()
     if scale != 1.0:
-        plant = load_robot("ucb_nsk_scara", payload_mass=TRUE_PAYLOAD, viscous=scale * plant.viscous,
-                           coulomb=scale * plant.coulomb)
+        plant = load_robot(
+            "ucb_nsk_scara",
+            payload_mass=TRUE_PAYLOAD,
+            viscous=scale * plant.viscous,
+            coulomb=scale * plant.coulomb,
+        )
     ctrl = controller(name)
-    res = simulate(plant, ctrl, t_final, control_dt=CONTROL_DT,
-                   sensor=Sensor.from_robot(plant, cutoff_hz=cutoff),
-                   friction=True, coulomb_smoothing=None, saturate=True)
+    res = simulate(
+        plant,
+        ctrl,
+        t_final,
+        control_dt=CONTROL_DT,
+        sensor=Sensor.from_robot(plant, cutoff_hz=cutoff),
+        friction=True,
+        coulomb_smoothing=None,
+        saturate=True,
+    )
     return name, res, time.perf_counter() - t0
 
 
-def run_all(names=PRESET_NAMES, t_final: float = T_FINAL, *, workers: int = 2, progress: bool = True,
-            plant_options: dict | None = None) -> dict:
+def run_all(
+    names=PRESET_NAMES,
+    t_final: float = T_FINAL,
+    *,
+    workers: int = 2,
+    progress: bool = True,
+    plant_options: dict | None = None,
+) -> dict:
     """Simulate ``names`` in ``workers`` processes; returns name -> Result (in the order of ``names``).
 
     ``plant_options`` (for sensitivity studies, not used by :func:`reproduce`): ``cutoff_hz`` of the
@@ -250,8 +321,9 @@ def indexes(result, t_final: float) -> dict:
 
 
 def _fmt_table(rows: dict) -> str:
-    head = f"{'controller':10s} " + " ".join(f"{k:>15s}" for k in ("eM", "eF", "L[ef]", "L2[e]", "L[u1]",
-                                                                       "L[u2]", "cu"))
+    head = f"{'controller':10s} " + " ".join(
+        f"{k:>15s}" for k in ("eM", "eF", "L[ef]", "L2[e]", "L[u1]", "L[u2]", "cu")
+    )
     lines = [head, f"{'':10s} " + " ".join(f"{'sim (paper)':>15s}" for _ in KEYS), "-" * len(head)]
     for n, ix in rows.items():
         cells = []
@@ -284,48 +356,88 @@ def conclusions(rows: dict, payload_final: dict, gains_final: dict) -> list[dict
         ok = all(rows[b][k] > factor * rows[a][k] for k in keys)
         return ok, ", ".join(
             f"{k} {rows[a][k]:.4f} vs {rows[b][k]:.4f} (x{rows[b][k] / max(rows[a][k], 1e-12):.2f})"
-            for k in keys)
+            for k in keys
+        )
 
     for a, b in (("DCARC", "DCRC(I)"), ("DCAL", "DCRC(NI)")):
         ok, d = ratios(a, b, ("eF", "Lef", "L2e"), 1.5)
-        out.append(_check(f"(a) adaptation reduces final/average errors (paper: ~x2; checked >= x1.5): "
-                          f"{a} vs {b}", ok, d))
+        out.append(
+            _check(
+                f"(a) adaptation reduces final/average errors (paper: ~x2; checked >= x1.5): {a} vs {b}",
+                ok,
+                d,
+            )
+        )
         ok, d = ratios(a, b, ("eM",))
         out.append(_check(f"(a) adaptation gives a better transient too: {a} vs {b}", ok, d))
     ok = all(abs(payload_final[n] - TRUE_PAYLOAD) < 0.5 for n in ADAPTIVE)
-    out.append(_check("(a) payload estimates converge from 9 kg to the true 1 kg (within 0.5 kg at Tf)", ok,
-                      ", ".join(f"{n} {payload_final[n]:.2f} kg" for n in ADAPTIVE)))
+    out.append(
+        _check(
+            "(a) payload estimates converge from 9 kg to the true 1 kg (within 0.5 kg at Tf)",
+            ok,
+            ", ".join(f"{n} {payload_final[n]:.2f} kg" for n in ADAPTIVE),
+        )
+    )
     for a, b in (("DCRC(I)", "DCRC(NI)"), ("NPID(I)", "NPID(NI)")):
         ok, d = ratios(a, b, ("eM", "eF", "Lef", "L2e"), 2.0)
-        out.append(_check(f"(b) the integrator improves every error index by more than x2: {a} vs {b}",
-                          ok, d))
+        out.append(
+            _check(f"(b) the integrator improves every error index by more than x2: {a} vs {b}", ok, d)
+        )
     for a, b in (("DCARC", "ASMC"), ("DCAL", "SLAC")):
         ok, d = ratios(a, b, ("eM", "eF", "Lef", "L2e", "cu"))
-        out.append(_check(f"(c) desired compensation improves every error index, with less chattering "
-                          f"(cu): {a} vs {b}", ok, d))
+        out.append(
+            _check(
+                f"(c) desired compensation improves every error index, with less chattering (cu): {a} vs {b}",
+                ok,
+                d,
+            )
+        )
     for a, (b, fixed) in FIXED_GAINS.items():
         ok = rows[a]["eM"] > rows[b]["eM"]
-        out.append(_check(f"(d) gain adaptation gives a poorer transient: eM {a} > {b}", ok,
-                          f"eM {rows[a]['eM']:.4f} vs {rows[b]['eM']:.4f}"))
+        out.append(
+            _check(
+                f"(d) gain adaptation gives a poorer transient: eM {a} > {b}",
+                ok,
+                f"eM {rows[a]['eM']:.4f} vs {rows[b]['eM']:.4f}",
+            )
+        )
         K = gains_final[a]
         K0 = np.asarray(GAINS[a]["K0"], dtype=float)
-        out.append(_check(f"(d) {a}'s K_sigma rises from its small initial value", bool(np.all(K > K0)),
-                          f"K_hat: {K0.tolist()} -> {np.round(K, 2).tolist()}"))
+        out.append(
+            _check(
+                f"(d) {a}'s K_sigma rises from its small initial value",
+                bool(np.all(K > K0)),
+                f"K_hat: {K0.tolist()} -> {np.round(K, 2).tolist()}",
+            )
+        )
         ratio = K / fixed
         # §7.4.3 (d): the gains rise from small initial values and end "slightly larger" than the fixed
         # ones (PIDAC: 180 and 12.6 vs NPID(I)'s 160 and 12). Checked as: within -25 % / +50 % of them.
         ok = bool(np.all(ratio > 0.75) and np.all(ratio < 1.5))
-        out.append(_check(f"(d) {a}'s adapted K_sigma ends near (paper: slightly above) the fixed "
-                          f"gains of {b}", ok,
-                          f"K_hat(Tf) = {np.round(K, 2).tolist()} vs {fixed.tolist()} "
-                          f"(ratio {np.round(ratio, 2).tolist()}; band 0.75-1.5)"))
+        out.append(
+            _check(
+                f"(d) {a}'s adapted K_sigma ends near (paper: slightly above) the fixed gains of {b}",
+                ok,
+                f"K_hat(Tf) = {np.round(K, 2).tolist()} vs {fixed.tolist()} "
+                f"(ratio {np.round(ratio, 2).tolist()}; band 0.75-1.5)",
+            )
+        )
     lu1 = [r["Lu1"] for r in rows.values()]
     cu = [r["cu"] for r in rows.values()]
-    out.append(_check("fair comparison: similar effort L[u1] for all ten (max/min < 1.25)",
-                      max(lu1) / min(lu1) < 1.25, f"L[u1] in [{min(lu1):.1f}, {max(lu1):.1f}] N·m"))
-    out.append(_check("fair comparison: similar degree of chattering cu for all ten (max/min < 1.5)",
-                      max(cu) / max(min(cu), 1e-12) < 1.5, f"cu in [{min(cu):.2f}, {max(cu):.2f}] "
-                      "(paper: 0.40-0.55)"))
+    out.append(
+        _check(
+            "fair comparison: similar effort L[u1] for all ten (max/min < 1.25)",
+            max(lu1) / min(lu1) < 1.25,
+            f"L[u1] in [{min(lu1):.1f}, {max(lu1):.1f}] N·m",
+        )
+    )
+    out.append(
+        _check(
+            "fair comparison: similar degree of chattering cu for all ten (max/min < 1.5)",
+            max(cu) / max(min(cu), 1e-12) < 1.5,
+            f"cu in [{min(cu):.2f}, {max(cu):.2f}] (paper: 0.40-0.55)",
+        )
+    )
     return out
 
 
@@ -345,8 +457,10 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     t_final = T_QUICK if quick else T_FINAL
     wall = time.perf_counter()
     if progress:
-        print(f"table-7.1: simulating {len(PRESET_NAMES)} controllers for {t_final} s on 2 processes ...",
-              flush=True)
+        print(
+            f"table-7.1: simulating {len(PRESET_NAMES)} controllers for {t_final} s on 2 processes ...",
+            flush=True,
+        )
     results = run_all(PRESET_NAMES, t_final, workers=2, progress=progress)
     rows, payload_final, gains_final, checks = evaluate(results, t_final)
     data: dict = {}
@@ -360,18 +474,28 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         data[n] = entry
     elapsed = time.perf_counter() - wall
     data["_conclusions"] = checks
-    data["_meta"] = {"t_final": t_final, "quick": quick, "true_payload_kg": TRUE_PAYLOAD, "theta0_kg": THETA0,
-                     "wall_s": elapsed,
-                     "plant": "ucb_nsk_scara + 1 kg, viscous [1.0, 0.3], Coulomb [3.0, 1.0]",
-                     "sensor": "153600 counts/rev, difference + 1st-order filter 100 Hz",
-                     "control_dt": CONTROL_DT}
-    lines = [f"Table 7.1 (simulation; dissertation's experiment in parentheses), Tf = {t_final} s"
-             + ("  [QUICK: short horizon, not comparable]" if quick else ""), _fmt_table(rows), "",
-             "payload estimate at Tf [kg] (true 1, start 9): "
-             + ", ".join(f"{n} {v:.3f}" for n, v in payload_final.items()),
-             "adapted K_sigma at Tf: "
-             + ", ".join(f"{n} {np.round(v, 1).tolist()}" for n, v in gains_final.items()),
-             "", "Conclusions of section 7.4.3:"]
+    data["_meta"] = {
+        "t_final": t_final,
+        "quick": quick,
+        "true_payload_kg": TRUE_PAYLOAD,
+        "theta0_kg": THETA0,
+        "wall_s": elapsed,
+        "plant": "ucb_nsk_scara + 1 kg, viscous [1.0, 0.3], Coulomb [3.0, 1.0]",
+        "sensor": "153600 counts/rev, difference + 1st-order filter 100 Hz",
+        "control_dt": CONTROL_DT,
+    }
+    lines = [
+        f"Table 7.1 (simulation; dissertation's experiment in parentheses), Tf = {t_final} s"
+        + ("  [QUICK: short horizon, not comparable]" if quick else ""),
+        _fmt_table(rows),
+        "",
+        "payload estimate at Tf [kg] (true 1, start 9): "
+        + ", ".join(f"{n} {v:.3f}" for n, v in payload_final.items()),
+        "adapted K_sigma at Tf: "
+        + ", ".join(f"{n} {np.round(v, 1).tolist()}" for n, v in gains_final.items()),
+        "",
+        "Conclusions of section 7.4.3:",
+    ]
     for c in checks:
         lines.append(f"  [{'PASS' if c['pass'] else 'FAIL'}] {c['claim']}: {c['detail']}")
     lines.append(f"\n(wall time {elapsed:.1f} s)")

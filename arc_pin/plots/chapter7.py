@@ -38,8 +38,14 @@ def index_bars(rows: dict, keys, title: str, path: Path, paper: dict | None = No
     w = 0.8 / len(series)
     fig, ax = _fig((9, 3.6))
     for i, (k, src, vals) in enumerate(series):
-        ax.bar(x - 0.4 + w * (i + 0.5), vals, w, label=f"{k} ({src})",
-               hatch="//" if src == "paper" else None, alpha=0.6 if src == "paper" else 1.0)
+        ax.bar(
+            x - 0.4 + w * (i + 0.5),
+            vals,
+            w,
+            label=f"{k} ({src})",
+            hatch="//" if src == "paper" else None,
+            alpha=0.6 if src == "paper" else 1.0,
+        )
     ax.set_xticks(x, names, rotation=30)
     ax.set_title(title)
     ax.legend(fontsize=8)
@@ -47,8 +53,9 @@ def index_bars(rows: dict, keys, title: str, path: Path, paper: dict | None = No
     return savefig(fig, path, dpi=110)
 
 
-def payload_estimates(results: dict, path: Path, names=("DCARC", "ASMC", "DCAL", "SLAC"),
-                      true_mass: float = 1.0) -> Path:
+def payload_estimates(
+    results: dict, path: Path, names=("DCARC", "ASMC", "DCAL", "SLAC"), true_mass: float = 1.0
+) -> Path:
     """Fig. 7.8: estimated payload [kg] against time."""
     fig, ax = _fig((7, 3.6))
     for n, ls in zip(names, LINESTYLES, strict=False):
@@ -109,6 +116,7 @@ def table_7_1_figures(results: dict, rows: dict, out_dir: Path, paper: dict | No
     paths.append(payload_estimates(results, out_dir / "fig_7_8_payload.png"))
     paths.append(gain_estimates(results, out_dir / "fig_7_9_gains.png"))
     if "DCARC" in results:
-        paths += errors_and_torques(results["DCARC"], out_dir / "fig_7_10_dcarc_errors.png",
-                                    out_dir / "fig_7_11_dcarc_torques.png")
+        paths += errors_and_torques(
+            results["DCARC"], out_dir / "fig_7_10_dcarc_errors.png", out_dir / "fig_7_11_dcarc_torques.png"
+        )
     return paths

@@ -20,8 +20,16 @@ from matplotlib.figure import Figure
 from arc_pin.errors import ShapeError
 from arc_pin.io import atomic_path
 
-__all__ = ["new_figure", "savefig", "plot_tracking_errors", "plot_torques", "plot_estimates",
-           "plot_signals", "bar_chart", "LINESTYLES"]
+__all__ = [
+    "new_figure",
+    "savefig",
+    "plot_tracking_errors",
+    "plot_torques",
+    "plot_estimates",
+    "plot_signals",
+    "bar_chart",
+    "LINESTYLES",
+]
 
 #: Line styles in the order the dissertation's figures use them (solid, dashdot, dashed, dotted).
 LINESTYLES = ("-", "-.", "--", ":")
@@ -64,8 +72,18 @@ def _named(results, labels=None) -> list[tuple[str, object]]:
     return items
 
 
-def plot_signals(t, y, *, axes=None, label: str = "", ylabel: str = "", joint_names=None,
-                 style: str = "-", title: str | None = None, **line_kwargs):
+def plot_signals(
+    t,
+    y,
+    *,
+    axes=None,
+    label: str = "",
+    ylabel: str = "",
+    joint_names=None,
+    style: str = "-",
+    title: str | None = None,
+    **line_kwargs,
+):
     """Plot a (N, n) signal against t (N,) [s], one subplot per column; returns (fig, axes)."""
     y = np.asarray(y)
     y = y[:, None] if y.ndim == 1 else y
@@ -92,29 +110,56 @@ def _multi(results, getter, ylabel, *, labels=None, axes=None, title=None, joint
     items = _named(results, labels)
     fig = None
     for i, (lab, r) in enumerate(items):
-        fig, axes = plot_signals(r.t, getter(r), axes=axes, label=lab, ylabel=ylabel, joint_names=joint_names,
-                                 style=LINESTYLES[i % len(LINESTYLES)], title=title)
+        fig, axes = plot_signals(
+            r.t,
+            getter(r),
+            axes=axes,
+            label=lab,
+            ylabel=ylabel,
+            joint_names=joint_names,
+            style=LINESTYLES[i % len(LINESTYLES)],
+            title=title,
+        )
     if any(lab for lab, _ in items):
         axes[0].legend(fontsize="small")
     return fig, axes
 
 
-def plot_tracking_errors(results, *, labels=None, axes=None, measured: bool = False, title=None,
-                         joint_names=None):
+def plot_tracking_errors(
+    results, *, labels=None, axes=None, measured: bool = False, title=None, joint_names=None
+):
     """Tracking errors e = q − qd [rad] per joint vs time (like Fig. 7.10)."""
-    return _multi(results, (lambda r: r.q_meas - r.qd) if measured else (lambda r: r.q - r.qd),
-                  "e [rad]", labels=labels, axes=axes, title=title, joint_names=joint_names)
+    return _multi(
+        results,
+        (lambda r: r.q_meas - r.qd) if measured else (lambda r: r.q - r.qd),
+        "e [rad]",
+        labels=labels,
+        axes=axes,
+        title=title,
+        joint_names=joint_names,
+    )
 
 
 def plot_torques(results, *, labels=None, axes=None, title=None, joint_names=None, commanded: bool = False):
     """Applied (or commanded) joint torques u [N·m] per joint vs time (like Fig. 7.11)."""
+
     def get(r):
         return r.u_cmd if commanded and r.u_cmd is not None else r.u
+
     return _multi(results, get, "u [N·m]", labels=labels, axes=axes, title=title, joint_names=joint_names)
 
 
-def plot_estimates(results, *, labels=None, ax=None, index: int = 0, key: str | None = None,
-                   true_value: float | None = None, ylabel: str = "estimate", title=None):
+def plot_estimates(
+    results,
+    *,
+    labels=None,
+    ax=None,
+    index: int = 0,
+    key: str | None = None,
+    true_value: float | None = None,
+    ylabel: str = "estimate",
+    title=None,
+):
     """One estimate vs time for several runs (like Fig. 7.8's payload estimates).
 
     Args:
@@ -151,8 +196,16 @@ def plot_estimates(results, *, labels=None, ax=None, index: int = 0, key: str | 
     return fig, ax
 
 
-def bar_chart(values: Mapping[str, float] | Mapping[str, Sequence[float]], *, ax=None, ylabel: str = "",
-              ylim=None, series_labels=None, title=None, reference: Mapping[str, float] | None = None):
+def bar_chart(
+    values: Mapping[str, float] | Mapping[str, Sequence[float]],
+    *,
+    ax=None,
+    ylabel: str = "",
+    ylim=None,
+    series_labels=None,
+    title=None,
+    reference: Mapping[str, float] | None = None,
+):
     """Grouped bar chart (Figs. 7.3–7.7): ``{controller: value}`` or ``{controller: [v1, v2, ...]}``.
 
     ``reference`` (e.g. the dissertation's Table 7.1 numbers) is drawn as black ticks on the bars.

@@ -22,6 +22,7 @@ def _figure(figsize=(6.4, 3.6)):
     FigureCanvasAgg(fig)
     return fig, fig.subplots()
 
+
 STYLES = {"ARC": dict(color="C0", ls="-"), "DRC": dict(color="C1", ls="--"), "AC": dict(color="C2", ls=":")}
 
 
@@ -40,13 +41,29 @@ def _finish(fig, ax, title: str, note: str | None, ylabel: str, path: Path) -> P
 def _end_marker(ax, name: str, r) -> None:
     if getattr(r, "diverged_at", None) is not None:
         ax.axvline(r.diverged_at, color=STYLES.get(name, {}).get("color", "k"), lw=0.8, alpha=0.6)
-        ax.annotate(f"{name} diverged at {r.diverged_at:.3f} s", (r.diverged_at, 0.0), fontsize=7,
-                    xycoords=("data", "axes fraction"), xytext=(3, 5), textcoords="offset points")
+        ax.annotate(
+            f"{name} diverged at {r.diverged_at:.3f} s",
+            (r.diverged_at, 0.0),
+            fontsize=7,
+            xycoords=("data", "axes fraction"),
+            xytext=(3, 5),
+            textcoords="offset points",
+        )
 
 
-def plot_signal(results: Mapping[str, object], signal: str, index: int, path, *, title: str,
-                ylabel: str, note: str | None = None, controllers: Sequence[str] | None = None,
-                t_max: float | None = None, ylim: tuple[float, float] | None = None) -> Path:
+def plot_signal(
+    results: Mapping[str, object],
+    signal: str,
+    index: int,
+    path,
+    *,
+    title: str,
+    ylabel: str,
+    note: str | None = None,
+    controllers: Sequence[str] | None = None,
+    t_max: float | None = None,
+    ylim: tuple[float, float] | None = None,
+) -> Path:
     """One component of a recorded signal (``"z"`` or ``"u"`` or any ``signals`` key) per controller.
 
     Args:
@@ -76,9 +93,16 @@ def plot_signal(results: Mapping[str, object], signal: str, index: int, path, *,
     return _finish(fig, ax, title, note, ylabel, path)
 
 
-def plot_estimates(results: Mapping[str, object], theta_true: Sequence[float], path, *, title: str,
-                   note: str | None = None, controllers: Sequence[str] = ("ARC", "AC"),
-                   names: Sequence[str] | None = None) -> Path:
+def plot_estimates(
+    results: Mapping[str, object],
+    theta_true: Sequence[float],
+    path,
+    *,
+    title: str,
+    note: str | None = None,
+    controllers: Sequence[str] = ("ARC", "AC"),
+    names: Sequence[str] | None = None,
+) -> Path:
     r"""Parameter estimates :math:`\hat\theta(t)` of the adaptive controllers with the true values."""
     fig, ax = _figure()
     names = names or [f"theta{j + 1}" for j in range(len(theta_true))]
@@ -88,8 +112,14 @@ def plot_estimates(results: Mapping[str, object], theta_true: Sequence[float], p
         r = results[name]
         st = STYLES.get(name, {})
         for j in range(r.theta_hat.shape[1]):
-            ax.plot(r.t, r.theta_hat[:, j], lw=1.0, color=f"C{3 * j + (0 if name == 'ARC' else 2)}",
-                    ls=st.get("ls", "-"), label=f"{name} {names[j]}")
+            ax.plot(
+                r.t,
+                r.theta_hat[:, j],
+                lw=1.0,
+                color=f"C{3 * j + (0 if name == 'ARC' else 2)}",
+                ls=st.get("ls", "-"),
+                label=f"{name} {names[j]}",
+            )
         _end_marker(ax, name, r)
     for j, v in enumerate(theta_true):
         ax.axhline(v, color="k", lw=0.6, ls="-.", label="true" if j == 0 else None)

@@ -45,8 +45,9 @@ __all__ = ["Plant", "INTEGRATORS"]
 INTEGRATORS = ("rk4", "semi_implicit", "euler")
 
 
-def rk4_step(acceleration: Callable, add: Callable, t: float, q: np.ndarray, v: np.ndarray, dt: float
-             ) -> tuple[np.ndarray, np.ndarray]:
+def rk4_step(
+    acceleration: Callable, add: Callable, t: float, q: np.ndarray, v: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
     r"""One classical RK4 step of :math:`\dot q = v`, :math:`\dot v = a(t, q, v)` on the manifold.
 
     The stages are taken in the tangent space at q with ``add(q, dv)`` (``pin.integrate``, or q + dv
@@ -77,10 +78,22 @@ def rk4_step(acceleration: Callable, add: Callable, t: float, q: np.ndarray, v: 
     a23 = a2 + a3
     return add(q, dt * v + (dt * dt / 6.0) * (a1 + a23)), v + (dt / 6.0) * (a1 + a4 + 2.0 * a23)
 
+
 # one-DoF joints whose configuration space is a vector space (pin.integrate is q + v dt)
-_EUCLIDEAN_JOINTS = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned",
-                     "JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned",
-                     "JointModelHX", "JointModelHY", "JointModelHZ", "JointModelHelicalUnaligned"}
+_EUCLIDEAN_JOINTS = {
+    "JointModelRX",
+    "JointModelRY",
+    "JointModelRZ",
+    "JointModelRevoluteUnaligned",
+    "JointModelPX",
+    "JointModelPY",
+    "JointModelPZ",
+    "JointModelPrismaticUnaligned",
+    "JointModelHX",
+    "JointModelHY",
+    "JointModelHZ",
+    "JointModelHelicalUnaligned",
+}
 
 
 def _is_vector_space(model: pin.Model) -> bool:
@@ -104,8 +117,16 @@ class Plant:
         integrator: ``"rk4"``, ``"semi_implicit"`` or ``"euler"``.
     """
 
-    def __init__(self, robot, *, friction: bool = True, coulomb_smoothing: float | None = None,
-                 disturbance: Callable | None = None, saturate: bool = True, integrator: str = "rk4"):
+    def __init__(
+        self,
+        robot,
+        *,
+        friction: bool = True,
+        coulomb_smoothing: float | None = None,
+        disturbance: Callable | None = None,
+        saturate: bool = True,
+        integrator: str = "rk4",
+    ):
         model = getattr(robot, "model", robot)
         if not isinstance(model, pin.Model):
             raise SimulationError(f"Plant expects a Robot or a pinocchio.Model, got {type(robot).__name__}")
@@ -116,13 +137,17 @@ class Plant:
             raise SimulationError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
         self.integrator = integrator
         if coulomb_smoothing is not None and not (math.isfinite(coulomb_smoothing) and coulomb_smoothing > 0):
-            raise SimulationError(f"coulomb_smoothing must be None or a positive velocity scale [rad/s], "
-                                  f"got {coulomb_smoothing!r}")
+            raise SimulationError(
+                f"coulomb_smoothing must be None or a positive velocity scale [rad/s], "
+                f"got {coulomb_smoothing!r}"
+            )
         self.coulomb_smoothing = None if coulomb_smoothing is None else float(coulomb_smoothing)
         self.viscous = np.array(self.model.damping, dtype=float) if friction else np.zeros(self.nv)
         self.coulomb = np.array(self.model.friction, dtype=float) if friction else np.zeros(self.nv)
-        for name, arr in (("viscous friction (model.damping)", self.viscous),
-                          ("Coulomb friction (model.friction)", self.coulomb)):
+        for name, arr in (
+            ("viscous friction (model.damping)", self.viscous),
+            ("Coulomb friction (model.friction)", self.coulomb),
+        ):
             if not np.all(np.isfinite(arr)) or np.any(arr < 0):
                 raise SimulationError(f"{name} must be finite and >= 0, got {arr}")
         self._has_viscous = bool(np.any(self.viscous))
@@ -198,8 +223,9 @@ class Plant:
         acc = self.acceleration
         return rk4_step(lambda tt, qq, vv: acc(tt, qq, vv, tau), self._add, t, q, v, dt)
 
-    def step(self, t: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray, dt: float
-             ) -> tuple[np.ndarray, np.ndarray]:
+    def step(
+        self, t: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Advance the state by ``dt`` [s] from time ``t`` [s] with the torque ``tau`` held (ZOH).
 
         ``tau`` is the torque *applied* (call :meth:`saturate` on the commanded torque first).

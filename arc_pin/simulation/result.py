@@ -132,9 +132,15 @@ class Result:
             arrays[_INTERNAL_PREFIX + k] = v
         token = int.from_bytes(os.urandom(7), "little")
         write_npz(npz, {**arrays, _PAIR: np.array(token, dtype=np.int64)})
-        side = {"format": FORMAT, "version": FORMAT_VERSION, "pair": token, "n_samples": self.n_samples,
-                "arrays": {k: list(np.shape(v)) for k, v in arrays.items()},
-                "internal": list(self.internal), "meta": self.meta}
+        side = {
+            "format": FORMAT,
+            "version": FORMAT_VERSION,
+            "pair": token,
+            "n_samples": self.n_samples,
+            "arrays": {k: list(np.shape(v)) for k, v in arrays.items()},
+            "internal": list(self.internal),
+            "meta": self.meta,
+        }
         write_json(js, side)
         return npz
 
@@ -161,12 +167,15 @@ class Result:
         try:
             arrays = read_npz(npz)
         except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-            raise ResultFileError(f"{npz}: expected a .npz archive without pickled objects, "
-                                  f"could not read it: {exc}") from None
+            raise ResultFileError(
+                f"{npz}: expected a .npz archive without pickled objects, could not read it: {exc}"
+            ) from None
         token = arrays.pop(_PAIR, None)
         if token is None or int(token) != side.get("pair"):
-            raise ResultFileError(f"{npz} and {js} are not one pair (expected the same 'pair' token in both; "
-                                  "one of them was replaced by a later save)")
+            raise ResultFileError(
+                f"{npz} and {js} are not one pair (expected the same 'pair' token in both; "
+                "one of them was replaced by a later save)"
+            )
         missing = [k for k in _ARRAYS if k not in arrays]
         if missing:
             raise ResultFileError(f"{npz}: missing arrays {missing}; expected {list(_ARRAYS)}")
@@ -175,9 +184,15 @@ class Result:
             if k not in arrays or list(arrays[k].shape) != list(shape):
                 got = None if k not in arrays else list(arrays[k].shape)
                 raise ResultFileError(f"{npz}: array {k!r} has shape {got}, the side-car expects {shape}")
-        internal = {k[len(_INTERNAL_PREFIX):]: v for k, v in arrays.items() if k.startswith(_INTERNAL_PREFIX)}
+        internal = {
+            k[len(_INTERNAL_PREFIX) :]: v for k, v in arrays.items() if k.startswith(_INTERNAL_PREFIX)
+        }
         try:
-            return cls(**{k: arrays[k] for k in _ARRAYS}, internal=internal, meta=side.get("meta", {}),
-                       u_cmd=arrays.get("u_cmd"))
+            return cls(
+                **{k: arrays[k] for k in _ARRAYS},
+                internal=internal,
+                meta=side.get("meta", {}),
+                u_cmd=arrays.get("u_cmd"),
+            )
         except ShapeError as exc:
             raise ResultFileError(f"{npz}: inconsistent arrays: {exc}") from None

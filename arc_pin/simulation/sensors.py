@@ -64,14 +64,23 @@ class Sensor:
             that repeated simulations are identical.
     """
 
-    def __init__(self, counts_per_rev=None, *, cutoff_hz: float | None = DEFAULT_CUTOFF_HZ,
-                 differentiate: bool = True, position_noise_std=None, velocity_noise_std=None,
-                 seed: int = 0):
+    def __init__(
+        self,
+        counts_per_rev=None,
+        *,
+        cutoff_hz: float | None = DEFAULT_CUTOFF_HZ,
+        differentiate: bool = True,
+        position_noise_std=None,
+        velocity_noise_std=None,
+        seed: int = 0,
+    ):
         if counts_per_rev is not None:
             c = np.asarray(counts_per_rev, dtype=float)
             if c.ndim > 1 or c.size == 0 or not np.all(np.isfinite(c)) or np.any(c <= 0):
-                raise SimulationError("counts_per_rev must be None or positive encoder counts per revolution "
-                                      f"(a scalar or one per joint), got {counts_per_rev!r}")
+                raise SimulationError(
+                    "counts_per_rev must be None or positive encoder counts per revolution "
+                    f"(a scalar or one per joint), got {counts_per_rev!r}"
+                )
         self.counts_per_rev = counts_per_rev
         if cutoff_hz is not None and not (math.isfinite(cutoff_hz) and cutoff_hz > 0):
             raise SimulationError(f"cutoff_hz must be None or a positive frequency [Hz], got {cutoff_hz!r}")
@@ -103,11 +112,19 @@ class Sensor:
 
     def describe(self) -> dict:
         """JSON-able description (recorded in ``Result.meta``)."""
+
         def _j(x):
             return None if x is None else np.asarray(x, dtype=float).tolist()
-        return {"ideal": self._ideal, "counts_per_rev": _j(self.counts_per_rev), "cutoff_hz": self.cutoff_hz,
-                "differentiate": self.differentiate, "position_noise_std": _j(self.position_noise_std),
-                "velocity_noise_std": _j(self.velocity_noise_std), "seed": self.seed}
+
+        return {
+            "ideal": self._ideal,
+            "counts_per_rev": _j(self.counts_per_rev),
+            "cutoff_hz": self.cutoff_hz,
+            "differentiate": self.differentiate,
+            "position_noise_std": _j(self.position_noise_std),
+            "velocity_noise_std": _j(self.velocity_noise_std),
+            "seed": self.seed,
+        }
 
     # -- loop interface ---------------------------------------------------------------------------
     def reset(self, q0: np.ndarray, dq0: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -124,8 +141,10 @@ class Sensor:
         if self._ideal:
             return q0.copy(), dq0.copy()
         if self.differentiate and self.nq != self.nv:
-            raise ShapeError(f"differencing positions needs nq == nv, got nq={self.nq}, nv={self.nv}; "
-                             "use differentiate=False for robots with non-Euclidean joints")
+            raise ShapeError(
+                f"differencing positions needs nq == nv, got nq={self.nq}, nv={self.nv}; "
+                "use differentiate=False for robots with non-Euclidean joints"
+            )
         if self.counts_per_rev is None:
             self._res = self._inv_res = None
         else:
@@ -169,7 +188,8 @@ class Sensor:
         if self._ideal:
             return q.copy(), dq.copy()
         if not (math.isfinite(q.sum()) and math.isfinite(dq.sum())) and not (
-                np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+            np.all(np.isfinite(q)) and np.all(np.isfinite(dq))
+        ):
             raise NonFiniteError("sensor input (true q, dq) is not finite")
         qm = self._position(q)
         if self.differentiate:

@@ -26,7 +26,7 @@ __all__ = ["simulate", "DIVERGENCE_LIMIT", "substeps"]
 
 #: Any |state| above this bound is treated as a divergence (DivergenceError).
 DIVERGENCE_LIMIT = 1e10
-_LIMIT2 = DIVERGENCE_LIMIT ** 2
+_LIMIT2 = DIVERGENCE_LIMIT**2
 #: Relative tolerance on "integer" ratios (control_dt/physics_dt, t_final/control_dt); the loop then
 #: uses exactly control_dt / n, so a ratio off by rounding does not change the step.
 _REL_TOL = 1e-6
@@ -64,8 +64,10 @@ def substeps(control_dt: float, physics_dt: float | None) -> int:
     ratio = cdt / pdt
     n = round(ratio)
     if n < 1 or abs(ratio - n) > _REL_TOL * max(ratio, 1.0):
-        raise TimingError(f"physics_dt={physics_dt!r} s must divide control_dt={control_dt!r} s exactly "
-                          f"(ratio {ratio!r} is not an integer >= 1)")
+        raise TimingError(
+            f"physics_dt={physics_dt!r} s must divide control_dt={control_dt!r} s exactly "
+            f"(ratio {ratio!r} is not an integer >= 1)"
+        )
     return int(n)
 
 
@@ -87,15 +89,29 @@ def _guard(q: np.ndarray, v: np.ndarray, t: float) -> None:
         m = float(np.abs(x).max(initial=0.0))
         if not (m <= DIVERGENCE_LIMIT):
             what = "non-finite" if not np.isfinite(m) else f"|{name}| = {m:.3g} > {DIVERGENCE_LIMIT:.0e}"
-            raise DivergenceError(f"simulation diverged at t = {t:.6g} s: signal {name!r} is {what}",
-                                  t=float(t), signal=name)
+            raise DivergenceError(
+                f"simulation diverged at t = {t:.6g} s: signal {name!r} is {what}", t=float(t), signal=name
+            )
 
 
-def simulate(plant_robot, controller, t_final: float, *, control_dt: float = 1e-3,
-             physics_dt: float | None = None, integrator: str = "rk4", q0=None, dq0=None,
-             trajectory=None, friction: bool = True, coulomb_smoothing: float | None = None,
-             disturbance: Callable | None = None, sensor: Sensor | None = None, saturate: bool = True,
-             progress: bool = False) -> Result:
+def simulate(
+    plant_robot,
+    controller,
+    t_final: float,
+    *,
+    control_dt: float = 1e-3,
+    physics_dt: float | None = None,
+    integrator: str = "rk4",
+    q0=None,
+    dq0=None,
+    trajectory=None,
+    friction: bool = True,
+    coulomb_smoothing: float | None = None,
+    disturbance: Callable | None = None,
+    sensor: Sensor | None = None,
+    saturate: bool = True,
+    progress: bool = False,
+) -> Result:
     r"""Run the sampled-data closed loop and record every control instant.
 
     At :math:`t_k = k\,\Delta T`, k = 0..N-1 with :math:`N = T_f/\Delta T + 1`:
@@ -144,12 +160,20 @@ def simulate(plant_robot, controller, t_final: float, *, control_dt: float = 1e-
         raise TimingError(f"t_final={t_final!r} s must be a multiple of control_dt={control_dt!r} s")
     cdt = getattr(controller, "control_dt", None)
     if cdt is not None and abs(float(cdt) - control_dt) > _REL_TOL * control_dt:
-        raise TimingError(f"controller.control_dt={cdt!r} s differs from simulate's "
-                          f"control_dt={control_dt!r} s; the controller integrates its own ODEs "
-                          "with its control_dt")
+        raise TimingError(
+            f"controller.control_dt={cdt!r} s differs from simulate's "
+            f"control_dt={control_dt!r} s; the controller integrates its own ODEs "
+            "with its control_dt"
+        )
 
-    plant = Plant(plant_robot, friction=friction, coulomb_smoothing=coulomb_smoothing,
-                  disturbance=disturbance, saturate=saturate, integrator=integrator)
+    plant = Plant(
+        plant_robot,
+        friction=friction,
+        coulomb_smoothing=coulomb_smoothing,
+        disturbance=disturbance,
+        saturate=saturate,
+        integrator=integrator,
+    )
     nq, nv = plant.nq, plant.nv
     traj = trajectory if trajectory is not None else getattr(controller, "trajectory", None)
     if traj is None:
@@ -186,8 +210,14 @@ def simulate(plant_robot, controller, t_final: float, *, control_dt: float = 1e-
     bar = None
     if progress:
         from tqdm.auto import tqdm
-        bar = tqdm(total=N, desc=f"simulate {getattr(controller, 'name', type(controller).__name__)}",
-                   unit="step", mininterval=0.5, leave=False)
+
+        bar = tqdm(
+            total=N,
+            desc=f"simulate {getattr(controller, 'name', type(controller).__name__)}",
+            unit="step",
+            mininterval=0.5,
+            leave=False,
+        )
     n_sat = 0
     try:
         for k in range(N):
@@ -203,8 +233,11 @@ def simulate(plant_robot, controller, t_final: float, *, control_dt: float = 1e-
                 if u_cmd.shape != (nv,):
                     raise ShapeError(f"controller.step must return shape ({nv},) [N·m], got {u_cmd.shape}")
             if not math.isfinite(u_cmd.sum()) and not np.all(np.isfinite(u_cmd)):
-                raise DivergenceError(f"simulation diverged at t = {t:.6g} s: controller torque 'u' is "
-                                      f"non-finite ({u_cmd})", t=float(t), signal="u")
+                raise DivergenceError(
+                    f"simulation diverged at t = {t:.6g} s: controller torque 'u' is non-finite ({u_cmd})",
+                    t=float(t),
+                    signal="u",
+                )
             u = sat(u_cmd)
             Q[k], V[k], QM[k], VM[k], U[k], UC[k] = q, v, qm, vm, u, u_cmd
             if u is not u_cmd and np.any(u != u_cmd):
@@ -218,11 +251,14 @@ def simulate(plant_robot, controller, t_final: float, *, control_dt: float = 1e-
             if state_fn is not None:
                 st = state_fn()
                 if k == 0:
-                    internal = {str(name): np.empty((N, *np.shape(val)), dtype=float)
-                                for name, val in st.items()}
+                    internal = {
+                        str(name): np.empty((N, *np.shape(val)), dtype=float) for name, val in st.items()
+                    }
                 elif len(st) != len(internal):
-                    raise SimulationError(f"controller.state() changed its keys at t = {t} s: "
-                                          f"{sorted(st)} vs {sorted(internal)}")
+                    raise SimulationError(
+                        f"controller.state() changed its keys at t = {t} s: "
+                        f"{sorted(st)} vs {sorted(internal)}"
+                    )
                 for name, val in st.items():
                     internal[name][k] = val
             if k == n_steps:
@@ -243,13 +279,31 @@ def simulate(plant_robot, controller, t_final: float, *, control_dt: float = 1e-
         "robot": getattr(plant_robot, "name", type(plant_robot).__name__),
         "urdf_path": str(getattr(plant_robot, "urdf_path", "") or ""),
         "controller": getattr(controller, "name", type(controller).__name__),
-        "t_final": float(t_final), "control_dt": float(control_dt), "physics_dt": float(h),
-        "substeps": n_sub, "integrator": integrator, "friction": bool(friction),
-        "coulomb_smoothing": coulomb_smoothing, "saturate": bool(saturate),
-        "disturbance": disturbance is not None, "sensor": sensor.describe(),
-        "n_samples": N, "n_saturated_samples": int(n_sat),
+        "t_final": float(t_final),
+        "control_dt": float(control_dt),
+        "physics_dt": float(h),
+        "substeps": n_sub,
+        "integrator": integrator,
+        "friction": bool(friction),
+        "coulomb_smoothing": coulomb_smoothing,
+        "saturate": bool(saturate),
+        "disturbance": disturbance is not None,
+        "sensor": sensor.describe(),
+        "n_samples": N,
+        "n_saturated_samples": int(n_sat),
         "wall_time_s": time.perf_counter() - wall0,
     }
-    return Result(t=T, q=Q, dq=V, q_meas=QM, dq_meas=VM, qd=QD, dqd=VD, u=U,
-                  theta_hat=TH if TH is not None else np.zeros((N, 0)), internal=internal, meta=meta,
-                  u_cmd=UC)
+    return Result(
+        t=T,
+        q=Q,
+        dq=V,
+        q_meas=QM,
+        dq_meas=VM,
+        qd=QD,
+        dqd=VD,
+        u=U,
+        theta_hat=TH if TH is not None else np.zeros((N, 0)),
+        internal=internal,
+        meta=meta,
+        u_cmd=UC,
+    )

@@ -106,8 +106,9 @@ class SemiStrictFeedbackSystem:
         lo = np.atleast_1d(np.asarray(theta_min, dtype=float))
         up = np.atleast_1d(np.asarray(theta_max, dtype=float))
         if lo.ndim != 1 or lo.shape != up.shape:
-            raise ShapeError(f"theta_min and theta_max must be 1-D of equal length; got {lo.shape}, "
-                             f"{up.shape}")
+            raise ShapeError(
+                f"theta_min and theta_max must be 1-D of equal length; got {lo.shape}, {up.shape}"
+            )
         if np.any(lo >= up):
             raise BoundsError(f"expected theta_min < theta_max componentwise; got {lo} and {up}")
         self.theta_min, self.theta_max = lo, up
@@ -138,11 +139,13 @@ class SemiStrictFeedbackSystem:
                     if extra - allowed_all:
                         raise SystemDefinitionError(
                             f"{name}[{i}] contains unknown symbols {sorted(map(str, extra - allowed_all))}; "
-                            f"only the states and t are allowed")
+                            f"only the states and t are allowed"
+                        )
                     if extra:
                         raise SystemDefinitionError(
                             f"{name}[{i}] depends on {sorted(map(str, extra))}: not semi-strict feedback; "
-                            f"{name}_{i + 1} may only depend on x1..x{i + 1} and t (3.1)-(3.2)")
+                            f"{name}_{i + 1} may only depend on x1..x{i + 1} and t (3.1)-(3.2)"
+                        )
         extra = self.beta.free_symbols - allowed_all
         if extra:
             raise SystemDefinitionError(f"beta contains unknown symbols {sorted(map(str, extra))}")
@@ -189,7 +192,7 @@ def _sabs(e: sp.Expr, r: float, exact: bool) -> sp.Expr:
         return e
     if e.is_nonpositive:
         return -e
-    return sp.Abs(e) if exact or r == 0 else sp.sqrt(e ** 2 + r)
+    return sp.Abs(e) if exact or r == 0 else sp.sqrt(e**2 + r)
 
 
 class BacksteppingController:
@@ -224,10 +227,25 @@ class BacksteppingController:
         ShapeError: wrongly sized gains or estimates.
     """
 
-    def __init__(self, system: SemiStrictFeedbackSystem, yd, *, t_symbol: sp.Symbol | None = None,
-                 mode: str = "ARC", k=None, eps=None, w=None, gamma=None, theta_hat0=None, eps_theta=1.0,
-                 filter_beta=None, initialize: bool = True, smooth_abs_r: float = 1e-4,
-                 exact_abs_last: bool = True, dt: float = 1e-3):
+    def __init__(
+        self,
+        system: SemiStrictFeedbackSystem,
+        yd,
+        *,
+        t_symbol: sp.Symbol | None = None,
+        mode: str = "ARC",
+        k=None,
+        eps=None,
+        w=None,
+        gamma=None,
+        theta_hat0=None,
+        eps_theta=1.0,
+        filter_beta=None,
+        initialize: bool = True,
+        smooth_abs_r: float = 1e-4,
+        exact_abs_last: bool = True,
+        dt: float = 1e-3,
+    ):
         if mode not in MODES:
             raise SystemDefinitionError(f"mode must be one of {MODES}; got {mode!r}")
         n, p = system.n, system.p
@@ -249,19 +267,24 @@ class BacksteppingController:
             self.eps_expr.append(ee.subs(t_symbol, system.ts) if t_symbol is not None else ee)
             if self.eps_expr[-1].free_symbols - {system.ts}:
                 raise SystemDefinitionError(f"eps may only depend on time; got {e}")
-        th0 = (np.zeros(p) if theta_hat0 is None else np.atleast_1d(np.asarray(theta_hat0, dtype=float)))
+        th0 = np.zeros(p) if theta_hat0 is None else np.atleast_1d(np.asarray(theta_hat0, dtype=float))
         if th0.shape != (p,):
             raise ShapeError(f"theta_hat0 must have shape ({p},); got {th0.shape}")
         if not np.all(np.isfinite(th0)):
             raise NonFiniteError(f"theta_hat0 must be finite; got {th0}")
         if mode == "DRC" and not (np.all(th0 >= system.theta_min) and np.all(th0 <= system.theta_max)):
-            raise BoundsError(f"DRC freezes theta_hat0, which must lie in [{system.theta_min}, "
-                              f"{system.theta_max}] for the bounds h_i to hold; got {th0}")
+            raise BoundsError(
+                f"DRC freezes theta_hat0, which must lie in [{system.theta_min}, "
+                f"{system.theta_max}] for the bounds h_i to hold; got {th0}"
+            )
         self.theta_hat0 = th0
         # (3.3) needs pi^(j) bounded (and, for a continuous control, continuous) up to j = n - 1. The map
         # (3.54) of the dissertation's n = 2 example is C^1 only, so n >= 3 uses the C^n polynomial map.
-        self.pi = (SmoothProjection(system.theta_min, system.theta_max, eps_theta) if n <= 2 else
-                   SmoothProjectionCk(system.theta_min, system.theta_max, eps_theta, k=n - 1))
+        self.pi = (
+            SmoothProjection(system.theta_min, system.theta_max, eps_theta)
+            if n <= 2
+            else SmoothProjectionCk(system.theta_min, system.theta_max, eps_theta, k=n - 1)
+        )
         self.theta_M = system.theta_max - system.theta_min + self.pi.eps
         if filter_beta is not None:
             fb = np.atleast_1d(np.asarray(filter_beta, dtype=float))
@@ -292,13 +315,17 @@ class BacksteppingController:
     def _make_yd(self, yd, t_symbol):
         n = self.n
         if callable(yd) and not isinstance(yd, sp.Basic):
+
             def f(t):
                 v = np.asarray(yd(t), dtype=float).reshape(-1)
                 if v.shape != (n + 1,):
-                    raise ShapeError(f"yd(t) must return its value and n = {n} derivatives, "
-                                     f"shape ({n + 1},); "
-                                     f"got {v.shape}")
+                    raise ShapeError(
+                        f"yd(t) must return its value and n = {n} derivatives, "
+                        f"shape ({n + 1},); "
+                        f"got {v.shape}"
+                    )
                 return v
+
             return f
         ts = t_symbol if t_symbol is not None else self.system.ts
         e = sp.sympify(yd).subs(self.system.user_symbols)
@@ -317,10 +344,10 @@ class BacksteppingController:
     def _build(self) -> None:
         S, n, p = self.system, self.n, self.p
         xs, ts = list(S.xs), S.ts
-        P = list(sp.symbols(f"thp1:{p + 1}", real=True))            # theta_hat_pi
+        P = list(sp.symbols(f"thp1:{p + 1}", real=True))  # theta_hat_pi
         nd = max(n - 1, 1)
         D = [list(sp.symbols(f"d{m}_1:{p + 1}", real=True)) for m in range(1, nd + 1)]  # pi^(m)
-        R = list(sp.symbols(f"r0:{n + 1}", real=True))               # x1d, x1d', ..., x1d^(n)
+        R = list(sp.symbols(f"r0:{n + 1}", real=True))  # x1d, x1d', ..., x1d^(n)
         adapt = self.mode != "DRC"
         G = [sp.Float(g) if adapt else sp.Integer(0) for g in self.gamma]
         robust = self.mode != "AC"
@@ -349,16 +376,27 @@ class BacksteppingController:
             om = [S.phi[i][j] - sum(dax[k] * S.phi[k][j] for k in range(i)) for j in range(p)]
             last = i == n - 1
             if robust:
-                hi = (sum(thM[j] * _sabs(om[j], self.smooth_abs_r, last and self.exact_abs_last)
-                          for j in range(p)) + S.delta[i]
-                      + sum(_sabs(dax[k], self.smooth_abs_r, last and self.exact_abs_last) * S.delta[k]
-                            for k in range(i)))
+                hi = (
+                    sum(
+                        thM[j] * _sabs(om[j], self.smooth_abs_r, last and self.exact_abs_last)
+                        for j in range(p)
+                    )
+                    + S.delta[i]
+                    + sum(
+                        _sabs(dax[k], self.smooth_abs_r, last and self.exact_abs_last) * S.delta[k]
+                        for k in range(i)
+                    )
+                )
             else:
                 hi = sp.Integer(0)
             tau = [tau[j] + sp.Float(self.w[i]) * zi * om[j] for j in range(p)]
-            ai = (-sp.Float(self.k[i]) * zi - hi * sp.tanh(KAPPA * hi * zi / self.eps_expr[i])
-                  - sum(P[j] * om[j] for j in range(p))
-                  + sum(dax[k] * xs[k + 1] for k in range(i)) + d_time(alpha_prev))
+            ai = (
+                -sp.Float(self.k[i]) * zi
+                - hi * sp.tanh(KAPPA * hi * zi / self.eps_expr[i])
+                - sum(P[j] * om[j] for j in range(p))
+                + sum(dax[k] * xs[k + 1] for k in range(i))
+                + d_time(alpha_prev)
+            )
             if i >= 1:
                 ai += -sp.Float(self.w[i - 1] / self.w[i]) * z[i - 1]
                 dth = dalpha_dth[i - 1]
@@ -373,8 +411,19 @@ class BacksteppingController:
             alphas.append(ai)
             dalpha_dth.append(d_theta(ai) if i < n - 1 else [sp.Integer(0)] * p)
             alpha_prev = ai
-        self._sym = {"x": xs, "t": ts, "P": P, "D": D, "R": R, "z": z, "omega": omega,
-                     "alpha": alphas, "h": h_list, "tau": tau, "dalpha_dtheta": dalpha_dth}
+        self._sym = {
+            "x": xs,
+            "t": ts,
+            "P": P,
+            "D": D,
+            "R": R,
+            "z": z,
+            "omega": omega,
+            "alpha": alphas,
+            "h": h_list,
+            "tau": tau,
+            "dalpha_dtheta": dalpha_dth,
+        }
         args = [xs, P, [s for row in D for s in row], R, ts]
         self._args = args
         outs = [alphas[-1], z, tau, h_list]
@@ -394,8 +443,12 @@ class BacksteppingController:
             raise SystemDefinitionError(f"i must be in 1..{self.n}; got {i}")
         s = self._sym
         a = s["alpha"][i - 1]
-        exprs = {"alpha": a, "dx": [sp.diff(a, v) for v in s["x"]],
-                 "dR": [sp.diff(a, v) for v in s["R"]], "dt": sp.diff(a, s["t"])}
+        exprs = {
+            "alpha": a,
+            "dx": [sp.diff(a, v) for v in s["x"]],
+            "dR": [sp.diff(a, v) for v in s["R"]],
+            "dt": sp.diff(a, s["t"]),
+        }
         if i < self.n:
             exprs["dtheta"] = s["dalpha_dtheta"][i - 1]
         fns = {k: sp.lambdify(self._args, v, modules="math", cse=True) for k, v in exprs.items()}
@@ -403,6 +456,7 @@ class BacksteppingController:
         def wrap(f):
             def g(x, theta_hat, R, t):
                 return np.asarray(f(*self._arg_values(x, theta_hat, R, t)), dtype=float)
+
             return g
 
         return {k: wrap(f) for k, f in fns.items()}
@@ -421,8 +475,13 @@ class BacksteppingController:
 
     def _arg_values(self, x, theta_hat, R, t):
         P, D = self._pi_values(np.asarray(theta_hat, dtype=float))
-        return (list(map(float, x)), list(map(float, P)), [float(v) for d in D for v in d],
-                list(map(float, R)), float(t))
+        return (
+            list(map(float, x)),
+            list(map(float, P)),
+            [float(v) for d in D for v in d],
+            list(map(float, R)),
+            float(t),
+        )
 
     def _ref_rhs(self, t: float, r: np.ndarray) -> np.ndarray:
         """Reference filter (3.43): x1d^(n) = yd^(n) + Σ β_k (yd^(n-k) - x1d^(n-k))."""
@@ -466,19 +525,27 @@ class BacksteppingController:
         try:
             an, z, tau, h = self._law(*self._arg_values(x, self.theta_hat, R, t))
         except (ZeroDivisionError, OverflowError, ValueError) as exc:
-            raise NonFiniteError(f"the virtual controls cannot be evaluated at t = {t} (x = {list(x)}): "
-                                 f"{exc}") from None
+            raise NonFiniteError(
+                f"the virtual controls cannot be evaluated at t = {t} (x = {list(x)}): {exc}"
+            ) from None
         b = self.system.beta_value(x, t)
         if b == 0 or not np.isfinite(b):
             raise NonFiniteError(f"beta(x) = {b} at t = {t}: the control (3.36) is undefined")
         u = float(an) / b
         if not np.isfinite(u):
-            raise NonFiniteError(f"the control (3.36) is not finite at t = {t} (x = {list(x)}, "
-                                 f"theta_hat = {self.theta_hat.tolist()})")
+            raise NonFiniteError(
+                f"the control (3.36) is not finite at t = {t} (x = {list(x)}, "
+                f"theta_hat = {self.theta_hat.tolist()})"
+            )
         P, _ = self._pi_values(self.theta_hat)
-        return u, {"z": np.asarray(z, dtype=float), "tau": np.asarray(tau, dtype=float),
-                   "h": np.asarray(h, dtype=float), "theta_hat": self.theta_hat.copy(),
-                   "theta_hat_pi": np.asarray(P, dtype=float), "x1d": np.array([R[0]])}
+        return u, {
+            "z": np.asarray(z, dtype=float),
+            "tau": np.asarray(tau, dtype=float),
+            "h": np.asarray(h, dtype=float),
+            "theta_hat": self.theta_hat.copy(),
+            "theta_hat_pi": np.asarray(P, dtype=float),
+            "x1d": np.array([R[0]]),
+        }
 
     def step(self, t: float, x) -> np.ndarray:
         r"""Input held on one period; advances :math:`\\hat\\theta` (Euler, (3.37)) and the filter (RK4)."""
@@ -534,7 +601,7 @@ def section_3_5_system(d1M: float = 2.0, d2M: float = 2.0) -> SemiStrictFeedback
     :math:`\theta_2 \in (-4, 0)`.
     """
     x1, x2, t = sp.symbols("x1 x2 t", real=True)
-    phi = [[x1 ** 2, 0], [0, (x1 ** 2 + x2 ** 2) * sp.sin(t) ** 3]]
+    phi = [[x1**2, 0], [0, (x1**2 + x2**2) * sp.sin(t) ** 3]]
     return SemiStrictFeedbackSystem([x1, x2], t, phi, 1, [-3.0, -4.0], [0.0, 0.0], [d1M, d2M])
 
 
@@ -554,6 +621,7 @@ def third_order_example(delta: float = 0.1) -> SemiStrictFeedbackSystem:
     :math:`\theta \in (-1, 1)^2`, :math:`|\Delta_i| \le \delta`.
     """
     x1, x2, x3, t = sp.symbols("x1 x2 x3 t", real=True)
-    phi = [[x1 ** 2, 0], [0, x1 * x2], [x2 * x3, x1 * sp.sin(t)]]
-    return SemiStrictFeedbackSystem([x1, x2, x3], t, phi, 1 + x1 ** 2 / 2, [-1.0, -1.0], [1.0, 1.0],
-                                    [delta] * 3)
+    phi = [[x1**2, 0], [0, x1 * x2], [x2 * x3, x1 * sp.sin(t)]]
+    return SemiStrictFeedbackSystem(
+        [x1, x2, x3], t, phi, 1 + x1**2 / 2, [-1.0, -1.0], [1.0, 1.0], [delta] * 3
+    )

@@ -90,16 +90,18 @@ class FirstOrderSystem:
         lo = np.atleast_1d(np.asarray(self.theta_min, dtype=float))
         up = np.atleast_1d(np.asarray(self.theta_max, dtype=float))
         if lo.ndim != 1 or lo.shape != up.shape:
-            raise ShapeError(f"theta_min and theta_max must be 1-D of equal length; got {lo.shape} and "
-                             f"{up.shape}")
+            raise ShapeError(
+                f"theta_min and theta_max must be 1-D of equal length; got {lo.shape} and {up.shape}"
+            )
         if np.any(lo >= up):
             raise BoundsError(f"expected theta_min < theta_max componentwise; got {lo} and {up}")
         self.theta_min, self.theta_max = lo, up
         self.delta = _as_callable(self.delta, "delta")
         f0 = np.atleast_1d(np.asarray(self.phi(0.0, 0.0), dtype=float))
         if f0.shape != lo.shape:
-            raise ShapeError(f"phi(x, t) must return shape {lo.shape} (one entry per parameter); "
-                             f"got {f0.shape}")
+            raise ShapeError(
+                f"phi(x, t) must return shape {lo.shape} (one entry per parameter); got {f0.shape}"
+            )
         if not np.all(np.isfinite(f0)):
             raise SystemDefinitionError(f"phi(0, 0) is not finite: {f0}")
 
@@ -136,8 +138,9 @@ def corollary1_initial_state(Cc, e0: float) -> np.ndarray:
     return -np.linalg.pinv(C).reshape(-1) * float(e0)
 
 
-def remark4_epsilon(h_of_desired: Callable[[float], float], k: float, k_a: float,
-                    eps_min: float = 1e-6) -> Callable[[float], float]:
+def remark4_epsilon(
+    h_of_desired: Callable[[float], float], k: float, k_a: float, eps_min: float = 1e-6
+) -> Callable[[float], float]:
     r"""Time-varying accuracy of Remark 4 (2.40): :math:`\varepsilon(t) = \kappa h(x_d(t),t)^2/(k_a - k)`.
 
     Linearized about :math:`z = 0`, :math:`x \approx x_d`, the smooth modification (2.23) has the
@@ -178,10 +181,23 @@ class FirstOrderController:
         ShapeError: ``theta_hat0`` or ``gamma`` of the wrong shape.
     """
 
-    def __init__(self, system: FirstOrderSystem, desired: Callable, *, mode: str = "ARC", k: float = 5.0,
-                 eps: float | Callable = 0.1, gamma=10.0, theta_hat0=None, robust: str = "sm",
-                 projection: str = "smooth", eps_theta=0.1, compensator=None,
-                 initialize_compensator: bool = True, dt: float = 1e-3):
+    def __init__(
+        self,
+        system: FirstOrderSystem,
+        desired: Callable,
+        *,
+        mode: str = "ARC",
+        k: float = 5.0,
+        eps: float | Callable = 0.1,
+        gamma=10.0,
+        theta_hat0=None,
+        robust: str = "sm",
+        projection: str = "smooth",
+        eps_theta=0.1,
+        compensator=None,
+        initialize_compensator: bool = True,
+        dt: float = 1e-3,
+    ):
         if mode not in MODES:
             raise SystemDefinitionError(f"mode must be one of {MODES}; got {mode!r}")
         if robust not in ROBUST_TERMS:
@@ -205,20 +221,27 @@ class FirstOrderController:
                 raise GainError(f"eps must be > 0; got {eps}")
             e = float(eps)
             self._eps = lambda t: e
-        th0 = (0.5 * (system.theta_min + system.theta_max) if theta_hat0 is None
-               else np.atleast_1d(np.asarray(theta_hat0, dtype=float)))
+        th0 = (
+            0.5 * (system.theta_min + system.theta_max)
+            if theta_hat0 is None
+            else np.atleast_1d(np.asarray(theta_hat0, dtype=float))
+        )
         if th0.shape != (p,):
             raise ShapeError(f"theta_hat0 must have shape ({p},); got {th0.shape}")
         self.projection_kind = projection
         inside = bool(np.all(th0 >= system.theta_min) and np.all(th0 <= system.theta_max))
         if mode == "DRC" and not inside:
-            raise BoundsError(f"DRC needs a fixed estimate in [{system.theta_min}, {system.theta_max}] for "
-                              f"its bound (2.9); got theta_hat0 = {th0}")
+            raise BoundsError(
+                f"DRC needs a fixed estimate in [{system.theta_min}, {system.theta_max}] for "
+                f"its bound (2.9); got theta_hat0 = {th0}"
+            )
         if projection == "box":
             self.box = BoxProjection(system.theta_min, system.theta_max)
             if not self.box.contains(th0):
-                raise BoundsError(f"with the discontinuous projection (7.28) theta_hat0 must lie in "
-                                  f"[{system.theta_min}, {system.theta_max}]; got {th0}")
+                raise BoundsError(
+                    f"with the discontinuous projection (7.28) theta_hat0 must lie in "
+                    f"[{system.theta_min}, {system.theta_max}]; got {th0}"
+                )
             self.pi = None
             self.theta_M = system.theta_max - system.theta_min
         else:
@@ -235,8 +258,10 @@ class FirstOrderController:
             Ac, Bc, Cc = (np.atleast_2d(np.asarray(m, dtype=float)) for m in compensator)
             nc = Ac.shape[0]
             if Ac.shape != (nc, nc) or Bc.size != nc or Cc.size != nc:
-                raise GainError(f"compensator (Ac, Bc, Cc) must be ({nc},{nc}), ({nc},), ({nc},); got "
-                                f"{Ac.shape}, {Bc.shape}, {Cc.shape}")
+                raise GainError(
+                    f"compensator (Ac, Bc, Cc) must be ({nc},{nc}), ({nc},), ({nc},); got "
+                    f"{Ac.shape}, {Bc.shape}, {Cc.shape}"
+                )
             self.Ac, self.Bc, self.Cc = Ac, Bc.reshape(-1), Cc.reshape(-1)
         self.initialize_compensator = initialize_compensator
         self._reset_done = False
@@ -300,12 +325,20 @@ class FirstOrderController:
         h = self.bound(x, t)
         u = dxr - float(thp @ phi) - self.k * z - self._phi_h(z, h, t)
         if not np.isfinite(u):
-            raise NonFiniteError(f"the control is not finite at t = {t} (x = {x}, theta_hat = "
-                                 f"{self.theta_hat.tolist()})")
+            raise NonFiniteError(
+                f"the control is not finite at t = {t} (x = {x}, theta_hat = {self.theta_hat.tolist()})"
+            )
         rate = self.gamma * phi * z if self.mode in ("ARC", "AC") else np.zeros_like(phi)
-        return u, {"z": np.array([z]), "e": np.array([e]), "h": np.array([h]),
-                   "theta_hat": self.theta_hat.copy(), "theta_hat_pi": thp,
-                   "eps": np.array([self.epsilon(t)]), "_rate": rate, "_dxc": dxc}
+        return u, {
+            "z": np.array([z]),
+            "e": np.array([e]),
+            "h": np.array([h]),
+            "theta_hat": self.theta_hat.copy(),
+            "theta_hat_pi": thp,
+            "eps": np.array([self.epsilon(t)]),
+            "_rate": rate,
+            "_dxc": dxc,
+        }
 
     def step(self, t: float, x) -> np.ndarray:
         r"""Input held on one period.

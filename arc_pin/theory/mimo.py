@@ -101,9 +101,26 @@ class MimoSemiStrictSystem:
             ``theta`` appears elsewhere; ``B2`` depends on ``theta``; :math:`m_1 > m_2`.
     """
 
-    def __init__(self, x1: Sequence[sp.Symbol], x2: Sequence[sp.Symbol], t: sp.Symbol,
-                 theta: Sequence[sp.Symbol], *, f1, F1, B1, D1, delta1, f2, F2, B2, D2, delta2,
-                 theta_min, theta_max):
+    def __init__(
+        self,
+        x1: Sequence[sp.Symbol],
+        x2: Sequence[sp.Symbol],
+        t: sp.Symbol,
+        theta: Sequence[sp.Symbol],
+        *,
+        f1,
+        F1,
+        B1,
+        D1,
+        delta1,
+        f2,
+        F2,
+        B2,
+        D2,
+        delta2,
+        theta_min,
+        theta_max,
+    ):
         x1, x2, theta = list(x1), list(x2), list(theta)
         m1, m2, p = len(x1), len(x2), len(theta)
         if m1 < 1 or m2 < m1:
@@ -128,12 +145,17 @@ class MimoSemiStrictSystem:
             allowed = set(self.x1s) | {self.ts} if layer == 1 else set(self.x1s) | set(self.x2s) | {self.ts}
             extra = m.free_symbols - allowed
             if name != "B1" and extra & th_set:
-                raise SystemDefinitionError(f"{name} must not contain the parameters "
-                                            f"{sorted(map(str, theta))}; they enter via F1, F2, B1 only")
+                raise SystemDefinitionError(
+                    f"{name} must not contain the parameters "
+                    f"{sorted(map(str, theta))}; they enter via F1, F2, B1 only"
+                )
             extra -= th_set
             if extra:
-                hint = ("layer 1 may only depend on x1 and t (semi-strict feedback (6.3))"
-                        if layer == 1 else "only states and t are allowed")
+                hint = (
+                    "layer 1 may only depend on x1 and t (semi-strict feedback (6.3))"
+                    if layer == 1
+                    else "only states and t are allowed"
+                )
                 raise SystemDefinitionError(f"{name} depends on {sorted(map(str, extra))}: {hint}")
             return m
 
@@ -156,15 +178,23 @@ class MimoSemiStrictSystem:
         self.B1j = [sp.diff(B1m, s) for s in theta]
         for j in range(p):
             if any(sp.diff(self.B1j[j], q) != sp.zeros(m1, m1) for q in theta):
-                raise SystemDefinitionError(f"B1 must be affine in theta (Assumption 14); "
-                                            f"d2B1/dtheta{j + 1}dtheta != 0")
+                raise SystemDefinitionError(
+                    f"B1 must be affine in theta (Assumption 14); d2B1/dtheta{j + 1}dtheta != 0"
+                )
             if self.B1j[j].free_symbols & th_set:
                 raise SystemDefinitionError("B1 must be affine in theta (Assumption 14)")
         args = (list(self.x1s), list(self.x2s), self.ts)
         # one flat, scalar ("math") function for all model matrices: fast per-sample evaluation
-        self._parts = [("f1", self.f1.shape), ("F1", self.F1.shape), ("B10", self.B10.shape),
-                       ("D1", self.D1.shape), ("f2", self.f2.shape), ("F2", self.F2.shape),
-                       ("B2", self.B2.shape), ("D2", self.D2.shape)]
+        self._parts = [
+            ("f1", self.f1.shape),
+            ("F1", self.F1.shape),
+            ("B10", self.B10.shape),
+            ("D1", self.D1.shape),
+            ("f2", self.f2.shape),
+            ("F2", self.F2.shape),
+            ("B2", self.B2.shape),
+            ("D2", self.D2.shape),
+        ]
         self._parts += [(f"B1_{j}", self.B1j[j].shape) for j in range(p)]
         mats = [self.f1, self.F1, self.B10, self.D1, self.f2, self.F2, self.B2, self.D2, *self.B1j]
         flat = [e for m in mats for e in m] + [self.delta1, self.delta2]
@@ -178,8 +208,12 @@ class MimoSemiStrictSystem:
         B1t = self.B10 + sum((ths[j] * self.B1j[j] for j in range(p)), sp.zeros(m1, m1))
         dx1 = self.f1 + self.F1 * sp.Matrix(ths) + B1t * sp.Matrix(self.x2s[:m1]) + self.D1 * sp.Matrix(d1s)
         dx2 = self.f2 + self.F2 * sp.Matrix(ths) + self.B2 * sp.Matrix(us) + self.D2 * sp.Matrix(d2s)
-        self._rhs = sp.lambdify((list(self.x1s), list(self.x2s), list(us), list(ths), list(d1s), list(d2s),
-                                 self.ts), list(dx1) + list(dx2), modules="math", cse=True)
+        self._rhs = sp.lambdify(
+            (list(self.x1s), list(self.x2s), list(us), list(ths), list(d1s), list(d2s), self.ts),
+            list(dx1) + list(dx2),
+            modules="math",
+            cse=True,
+        )
         self.q1, self.q2 = q1, q2
 
     def _D(self, D, m, sub, layer):
@@ -201,7 +235,7 @@ class MimoSemiStrictSystem:
         out, i = {}, 0
         for name, shape in self._parts:
             n = shape[0] * shape[1]
-            out[name] = np.asarray(vals[i:i + n], dtype=float).reshape(shape)
+            out[name] = np.asarray(vals[i : i + n], dtype=float).reshape(shape)
             i += n
         out["f1"], out["f2"] = out["f1"].reshape(-1), out["f2"].reshape(-1)
         out["B1j"] = [out.pop(f"B1_{j}") for j in range(self.p)]
@@ -235,7 +269,7 @@ class MimoSemiStrictSystem:
 
 def _snorm(M: sp.MatrixBase, r: float) -> sp.Expr:
     """Smooth Frobenius norm sqrt(sum m_ij^2 + r); exact when M is constant."""
-    s = sum(e ** 2 for e in M)
+    s = sum(e**2 for e in M)
     if M.free_symbols:
         return sp.sqrt(s + r)
     return sp.sqrt(s)
@@ -270,10 +304,29 @@ class MimoController:
         BoundsError: DRC with an initial estimate outside the bounds.
     """
 
-    def __init__(self, system: MimoSemiStrictSystem, yd, *, t_symbol=None, mode: str = "ARC", E1=1.0, Q1=1.0,
-                 E2=1.0, Q2=1.0, kz1=0.1, kz2=0.1, gamma=1.0, theta_hat0=None, eps_theta=1.0,
-                 beta1=(80.0, 1600.0), beta2=40.0, delta_u1=None, smooth_r: float = 1e-6,
-                 initialize: bool = True, dt: float = 1e-3):
+    def __init__(
+        self,
+        system: MimoSemiStrictSystem,
+        yd,
+        *,
+        t_symbol=None,
+        mode: str = "ARC",
+        E1=1.0,
+        Q1=1.0,
+        E2=1.0,
+        Q2=1.0,
+        kz1=0.1,
+        kz2=0.1,
+        gamma=1.0,
+        theta_hat0=None,
+        eps_theta=1.0,
+        beta1=(80.0, 1600.0),
+        beta2=40.0,
+        delta_u1=None,
+        smooth_r: float = 1e-6,
+        initialize: bool = True,
+        dt: float = 1e-3,
+    ):
         if mode not in MODES:
             raise SystemDefinitionError(f"mode must be one of {MODES}; got {mode!r}")
         S = system
@@ -289,8 +342,11 @@ class MimoController:
         if g.shape != (p,) or np.any(g <= 0):
             raise GainError(f"gamma must be > 0 with p = {p} entries; got {gamma}")
         self.gamma = g
-        th0 = (0.5 * (S.theta_min + S.theta_max) if theta_hat0 is None
-               else np.atleast_1d(np.asarray(theta_hat0, dtype=float)))
+        th0 = (
+            0.5 * (S.theta_min + S.theta_max)
+            if theta_hat0 is None
+            else np.atleast_1d(np.asarray(theta_hat0, dtype=float))
+        )
         if th0.shape != (p,):
             raise ShapeError(f"theta_hat0 must have shape ({p},); got {th0.shape}")
         if mode == "DRC" and not (np.all(th0 >= S.theta_min) and np.all(th0 <= S.theta_max)):
@@ -331,13 +387,16 @@ class MimoController:
         S = self.system
         m1, mb = S.m1, S.m2 - S.m1
         if callable(yd):
+
             def f(t):
                 out = [np.atleast_1d(np.asarray(v, dtype=float)) for v in yd(t)]
                 sizes = (m1, m1, m1, mb, mb)
                 if len(out) != 5 or any(o.shape != (s,) for o, s in zip(out, sizes, strict=True)):
-                    raise ShapeError(f"yd(t) must return (yd1, dyd1, ddyd1) of size {m1} and (yd2, dyd2) "
-                                     f"of size {mb}")
+                    raise ShapeError(
+                        f"yd(t) must return (yd1, dyd1, ddyd1) of size {m1} and (yd2, dyd2) of size {mb}"
+                    )
                 return out
+
             return f
         b1, b2 = yd
         b1 = [sp.sympify(e) for e in (b1 if isinstance(b1, (list, tuple)) else [b1])]
@@ -352,8 +411,13 @@ class MimoController:
         ts = S.ts
         if any(e.free_symbols - {ts} for e in b1 + b2):
             raise SystemDefinitionError(f"yd may only depend on time; got {yd}")
-        exprs = [b1, [sp.diff(e, ts) for e in b1], [sp.diff(e, ts, 2) for e in b1], b2,
-                 [sp.diff(e, ts) for e in b2]]
+        exprs = [
+            b1,
+            [sp.diff(e, ts) for e in b1],
+            [sp.diff(e, ts, 2) for e in b1],
+            b2,
+            [sp.diff(e, ts) for e in b2],
+        ]
         fn = sp.lambdify(ts, exprs, modules="numpy")
         return lambda t: [np.asarray(v, dtype=float).reshape(-1) for v in fn(t)]
 
@@ -380,17 +444,33 @@ class MimoController:
             h1 = sp.Integer(0)
             du = sp.Integer(0)
         else:
-            h1 = (sp.Float(self.theta_M) * _snorm(E1 * (S.F1 + G1(a1a)), self.smooth_r)
-                  + _snorm(E1 * S.D1, self.smooth_r) * S.delta1)
+            h1 = (
+                sp.Float(self.theta_M) * _snorm(E1 * (S.F1 + G1(a1a)), self.smooth_r)
+                + _snorm(E1 * S.D1, self.smooth_r) * S.delta1
+            )
             if self.delta_u1_const is not None:
                 du = sp.Float(self.delta_u1_const)
             else:
-                du = sum((sp.Float(self.theta_Mv[j]) * _snorm(E1 * S.B1j[j] * L1i * E1i, self.smooth_r)
-                          for j in range(p) if S.B1j[j] != sp.zeros(m1, m1)), sp.Integer(0))
-            a1 = a1a - sp.Float(self.kz1) / (1 - du) * h1 ** 2 * L1i * E1i * z1
+                du = sum(
+                    (
+                        sp.Float(self.theta_Mv[j]) * _snorm(E1 * S.B1j[j] * L1i * E1i, self.smooth_r)
+                        for j in range(p)
+                        if S.B1j[j] != sp.zeros(m1, m1)
+                    ),
+                    sp.Integer(0),
+                )
+            a1 = a1a - sp.Float(self.kz1) / (1 - du) * h1**2 * L1i * E1i * z1
         args = [list(S.x1s), list(P), list(Y), list(dY), S.ts]
-        outs = [a1, a1.jacobian(x1), a1.jacobian(P), a1.jacobian(Y), a1.jacobian(dY), sp.diff(a1, S.ts),
-                h1, du]
+        outs = [
+            a1,
+            a1.jacobian(x1),
+            a1.jacobian(P),
+            a1.jacobian(Y),
+            a1.jacobian(dY),
+            sp.diff(a1, S.ts),
+            h1,
+            du,
+        ]
         self._step1 = sp.lambdify(args, outs, modules="numpy", cse=True)
         self._sym = {"alpha1": a1, "h1": h1, "delta_u1": du, "x1": x1, "P": P, "Y": Y, "dY": dY}
 
@@ -404,14 +484,19 @@ class MimoController:
         """
         m1, p = self.system.m1, self.system.p
         P, dP = self._proj(np.asarray(theta_hat, dtype=float))
-        a1, Ax, AP, AY, AdY, At, h1, du = self._step1(list(map(float, x1)), list(map(float, P)),
-                                                      list(map(float, yt1)), list(map(float, dyt1)), float(t))
-        return {"alpha1": np.asarray(a1, dtype=float).reshape(m1),
-                "dx1": np.asarray(Ax, dtype=float).reshape(m1, m1),
-                "dtheta": np.asarray(AP, dtype=float).reshape(m1, p) * dP,
-                "dyt1": np.asarray(AY, dtype=float).reshape(m1, m1),
-                "ddyt1": np.asarray(AdY, dtype=float).reshape(m1, m1),
-                "dt": np.asarray(At, dtype=float).reshape(m1), "h1": float(h1), "delta_u1": float(du)}
+        a1, Ax, AP, AY, AdY, At, h1, du = self._step1(
+            list(map(float, x1)), list(map(float, P)), list(map(float, yt1)), list(map(float, dyt1)), float(t)
+        )
+        return {
+            "alpha1": np.asarray(a1, dtype=float).reshape(m1),
+            "dx1": np.asarray(Ax, dtype=float).reshape(m1, m1),
+            "dtheta": np.asarray(AP, dtype=float).reshape(m1, p) * dP,
+            "dyt1": np.asarray(AY, dtype=float).reshape(m1, m1),
+            "ddyt1": np.asarray(AdY, dtype=float).reshape(m1, m1),
+            "dt": np.asarray(At, dtype=float).reshape(m1),
+            "h1": float(h1),
+            "delta_u1": float(du),
+        }
 
     def _yd(self, t: float) -> list:
         """Desired outputs at t, memoized over the few instants one period uses (RK4 stages)."""
@@ -430,7 +515,7 @@ class MimoController:
     def _filters_rhs(self, t, s):
         m1 = self.system.m1
         yd1, dyd1, ddyd1, yd2, dyd2 = self._yd(t)
-        y1, dy1, y2 = s[:m1], s[m1:2 * m1], s[2 * m1:]
+        y1, dy1, y2 = s[:m1], s[m1 : 2 * m1], s[2 * m1 :]
         ddy1 = ddyd1 + self.beta1[0] * (dyd1 - dy1) + self.beta1[1] * (yd1 - y1)
         dy2 = dyd2 + self.beta2 * (yd2 - y2)
         return np.concatenate([dy1, ddy1, dy2])
@@ -442,13 +527,13 @@ class MimoController:
         if x.shape != (S.m1 + S.m2,):
             raise ShapeError(f"x0 must have shape ({S.m1 + S.m2},); got {x.shape}")
         self.theta_hat = self.theta_hat0.copy()
-        x1, x2 = x[:S.m1], x[S.m1:]
+        x1, x2 = x[: S.m1], x[S.m1 :]
         M = S.evaluate(x1, x2, t0)
         P, _ = self._proj(self.theta_hat)
         B1 = M["B10"] + sum(P[j] * M["B1j"][j] for j in range(S.p))
         if self.initialize:
-            dy1 = M["f1"] + M["F1"] @ P + B1 @ x2[:S.m1]  # (6.14): the estimated dy1(0)
-            self.s = np.concatenate([x1, dy1, x2[S.m1:]])
+            dy1 = M["f1"] + M["F1"] @ P + B1 @ x2[: S.m1]  # (6.14): the estimated dy1(0)
+            self.s = np.concatenate([x1, dy1, x2[S.m1 :]])
         else:
             yd1, dyd1, _, yd2, _ = self._yd(t0)
             self.s = np.concatenate([yd1, dyd1, yd2])
@@ -465,9 +550,9 @@ class MimoController:
         th = self.theta_hat
         P, dP = self._proj(th)
         s = self.s
-        y1, dy1, y2 = s[:m1], s[m1:2 * m1], s[2 * m1:]
+        y1, dy1, y2 = s[:m1], s[m1 : 2 * m1], s[2 * m1 :]
         ds = self._filters_rhs(t, s)
-        ddy1, dy2 = ds[m1:2 * m1], ds[2 * m1:]
+        ddy1, dy2 = ds[m1 : 2 * m1], ds[2 * m1 :]
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             a1, Ax, AP, AY, AdY, At, h1, du = self._step1(list(x1), list(P), list(y1), list(dy1), float(t))
         a1 = np.asarray(a1, dtype=float).reshape(m1)
@@ -477,11 +562,15 @@ class MimoController:
         AdY = np.asarray(AdY, dtype=float).reshape(m1, m1)
         At = np.asarray(At, dtype=float).reshape(m1)
         if not (np.all(np.isfinite(a1)) and np.all(np.isfinite(Ax)) and np.all(np.isfinite(Ath))):
-            raise NonFiniteError(f"alpha_1 (6.8) is not finite at t = {t} (L1 = B1(theta_hat_pi) singular? "
-                                 f"theta_hat = {th.tolist()})")
+            raise NonFiniteError(
+                f"alpha_1 (6.8) is not finite at t = {t} (L1 = B1(theta_hat_pi) singular? "
+                f"theta_hat = {th.tolist()})"
+            )
         if self.mode != "AC" and not float(du) < 1.0:
-            raise SystemDefinitionError(f"delta_u1 = {float(du):.3g} >= 1 at t = {t}: the input-channel "
-                                        f"uncertainty is too large for (6.8)")
+            raise SystemDefinitionError(
+                f"delta_u1 = {float(du):.3g} >= 1 at t = {t}: the input-channel "
+                f"uncertainty is too large for (6.8)"
+            )
         M = S.evaluate(x1, x2, t)
         B1j = M["B1j"]
 
@@ -507,24 +596,42 @@ class MimoController:
         if self.mode == "AC":
             h2 = 0.0
         else:
-            h2 = (self.theta_M * np.linalg.norm(E2 @ phi2)
-                  + np.linalg.norm(E2 @ U2T @ Ax @ M["D1"].reshape(m1, -1)) * M["delta1"]
-                  + np.linalg.norm(E2 @ M["D2"].reshape(m2, -1)) * M["delta2"])
-        rhs = (-M["f2"] - M["F2"] @ P + U2T @ da1 + N2 @ dy2 - E2i @ U2T @ L1.T @ E1 @ z1
-               - E2i @ self.Q2 @ z2 - self.kz2 * h2 ** 2 * (E2i @ z2))
+            h2 = (
+                self.theta_M * np.linalg.norm(E2 @ phi2)
+                + np.linalg.norm(E2 @ U2T @ Ax @ M["D1"].reshape(m1, -1)) * M["delta1"]
+                + np.linalg.norm(E2 @ M["D2"].reshape(m2, -1)) * M["delta2"]
+            )
+        rhs = (
+            -M["f2"]
+            - M["F2"] @ P
+            + U2T @ da1
+            + N2 @ dy2
+            - E2i @ U2T @ L1.T @ E1 @ z1
+            - E2i @ self.Q2 @ z2
+            - self.kz2 * h2**2 * (E2i @ z2)
+        )
         B2 = M["B2"].reshape(m2, m2)
         try:
             u = np.linalg.solve(B2, rhs)
         except np.linalg.LinAlgError:
             raise NonFiniteError(f"B2(x) is singular at t = {t}: the control is undefined") from None
         if not np.all(np.isfinite(u)):
-            raise NonFiniteError(f"the control is not finite at t = {t} (L1 = B1(theta_hat_pi) singular? "
-                                 f"theta_hat = {th.tolist()})")
+            raise NonFiniteError(
+                f"the control is not finite at t = {t} (L1 = B1(theta_hat_pi) singular? "
+                f"theta_hat = {th.tolist()})"
+            )
         yd = self._yd(t)
-        sig = {"z": np.concatenate([z1, z2]), "e": np.concatenate([x1 - yd[0], x2[m1:] - yd[3]]),
-               "theta_hat": th.copy(), "theta_hat_pi": np.asarray(P, dtype=float),
-               "h": np.array([float(h1), float(h2)]), "delta_u1": np.array([float(du)]),
-               "tau": tau2, "_rate": rate, "_ds": ds}
+        sig = {
+            "z": np.concatenate([z1, z2]),
+            "e": np.concatenate([x1 - yd[0], x2[m1:] - yd[3]]),
+            "theta_hat": th.copy(),
+            "theta_hat_pi": np.asarray(P, dtype=float),
+            "h": np.array([float(h1), float(h2)]),
+            "delta_u1": np.array([float(du)]),
+            "tau": tau2,
+            "_rate": rate,
+            "_ds": ds,
+        }
         return u, sig
 
     def step(self, t: float, x) -> np.ndarray:
@@ -557,7 +664,7 @@ class MimoController:
         r""":math:`V = \tfrac12 z_1^TE_1z_1 + \tfrac12 z_2^TE_2z_2 + V_\theta` (6.22), (6.29) with M = I."""
         S = self.system
         z = np.asarray(z, dtype=float)
-        z1, z2 = z[:S.m1], z[S.m1:]
+        z1, z2 = z[: S.m1], z[S.m1 :]
         v = 0.5 * float(z1 @ self.E1 @ z1 + z2 @ self.E2 @ z2)
         if self.mode == "ARC":
             return v + self.pi.lyapunov(theta_hat, theta, self.gamma)
@@ -579,10 +686,23 @@ def section_6_3_system(d1M: float = 2.0, d2M: float = 2.0) -> MimoSemiStrictSyst
     x1, x21, x22, t = sp.symbols("x1 x21 x22 t", real=True)
     th1, th2 = sp.symbols("theta1 theta2", real=True)
     return MimoSemiStrictSystem(
-        [x1], [x21, x22], t, [th1, th2],
-        f1=[0], F1=[[x1 ** 2, 0]], B1=[[th2]], D1=[[1]], delta1=d1M,
-        f2=[0, 0], F2=[[(x1 ** 2 + x21 ** 2) * sp.sin(t) ** 3, 0], [x1 ** 3 + 5 * x22, 0]],
-        B2=sp.eye(2), D2=[[x1], [x22]], delta2=d2M, theta_min=[-1.0, 10.0], theta_max=[1.0, 15.0])
+        [x1],
+        [x21, x22],
+        t,
+        [th1, th2],
+        f1=[0],
+        F1=[[x1**2, 0]],
+        B1=[[th2]],
+        D1=[[1]],
+        delta1=d1M,
+        f2=[0, 0],
+        F2=[[(x1**2 + x21**2) * sp.sin(t) ** 3, 0], [x1**3 + 5 * x22, 0]],
+        B2=sp.eye(2),
+        D2=[[x1], [x22]],
+        delta2=d2M,
+        theta_min=[-1.0, 10.0],
+        theta_max=[1.0, 15.0],
+    )
 
 
 def section_6_3_disturbance(d1: float, d2: float, r1: float = 2.0, r2: float = 3.0) -> Callable:

@@ -75,10 +75,15 @@ class SampledResult:
         r"""The samples with :math:`t_k \le t_{end}` (a run is causal: this equals a shorter run)."""
         m = self.t <= t_end + 1e-12
         div = self.diverged_at if (self.diverged_at is not None and self.diverged_at <= t_end) else None
-        return SampledResult(t=self.t[m], x=self.x[m], u=self.u[m],
-                             signals={k: v[m] for k, v in self.signals.items()}, diverged_at=div,
-                             diverged_signal=self.diverged_signal if div is not None else None,
-                             meta=dict(self.meta))
+        return SampledResult(
+            t=self.t[m],
+            x=self.x[m],
+            u=self.u[m],
+            signals={k: v[m] for k, v in self.signals.items()},
+            diverged_at=div,
+            diverged_signal=self.diverged_signal if div is not None else None,
+            meta=dict(self.meta),
+        )
 
     @property
     def theta_hat(self) -> np.ndarray:
@@ -104,14 +109,25 @@ def _check(name: str, v: np.ndarray, t: float, guard: float) -> None:
         raise DivergenceError(f"signal {name!r} became non-finite at t = {t:.4f} s", t=t, signal=name)
     m = float(np.max(np.abs(v))) if v.size else 0.0
     if m > guard:
-        raise DivergenceError(f"signal {name!r} exceeded the divergence guard ({m:.3g} > {guard:.3g}) "
-                              f"at t = {t:.4f} s", t=t, signal=name)
+        raise DivergenceError(
+            f"signal {name!r} exceeded the divergence guard ({m:.3g} > {guard:.3g}) at t = {t:.4f} s",
+            t=t,
+            signal=name,
+        )
 
 
-def simulate_sampled(plant: Callable[[float, np.ndarray, np.ndarray], np.ndarray],
-                     controller: SampledController, x0, t_final: float, *, t0: float = 0.0,
-                     substeps: int = 4, guard: float = 1e8, stop_on_divergence: bool = True,
-                     progress: bool = False) -> SampledResult:
+def simulate_sampled(
+    plant: Callable[[float, np.ndarray, np.ndarray], np.ndarray],
+    controller: SampledController,
+    x0,
+    t_final: float,
+    *,
+    t0: float = 0.0,
+    substeps: int = 4,
+    guard: float = 1e8,
+    stop_on_divergence: bool = True,
+    progress: bool = False,
+) -> SampledResult:
     r"""Run ``controller`` on ``plant`` with a zero-order hold at ``controller.dt``.
 
     Args:
@@ -187,7 +203,12 @@ def simulate_sampled(plant: Callable[[float, np.ndarray, np.ndarray], np.ndarray
         print("\r", end="", flush=True)
     if not ts:
         raise DivergenceError(f"diverged at the first sample t = {t0} s", t=div_t, signal=div_sig)
-    return SampledResult(t=np.asarray(ts), x=np.asarray(xs), u=np.asarray(us),
-                         signals={k: np.asarray(v) for k, v in sigs.items()},
-                         diverged_at=div_t, diverged_signal=div_sig,
-                         meta={"dt": dt, "substeps": int(substeps), "integrator": "rk4"})
+    return SampledResult(
+        t=np.asarray(ts),
+        x=np.asarray(xs),
+        u=np.asarray(us),
+        signals={k: np.asarray(v) for k, v in sigs.items()},
+        diverged_at=div_t,
+        diverged_signal=div_sig,
+        meta={"dt": dt, "substeps": int(substeps), "integrator": "rk4"},
+    )

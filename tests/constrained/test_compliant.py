@@ -153,8 +153,9 @@ def test_contact_loss_is_reported_not_an_error(robot):
     q0 = tip_q(plant, 0.0, 1e-3)
     # pulling away from the wall: the joint torque of a -x tip force of 30 N
     J = pin.computeFrameJacobian(plant.model, plant.data, q0, plant.kin.fid, pin.LOCAL_WORLD_ALIGNED)[:2]
-    res = simulate_compliant(plant, _Hold(J.T @ np.array([-30.0, 0.0])), 0.1, q0=q0, control_dt=1e-3,
-                             physics_dt=5e-4)
+    res = simulate_compliant(
+        plant, _Hold(J.T @ np.array([-30.0, 0.0])), 0.1, q0=q0, control_dt=1e-3, physics_dt=5e-4
+    )
     assert res.meta["contact_lost_samples"] > 0
     assert res.internal["in_contact"][0, 0] == 1.0
     assert res.internal["in_contact"][-1, 0] == 0.0

@@ -101,14 +101,20 @@ def test_named_errors(system):
 def test_reproduce_quick(tmp_path):
     rep = sec_8_2.reproduce(tmp_path, quick=True, progress=False)
     assert rep.name == "sec-8.2" and set(rep.results) == {"ARC", "DRC"}
-    assert set(rep.data["checks"]) == {"torque_finite", "arc_internal_force_error_decays",
-                                       "arc_final_errors_below_drc"}
+    assert set(rep.data["checks"]) == {
+        "torque_finite",
+        "arc_internal_force_error_decays",
+        "arc_final_errors_below_drc",
+    }
     assert rep.data["checks"]["torque_finite"] is True
     # the decay of the initial 14 N internal-force error is judged on the short run ...
     assert rep.data["checks"]["arc_internal_force_error_decays"] is True
     # ... the final-accuracy comparison with DRC is not (it needs the 4 s horizon)
     assert rep.data["checks"]["arc_final_errors_below_drc"] is None
-    assert rep.data["check_status"] == {"torque_finite": "pass", "arc_internal_force_error_decays": "pass",
-                                        "arc_final_errors_below_drc": "n/a"}
+    assert rep.data["check_status"] == {
+        "torque_finite": "pass",
+        "arc_internal_force_error_decays": "pass",
+        "arc_final_errors_below_drc": "n/a",
+    }
     assert "arc_final_errors_below_drc=n/a" in rep.text and "claim needs the full horizon 4 s" in rep.text
     assert len(rep.figures) == 2 and all(p.exists() for p in rep.figures)

@@ -91,20 +91,41 @@ def test_lyapunov_nonincreasing_with_exact_model():
     theta_true = f83.THETA_TRUE
     plant, ctrl, q0 = f83.setup("exact", mu=0.0)
     ctrl = StiffnessARC(
-        ctrl.model, ctrl.trajectory, compensator=ctrl.comp, stiffness_bounds=f83.K_E_BOUNDS,
-        stiffness0=f83.K_E0, theta0=theta_true, theta_lower=f83.THETA_MIN, theta_upper=f83.THETA_MAX,
-        mu0=0.0, mu_max=0.4, D1=20.0, D2=2.5e-4, eps_f=0.1, K_z=1500.0, adapt=False,
-        known_stiffness=f83.K_E_TRUE, control_dt=2.5e-4,
+        ctrl.model,
+        ctrl.trajectory,
+        compensator=ctrl.comp,
+        stiffness_bounds=f83.K_E_BOUNDS,
+        stiffness0=f83.K_E0,
+        theta0=theta_true,
+        theta_lower=f83.THETA_MIN,
+        theta_upper=f83.THETA_MAX,
+        mu0=0.0,
+        mu_max=0.4,
+        D1=20.0,
+        D2=2.5e-4,
+        eps_f=0.1,
+        K_z=1500.0,
+        adapt=False,
+        known_stiffness=f83.K_E_TRUE,
+        control_dt=2.5e-4,
     )
     # at 1 ms the ZOH error (z2 ~ 1e-4 m/s) is of the size of the small V_p(0): sample faster here
     res = simulate_compliant(plant, ctrl, 0.2, q0=q0, control_dt=2.5e-4, physics_dt=2.5e-4)
     true_model = ConstrainedModel(plant.robot, plant.surface)
-    V = np.array([
-        lyapunov_V(res.internal["sigma_f"][k, 0], res.internal["x_sigma_p"][k], res.internal["z2"][k],
-                   K_f=1.0 / f83.K_E_TRUE, w_f=ctrl.w_f, P_sigma_p=ctrl.P_sigma_p,
-                   M_r=true_model.task_dynamics(res.q[k], res.dq[k])[0])
-        for k in range(res.t.size)
-    ])
+    V = np.array(
+        [
+            lyapunov_V(
+                res.internal["sigma_f"][k, 0],
+                res.internal["x_sigma_p"][k],
+                res.internal["z2"][k],
+                K_f=1.0 / f83.K_E_TRUE,
+                w_f=ctrl.w_f,
+                P_sigma_p=ctrl.P_sigma_p,
+                M_r=true_model.task_dynamics(res.q[k], res.dq[k])[0],
+            )
+            for k in range(res.t.size)
+        ]
+    )
     assert V[0] > 0
     dV = np.diff(V)
     assert np.all(dV <= 1e-4 * V[0])  # non-increasing up to the sampling error of the ZOH
@@ -113,8 +134,14 @@ def test_lyapunov_nonincreasing_with_exact_model():
 
 def test_named_errors(setup_arc):
     plant, ctrl, q0 = setup_arc
-    kw = dict(compensator=ctrl.comp, stiffness_bounds=f83.K_E_BOUNDS, stiffness0=f83.K_E0,
-              theta0=f83.THETA0, theta_lower=f83.THETA_MIN, theta_upper=f83.THETA_MAX)
+    kw = dict(
+        compensator=ctrl.comp,
+        stiffness_bounds=f83.K_E_BOUNDS,
+        stiffness0=f83.K_E0,
+        theta0=f83.THETA0,
+        theta_lower=f83.THETA_MIN,
+        theta_upper=f83.THETA_MAX,
+    )
     with pytest.raises(GainError):
         StiffnessARC(ctrl.model, ctrl.trajectory, **{**kw}, D1=0.0)
     with pytest.raises(GainError):

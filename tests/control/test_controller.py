@@ -16,17 +16,20 @@ from arc_pin.simulation.sensors import Sensor
 from arc_pin.simulation.simulation import simulate
 from arc_pin.trajectories import chapter7_trajectory
 
-C780 = np.array([0.194, 0.0644, 0.0864])   # payload coefficients of (7.80)
-PA = np.array([3.1623, 0.1062, 0.17285])    # robot parameters of (7.80)
+C780 = np.array([0.194, 0.0644, 0.0864])  # payload coefficients of (7.80)
+PA = np.array([3.1623, 0.1062, 0.17285])  # robot parameters of (7.80)
 LO, UP = -1e-5, 10.0 + 1e-5
 
 
 def scara_W(q, dq, dqr, ddqr):
     """M(q) qr'' + C(q, q') qr' = W [p1, p2, p3] for (7.80)."""
     c, s = np.cos(q[1]), np.sin(q[1])
-    return np.array([
-        [ddqr[0], ddqr[1], c * (2 * ddqr[0] + ddqr[1]) - s * (dq[1] * dqr[0] + (dq[0] + dq[1]) * dqr[1])],
-        [0.0, ddqr[0] + ddqr[1], c * ddqr[0] + s * dq[0] * dqr[0]]])
+    return np.array(
+        [
+            [ddqr[0], ddqr[1], c * (2 * ddqr[0] + ddqr[1]) - s * (dq[1] * dqr[0] + (dq[0] + dq[1]) * dqr[1])],
+            [0.0, ddqr[0] + ddqr[1], c * ddqr[0] + s * dq[0] * dqr[0]],
+        ]
+    )
 
 
 def scara_regressor(q, dq, dqr, ddqr):
@@ -57,12 +60,22 @@ def test_standin_regressor_matches_pinocchio(plant):
 def _law(kind="desired", adaptation="projection", robust=True, integrator=True, theta0=9.0, **kw):
     traj = kw.pop("trajectory", chapter7_trajectory())
     comp = DynamicCompensator.integrator(2, 40.0, 400.0) if integrator else DynamicCompensator.plain(2, 20.0)
-    args = dict(compensation=kind, regressor=scara_regressor, theta0=[theta0], lower=[LO], upper=[UP],
-                adaptation=adaptation, Gamma=10.0, h_f=9.0,
-                robust=ModifiedBoundaryLayer(np.diag([60.0, 4.0]), 200.0, 1.0, 0.5) if robust else None)
+    args = dict(
+        compensation=kind,
+        regressor=scara_regressor,
+        theta0=[theta0],
+        lower=[LO],
+        upper=[UP],
+        adaptation=adaptation,
+        Gamma=10.0,
+        h_f=9.0,
+        robust=ModifiedBoundaryLayer(np.diag([60.0, 4.0]), 200.0, 1.0, 0.5) if robust else None,
+    )
     if kind == "desired":
-        args.update(K_x=comp.kx_from_lyapunov(np.r_[1e5, 1e4, 1e5, 1e4] if integrator else np.r_[1e5, 1e4]),
-                    gamma5=1000.0)
+        args.update(
+            K_x=comp.kx_from_lyapunov(np.r_[1e5, 1e4, 1e5, 1e4] if integrator else np.r_[1e5, 1e4]),
+            gamma5=1000.0,
+        )
     if "robust_term" in kw:
         args["robust"] = kw.pop("robust_term")
     args.update(kw)
@@ -73,19 +86,34 @@ def _law(kind="desired", adaptation="projection", robust=True, integrator=True, 
 def test_lyapunov_rate_equals_minus_sigma_k_sigma_with_true_parameters(plant):
     """d/dt(1/2 sigma^T M sigma) = -sigma^T K_sigma sigma (7.25) with theta_hat = theta, no disturbance."""
     traj = chapter7_trajectory()
-    ctrl = _law("actual", adaptation="off", robust=False, integrator=False, theta0=1.0, trajectory=traj,
-                control_dt=1e-4)
+    ctrl = _law(
+        "actual",
+        adaptation="off",
+        robust=False,
+        integrator=False,
+        theta0=1.0,
+        trajectory=traj,
+        control_dt=1e-4,
+    )
     Ks = ctrl.K_sigma
     qd0, dqd0, _ = traj(0.0)
-    r = simulate(plant, ctrl, 0.4, control_dt=1e-4, q0=qd0 + [0.05, -0.04], dq0=dqd0 + [0.2, 0.3],
-                 friction=False, saturate=False)
+    r = simulate(
+        plant,
+        ctrl,
+        0.4,
+        control_dt=1e-4,
+        q0=qd0 + [0.05, -0.04],
+        dq0=dqd0 + [0.2, 0.3],
+        friction=False,
+        saturate=False,
+    )
     e, de = r.q - r.qd, r.dq - r.dqd
     sigma = de + 20.0 * e
     V = np.array([0.5 * s @ scara_M(q[1]) @ s for s, q in zip(sigma, r.q, strict=True)])
     W = np.einsum("ki,ij,kj->k", sigma, Ks, sigma)
     dV = np.gradient(V, r.t)
     sl = slice(5, -5)
-    assert V[0] > 1e-3 and V[-1] < 0.05 * V[0]          # it really decays
+    assert V[0] > 1e-3 and V[-1] < 0.05 * V[0]  # it really decays
     np.testing.assert_allclose(dV[sl], -W[sl], rtol=0.02, atol=1e-3 * W.max())
 
 
@@ -101,7 +129,7 @@ def test_estimate_stays_in_bounds_under_disturbance_noise_and_bad_start(plant, k
     r = simulate(plant, ctrl, 1.5, sensor=sensor, disturbance=disturbance)
     assert np.all(r.theta_hat >= LO) and np.all(r.theta_hat <= UP)
     assert np.all(np.isfinite(r.u))
-    assert r.theta_hat.min() <= LO + 1e-12 or r.theta_hat.max() >= UP - 1e-12   # the bound was active
+    assert r.theta_hat.min() <= LO + 1e-12 or r.theta_hat.max() >= UP - 1e-12  # the bound was active
 
 
 def test_gain_adaptation_and_projection_together_stay_bounded(plant):
@@ -111,7 +139,7 @@ def test_gain_adaptation_and_projection_together_stay_bounded(plant):
     assert np.all(r.theta_hat >= LO) and np.all(r.theta_hat <= UP)
     K = r.internal["K_hat"]
     assert np.all(np.isfinite(K)) and np.all(K > 0)
-    assert np.all(K[-1] > [20.0, 3.0])          # sigma^2 drives the gains up from theta_K0 (7.66)
+    assert np.all(K[-1] > [20.0, 3.0])  # sigma^2 drives the gains up from theta_K0 (7.66)
 
 
 # --- Theorem 11 ---------------------------------------------------------------------------------
@@ -120,26 +148,38 @@ def test_theorem_11_bound_for_asmc_under_a_bounded_disturbance(plant):
     delta, eps2 = 5.0, 0.5
     comp = DynamicCompensator.integrator(2, 40.0, 400.0)
     Ks = np.diag([40.0, 5.0])
-    ctrl = ARCController(2, chapter7_trajectory(), comp, Ks, compensation="actual", regressor=scara_regressor,
-                         theta0=[9.0], lower=[LO], upper=[UP], adaptation="projection", Gamma=10.0,
-                         robust=ModifiedBoundaryLayer(np.diag([60.0, 4.0]), delta, 1.0, eps2), h_f=9.0,
-                         control_dt=2e-4)
+    ctrl = ARCController(
+        2,
+        chapter7_trajectory(),
+        comp,
+        Ks,
+        compensation="actual",
+        regressor=scara_regressor,
+        theta0=[9.0],
+        lower=[LO],
+        upper=[UP],
+        adaptation="projection",
+        Gamma=10.0,
+        robust=ModifiedBoundaryLayer(np.diag([60.0, 4.0]), delta, 1.0, eps2),
+        h_f=9.0,
+        control_dt=2e-4,
+    )
     q2 = np.linspace(-np.pi, np.pi, 721)
     ev = np.array([np.linalg.eigvalsh(scara_M(x)) for x in q2])
     km, kM = ev[:, 0].min(), ev[:, 1].max()
     lam_V = 2 * np.linalg.eigvalsh(Ks).min() / kM
-    eps = (1 + eps2) * delta                       # (7.22) satisfies (7.18) with this epsilon
+    eps = (1 + eps2) * delta  # (7.22) satisfies (7.18) with this epsilon
 
-    def disturbance(t, q, dq):                      # ||f~|| <= 6 < h_f = 9 N.m
+    def disturbance(t, q, dq):  # ||f~|| <= 6 < h_f = 9 N.m
         return np.array([4.0 * np.sin(11 * t), 4.0 * np.cos(6 * t)])
 
     r = simulate(plant, ctrl, 2.0, control_dt=2e-4, friction=False, disturbance=disturbance, saturate=False)
     sig = r.internal["sigma"]
     bound = 2.0 / km * eps / lam_V * (1.0 - np.exp(-lam_V * r.t))
-    ratio = np.sum(sig ** 2, axis=1)[1:] / bound[1:]
+    ratio = np.sum(sig**2, axis=1)[1:] / bound[1:]
     print(f"max ||sigma||^2 / bound (7.29) = {ratio.max():.3g}")
     assert np.all(ratio <= 1.0)
-    assert np.abs(sig[0]).max() < 1e-12            # (7.12): V(0) = 0
+    assert np.abs(sig[0]).max() < 1e-12  # (7.12): V(0) = 0
 
 
 # --- parametric uncertainty only: convergence ------------------------------------------------------
@@ -151,17 +191,30 @@ def test_error_decays_and_payload_converges_without_disturbance(plant, kind):
     first, last = e[(r.t > 0.5) & (r.t < 2.0)].max(), e[r.t > 5.0].max()
     assert last < 0.3 * first
     assert abs(r.theta_hat[-1, 0] - 1.0) < 0.15
-    assert abs(r.theta_hat[-1, 0] - 1.0) < 0.2 * abs(r.theta_hat[1000, 0] - 1.0) or \
-        abs(r.theta_hat[-1, 0] - 1.0) < 0.05
+    assert (
+        abs(r.theta_hat[-1, 0] - 1.0) < 0.2 * abs(r.theta_hat[1000, 0] - 1.0)
+        or abs(r.theta_hat[-1, 0] - 1.0) < 0.05
+    )
 
 
 # --- SLAC (Remark 22) = Slotine & Li ------------------------------------------------------------------
 def test_slac_with_compensator_off_equals_direct_slotine_li():
     traj = chapter7_trajectory()
     lam, K, gamma, dt = 20.0, np.diag([180.0, 15.0]), 10.0, 1e-3
-    ctrl = ARCController(2, traj, DynamicCompensator.plain(2, lam), K, compensation="actual",
-                         regressor=scara_regressor, theta0=[9.0], lower=[LO], upper=[UP],
-                         adaptation="gradient", Gamma=gamma, control_dt=dt)
+    ctrl = ARCController(
+        2,
+        traj,
+        DynamicCompensator.plain(2, lam),
+        K,
+        compensation="actual",
+        regressor=scara_regressor,
+        theta0=[9.0],
+        lower=[LO],
+        upper=[UP],
+        adaptation="gradient",
+        Gamma=gamma,
+        control_dt=dt,
+    )
     rng = np.random.default_rng(7)
     q, dq = rng.normal(size=2) * 0.1, rng.normal(size=2)
     ctrl.reset(0.0, q, dq)
@@ -191,7 +244,7 @@ def test_desired_compensation_is_cached_and_equals_direct_evaluation():
     qd, dqd, ddqd = traj(0.02)
     f0, Y = scara_regressor(qd, dqd, dqd, ddqd)
     cached = ctrl._at(0.02)
-    np.testing.assert_allclose(cached[3][:, 0], Y[:, 0])     # [Y | f0]
+    np.testing.assert_allclose(cached[3][:, 0], Y[:, 0])  # [Y | f0]
     np.testing.assert_allclose(cached[3][:, 1], f0)
 
 
@@ -247,34 +300,36 @@ def test_torque_limit_and_state():
     assert traj is not None
 
 
-@pytest.mark.parametrize("robust", [BoundaryLayer(0.5, 1.0), TanhRobust([0.5, 0.1]),
-                                    ModifiedBoundaryLayer([60.0, 4.0], 0.5, 1.0, 0.5)])
+@pytest.mark.parametrize(
+    "robust",
+    [BoundaryLayer(0.5, 1.0), TanhRobust([0.5, 0.1]), ModifiedBoundaryLayer([60.0, 4.0], 0.5, 1.0, 0.5)],
+)
 def test_other_robust_terms_dissipate_and_track(plant, robust):
     ctrl = _law("desired", robust_term=robust)
     r = simulate(plant, ctrl, 0.5, friction=False)
     assert np.all(np.isfinite(r.u)) and np.abs(r.q - r.qd).max() < 0.05
     sig, hs = r.internal["sigma"], r.internal["h_s"][:, 0]
-    assert np.all(hs >= 9.0)                       # h_s = h_f + h_theta (7.33)
+    assert np.all(hs >= 9.0)  # h_s = h_f + h_theta (7.33)
     for s, h in zip(sig[::25], hs[::25], strict=True):
-        assert s @ robust(s, h) <= 1e-12           # condition (i) of (7.18)
+        assert s @ robust(s, h) <= 1e-12  # condition (i) of (7.18)
 
 
 def test_smooth_projection_option(plant):
     ctrl = _law("actual", adaptation="smooth", theta0=UP, Gamma=500.0)
     r = simulate(plant, ctrl, 0.5, disturbance=lambda t, q, dq: np.array([60.0, 10.0]) * np.sin(5 * t))
     eps = ctrl.eps_theta
-    assert np.all(r.theta_hat >= LO - eps) and np.all(r.theta_hat <= UP + eps)   # pi(theta) (3.54)
+    assert np.all(r.theta_hat >= LO - eps) and np.all(r.theta_hat <= UP + eps)  # pi(theta) (3.54)
     assert "theta_raw" in r.internal
 
 
 def test_cache_is_bounded():
     traj = chapter7_trajectory()
     ctrl = _law("desired", adaptation="off", theta0=1.0)
-    ctrl.cache_mb = 0.01                      # tiny: the 1000-entry floor applies
+    ctrl.cache_mb = 0.01  # tiny: the 1000-entry floor applies
     ctrl.reset(0.0, *traj(0.0)[:2])
     ctrl.precompute(2.5)
     assert len(ctrl._cache) == 1000 and min(ctrl._cache) == 1501
-    u = ctrl.step(0.0, *traj(0.0)[:2])        # an evicted point is recomputed, same value
+    u = ctrl.step(0.0, *traj(0.0)[:2])  # an evicted point is recomputed, same value
     assert np.all(np.isfinite(u))
 
 
@@ -288,12 +343,22 @@ def test_a_regressor_returning_nan_is_a_named_error_not_a_nan_torque():
 
     def regressor(q, dq, dqr, ddqr):
         calls["n"] += 1
-        bad = calls["n"] > 1          # the second step gets NaN
+        bad = calls["n"] > 1  # the second step gets NaN
         return np.zeros(2), np.full((2, 1), np.nan if bad else 0.1)
 
-    ctrl = ARCController(2, chapter7_trajectory(), DynamicCompensator.integrator(2, 40.0, 400.0),
-                         np.diag([40.0, 5.0]), compensation="actual", regressor=regressor,
-                         adaptation="projection", theta0=[9.0], lower=[-1e-5], upper=[10.00001], Gamma=10.0)
+    ctrl = ARCController(
+        2,
+        chapter7_trajectory(),
+        DynamicCompensator.integrator(2, 40.0, 400.0),
+        np.diag([40.0, 5.0]),
+        compensation="actual",
+        regressor=regressor,
+        adaptation="projection",
+        theta0=[9.0],
+        lower=[-1e-5],
+        upper=[10.00001],
+        Gamma=10.0,
+    )
     ctrl.reset(0.0, np.zeros(2), np.zeros(2))
     ctrl.step(0.0, np.zeros(2), np.zeros(2))
     theta_before = ctrl.theta_hat.copy()

@@ -77,7 +77,7 @@ def test_kernel_equals_numpy_panda_links(monkeypatch, panda, name):
     traj = _panda_traj(panda)
     a, b = _pair(monkeypatch, lambda: make_controller(name, panda, traj, "links"))
     assert b.uses_kernel
-    if b.compensation == "actual":      # ASMC, SLAC: the two Pinocchio calls are made by the step itself
+    if b.compensation == "actual":  # ASMC, SLAC: the two Pinocchio calls are made by the step itself
         assert b._fused is not None
     _rollout_equal(a, b, traj, panda.nv, n_steps=100)
 
@@ -134,8 +134,9 @@ def test_unknown_robust_subclass_uses_numpy_path(monkeypatch, scara):
             return 0.5 * super().__call__(sigma, h_s)
 
     monkeypatch.setenv("ARC_PIN_NO_NUMBA", "0")
-    c = make_controller("DCARC", scara, chapter7_trajectory(), "payload",
-                        robust=MyRobust(np.diag([60.0, 4.0]), 200.0))
+    c = make_controller(
+        "DCARC", scara, chapter7_trajectory(), "payload", robust=MyRobust(np.diag([60.0, 4.0]), 200.0)
+    )
     assert not c.uses_kernel
 
 
@@ -175,10 +176,10 @@ def test_kernel_boundary_errors(monkeypatch, scara):
             c.step(0.0, np.zeros(2), np.array([0.0, np.inf]))
         with pytest.raises(ShapeError):
             c.step(0.0, np.zeros(3), np.zeros(2))
-        np.testing.assert_array_equal(c.theta_hat, th)   # a refused input changes no estimate
-        u = c.step(0.0, [float(x) for x in qd], list(dqd))   # lists are converted
+        np.testing.assert_array_equal(c.theta_hat, th)  # a refused input changes no estimate
+        u = c.step(0.0, [float(x) for x in qd], list(dqd))  # lists are converted
         assert u.shape == (2,) and np.all(np.isfinite(u))
-        assert u is not c.step(1e-3, qd, dqd)                # a fresh array every step
+        assert u is not c.step(1e-3, qd, dqd)  # a fresh array every step
 
 
 def test_slotine_li_polarization_kernel_is_exact(monkeypatch, panda):
@@ -200,7 +201,7 @@ def test_slotine_li_polarization_kernel_is_exact(monkeypatch, panda):
     for s, Y in zip(states, ref, strict=True):
         np.testing.assert_array_equal(slotine_li_regressor(model, data, *s, check=False), Y)
         q, dq, dqr, ddqr = s
-        strided = np.repeat(dq, 2)[::2]                       # not C-contiguous: NumPy expressions
+        strided = np.repeat(dq, 2)[::2]  # not C-contiguous: NumPy expressions
         Ys = slotine_li_regressor(model, data, q, strided, dqr, ddqr, check=False)
         np.testing.assert_array_equal(Ys, Y)
     clear_cache(model)

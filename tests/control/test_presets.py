@@ -22,8 +22,18 @@ PROJECTED = [n for n in PRESET_NAMES if PARTS[n]["adaptation"] == "projection"]
 
 
 def test_preset_names_exactly():
-    assert PRESET_NAMES == ("ASMC", "SLAC", "DCARC", "DCAL", "DCRC(I)", "DCRC(NI)", "NPID(I)", "NPID(NI)",
-                            "PIDAC", "ARCAG")
+    assert PRESET_NAMES == (
+        "ASMC",
+        "SLAC",
+        "DCARC",
+        "DCAL",
+        "DCRC(I)",
+        "DCRC(NI)",
+        "NPID(I)",
+        "NPID(NI)",
+        "PIDAC",
+        "ARCAG",
+    )
     assert arc_pin.make_controller is make_controller
 
 
@@ -44,21 +54,32 @@ def test_contract_every_preset_every_arm(request, arm, uncertain, name):
     r = simulate(plant, ctrl, 0.25, disturbance=lambda t, q, dq: 0.5 * np.sin(20 * t) * np.ones(robot.nv))
     assert r.u.shape == (251, robot.nv) and np.all(np.isfinite(r.u))
     cmd = r.u_cmd if r.u_cmd is not None else r.u
-    assert np.all(np.abs(cmd) <= robot.effort_limit + 1e-9)          # the controller's own limit
+    assert np.all(np.abs(cmd) <= robot.effort_limit + 1e-9)  # the controller's own limit
     assert r.theta_hat.shape == (251, ctrl.p)
     if name in PROJECTED:
         assert np.all(r.theta_hat >= ctrl.lower - 1e-12) and np.all(r.theta_hat <= ctrl.upper + 1e-12)
     if PARTS[name].get("gain_law"):
         assert np.all(np.isfinite(r.internal["K_hat"])) and np.all(r.internal["K_hat"] > 0)
-    assert np.abs(r.q - r.qd).max() < 0.2                              # it tracks over the short run
+    assert np.abs(r.q - r.qd).max() < 0.2  # it tracks over the short run
     tau = ctrl.step(0.25, r.q[-1], r.dq[-1])
     assert tau.shape == (robot.nv,) and tau.dtype == np.float64
 
 
 def test_gains_settable_per_joint(scara):
     traj = chapter7_trajectory()
-    c = make_controller("DCARC", scara, traj, K_sigma=[100.0, 8.0], Ks=[60.0, 4.0], delta=200.0, h_f=9.0,
-                        Gamma=10.0, theta0=[9.0], Q_sigma=[1e5, 1e4, 1e5, 1e4], gamma5=1000.0)
+    c = make_controller(
+        "DCARC",
+        scara,
+        traj,
+        K_sigma=[100.0, 8.0],
+        Ks=[60.0, 4.0],
+        delta=200.0,
+        h_f=9.0,
+        Gamma=10.0,
+        theta0=[9.0],
+        Q_sigma=[1e5, 1e4, 1e5, 1e4],
+        gamma5=1000.0,
+    )
     np.testing.assert_array_equal(c.K_sigma, np.diag([100.0, 8.0]))
     np.testing.assert_allclose(c.K_x, [[125.0, 0, 1253.125, 0], [0, 12.5, 0, 125.3125]], rtol=1e-9, atol=1e-9)
     np.testing.assert_array_equal(c.theta_hat, [9.0])
@@ -87,19 +108,22 @@ def test_unknown_name_lists_the_valid_ones(scara):
     assert isinstance(ei.value, ArcPinError)
 
 
-@pytest.mark.parametrize("kw,err,match", [
-    (dict(K_sigma=[1.0, 2.0, 3.0]), GainError, "shape"),
-    (dict(K_sigma=[[1.0, 2.0], [2.0, 1.0]]), GainError, "positive definite"),
-    (dict(K_sigma=[[1.0, 0.5], [0.0, 1.0]]), GainError, "symmetric"),
-    (dict(Ks=[-1.0, 1.0]), GainError, "positive definite"),
-    (dict(K_x=np.ones((2, 2))), GainError, "shape"),
-    (dict(Gamma=[0.0]), GainError, "Gamma"),
-    (dict(lower=[5.0], upper=[5.0]), BoundsError, "theta_min < theta_max"),
-    (dict(lower=[6.0], upper=[2.0]), BoundsError, "theta_min < theta_max"),
-    (dict(theta0=[20.0]), BoundsError, "Omega_theta"),
-    (dict(bogus=1.0), GainError, "unknown gain keyword"),
-    (dict(omega_sigma=-1.0), GainError, "omega_sigma"),
-])
+@pytest.mark.parametrize(
+    "kw,err,match",
+    [
+        (dict(K_sigma=[1.0, 2.0, 3.0]), GainError, "shape"),
+        (dict(K_sigma=[[1.0, 2.0], [2.0, 1.0]]), GainError, "positive definite"),
+        (dict(K_sigma=[[1.0, 0.5], [0.0, 1.0]]), GainError, "symmetric"),
+        (dict(Ks=[-1.0, 1.0]), GainError, "positive definite"),
+        (dict(K_x=np.ones((2, 2))), GainError, "shape"),
+        (dict(Gamma=[0.0]), GainError, "Gamma"),
+        (dict(lower=[5.0], upper=[5.0]), BoundsError, "theta_min < theta_max"),
+        (dict(lower=[6.0], upper=[2.0]), BoundsError, "theta_min < theta_max"),
+        (dict(theta0=[20.0]), BoundsError, "Omega_theta"),
+        (dict(bogus=1.0), GainError, "unknown gain keyword"),
+        (dict(omega_sigma=-1.0), GainError, "omega_sigma"),
+    ],
+)
 def test_bad_gains_raise_named_errors(scara, kw, err, match):
     with pytest.raises(err, match=match):
         make_controller("DCARC", scara, chapter7_trajectory(), **kw)

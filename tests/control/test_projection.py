@@ -65,8 +65,7 @@ def test_derivatives_match_finite_differences(th):
 
 
 @settings(max_examples=100, deadline=None)
-@given(st.lists(finite, min_size=3, max_size=3),
-       st.lists(st.floats(0.0, 1.0), min_size=3, max_size=3))
+@given(st.lists(finite, min_size=3, max_size=3), st.lists(st.floats(0.0, 1.0), min_size=3, max_size=3))
 def test_lyapunov_nonnegative_and_gradient(th_hat, frac):
     th_hat = np.array(th_hat)
     theta = LO + np.array(frac) * (UP - LO)
@@ -74,8 +73,12 @@ def test_lyapunov_nonnegative_and_gradient(th_hat, frac):
     V = PI.lyapunov(th_hat, theta, gamma)
     assert V >= -1e-12
     h = 1e-5
-    grad = np.array([(PI.lyapunov(th_hat + h * e, theta, gamma) - PI.lyapunov(th_hat - h * e, theta, gamma))
-                     / (2 * h) for e in np.eye(3)])
+    grad = np.array(
+        [
+            (PI.lyapunov(th_hat + h * e, theta, gamma) - PI.lyapunov(th_hat - h * e, theta, gamma)) / (2 * h)
+            for e in np.eye(3)
+        ]
+    )
     assert np.allclose(grad, (PI(th_hat) - theta) / gamma, rtol=1e-5, atol=1e-5)
     assert PI.lyapunov(theta, theta, gamma) == pytest.approx(0.0, abs=1e-12)
 
@@ -85,8 +88,15 @@ def test_lyapunov_against_quadrature():
 
     theta, gamma = np.array([-1.0, -2.0, 12.0]), np.ones(3)
     th_hat = np.array([4.0, -9.0, 13.0])
-    exact = sum(quad(lambda v, i=i: (PI(np.where(np.arange(3) == i, v, theta))[i] - theta[i]),
-                     theta[i], th_hat[i], points=[LO[i], UP[i]])[0] for i in range(3))
+    exact = sum(
+        quad(
+            lambda v, i=i: PI(np.where(np.arange(3) == i, v, theta))[i] - theta[i],
+            theta[i],
+            th_hat[i],
+            points=[LO[i], UP[i]],
+        )[0]
+        for i in range(3)
+    )
     assert PI.lyapunov(th_hat, theta, gamma) == pytest.approx(exact, rel=1e-9)
 
 
@@ -107,9 +117,11 @@ BOX = BoxProjection(LO, UP)
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.lists(st.floats(0.0, 1.0), min_size=3, max_size=3),
-       st.lists(st.lists(finite, min_size=3, max_size=3), min_size=1, max_size=30),
-       st.floats(1e-4, 1.0))
+@given(
+    st.lists(st.floats(0.0, 1.0), min_size=3, max_size=3),
+    st.lists(st.lists(finite, min_size=3, max_size=3), min_size=1, max_size=30),
+    st.floats(1e-4, 1.0),
+)
 def test_box_never_leaves_closed_set(frac, rates, dt):
     th = LO + np.array(frac) * (UP - LO)
     for r in rates:
@@ -118,10 +130,12 @@ def test_box_never_leaves_closed_set(frac, rates, dt):
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.lists(st.floats(0.0, 1.0), min_size=3, max_size=3),
-       st.lists(st.sampled_from([0.0, 1.0, 0.5, 0.2]), min_size=3, max_size=3),
-       st.lists(finite, min_size=3, max_size=3),
-       st.lists(st.floats(1e-3, 1e3), min_size=3, max_size=3))
+@given(
+    st.lists(st.floats(0.0, 1.0), min_size=3, max_size=3),
+    st.lists(st.sampled_from([0.0, 1.0, 0.5, 0.2]), min_size=3, max_size=3),
+    st.lists(finite, min_size=3, max_size=3),
+    st.lists(st.floats(1e-3, 1e3), min_size=3, max_size=3),
+)
 def test_box_rate_dissipative(frac_true, frac_hat, raw, gamma):
     # theta strictly inside, theta_hat on the closed box (often on a face or a corner)
     theta = LO + (0.01 + 0.98 * np.array(frac_true)) * (UP - LO)
@@ -151,7 +165,7 @@ def test_ck_range_identity_and_monotone(th, shift):
     assert np.all(out >= LO - EPS) and np.all(out <= UP + EPS)
     inside = (th >= LO) & (th <= UP)
     assert np.array_equal(out[inside], th[inside])
-    assert np.all(PIK(th + abs(shift)) >= out - 1e-14)          # nondecreasing
+    assert np.all(PIK(th + abs(shift)) >= out - 1e-14)  # nondecreasing
     assert np.all(PIK.derivative(th, 1) >= -1e-14) and np.all(PIK.derivative(th, 1) <= 1 + 1e-14)
 
 
@@ -163,7 +177,7 @@ def test_ck_derivatives_match_finite_differences_and_are_continuous_at_the_corne
         th = np.full(3, x)
         f = (lambda v: PIK(v)) if order == 1 else (lambda v: lower(v, order - 1))
         fd = (f(th + h) - f(th - h)) / (2 * h)
-        np.testing.assert_allclose(fd, PIK.derivative(th, order), atol=2e-4 * 10 ** order)
+        np.testing.assert_allclose(fd, PIK.derivative(th, order), atol=2e-4 * 10**order)
     # continuity up to order k + 1 = 4: left and right limits agree at both corners
     for corner in (LO, UP):
         left, right = PIK.derivative(corner - 1e-9, order), PIK.derivative(corner + 1e-9, order)
@@ -177,8 +191,16 @@ def test_ck_lyapunov_is_the_integral_of_pi_minus_theta():
     gamma = np.array([2.0, 3.0, 0.5])
     for th in (np.array([1.7, -4.3, 16.5]), np.array([-3.9, 0.4, 9.1]), theta):
         V = PIK.lyapunov(th, theta, gamma)
-        ref = sum(quad(lambda v, i=i: PIK(np.where(np.arange(3) == i, v, LO))[i] - theta[i], theta[i], th[i],
-                       limit=200)[0] / gamma[i] for i in range(3))
+        ref = sum(
+            quad(
+                lambda v, i=i: PIK(np.where(np.arange(3) == i, v, LO))[i] - theta[i],
+                theta[i],
+                th[i],
+                limit=200,
+            )[0]
+            / gamma[i]
+            for i in range(3)
+        )
         assert V == pytest.approx(ref, rel=1e-9, abs=1e-12)
         assert V >= 0.0
 

@@ -27,8 +27,8 @@ def test_kappa_is_the_max_of_u_minus_u_tanh_u():
 @pytest.mark.parametrize("eps", [1e-3, 0.1, 2.5])
 def test_scalar_conditions_2_15(term, eps):
     phi = term(Z, H, eps)
-    assert np.all(Z * phi >= 0.0)                                  # (i)
-    assert np.all(H * np.abs(Z) - Z * phi <= eps * (1 + 1e-12))    # (ii)
+    assert np.all(Z * phi >= 0.0)  # (i)
+    assert np.all(H * np.abs(Z) - Z * phi <= eps * (1 + 1e-12))  # (ii)
 
 
 def test_sat():
@@ -44,16 +44,21 @@ def _vectors(n):
 def test_vector_conditions_7_18(n):
     K = RNG.normal(0, 1, (n, n))
     Ks = K @ K.T + 0.1 * np.eye(n)
-    terms = [BoundaryLayer(0.05, 2.0), BoundaryLayer(3.0, 0.1), TanhRobust(0.02),
-             TanhRobust(np.linspace(0.01, 1, n)),
-             ModifiedBoundaryLayer(Ks, 0.3), ModifiedBoundaryLayer(np.diag(Ks), 1.0, eps1=0.1, eps2=2.0)]
+    terms = [
+        BoundaryLayer(0.05, 2.0),
+        BoundaryLayer(3.0, 0.1),
+        TanhRobust(0.02),
+        TanhRobust(np.linspace(0.01, 1, n)),
+        ModifiedBoundaryLayer(Ks, 0.3),
+        ModifiedBoundaryLayer(np.diag(Ks), 1.0, eps1=0.1, eps2=2.0),
+    ]
     S = _vectors(n)
     hs = np.abs(RNG.normal(0, 1, S.shape[0])) * 10.0 ** RNG.uniform(-2, 3, S.shape[0])
     for term in terms:
         eps = term.epsilon(n=n) if isinstance(term, TanhRobust) else term.epsilon()
         for sigma, h in zip(S, hs, strict=True):
             hb = term(sigma, h)
-            assert sigma @ hb <= 1e-12 * max(1.0, h * np.linalg.norm(sigma))         # (i)
+            assert sigma @ hb <= 1e-12 * max(1.0, h * np.linalg.norm(sigma))  # (i)
             assert h * np.linalg.norm(sigma) + sigma @ hb <= eps * (1 + 1e-9) + 1e-12  # (ii)
 
 

@@ -89,7 +89,7 @@ def test_reference_acceleration_is_the_derivative_of_the_reference_velocity():
 
     def signals(t):
         e, de = np.sin(t) * a, np.cos(t) * a
-        z = (1.0 - np.cos(t)) * a            # int_0^t e with B_z = I
+        z = (1.0 - np.cos(t)) * a  # int_0^t e with B_z = I
         dqd, ddqd = np.array([2 * t, 2 * np.cos(2 * t)]), np.array([2.0, -4 * np.sin(2 * t)])
         return c.reference(z, e, de, dqd, ddqd)
 

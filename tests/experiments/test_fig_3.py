@@ -67,8 +67,9 @@ def test_quick_run_does_not_judge_long_horizon_claims(report):
     assert len(na) == 4 and all("claim needs the full horizon 4 s" in claims[k]["detail"] for k in na)
     assert all("final" in k or "estimates approach" in k for k in na)
     judged = [c for k, c in claims.items() if k not in na]
-    assert all(isinstance(c["pass"], bool) and c["status"] == ("pass" if c["pass"] else "fail")
-               for c in judged)
+    assert all(
+        isinstance(c["pass"], bool) and c["status"] == ("pass" if c["pass"] else "fail") for c in judged
+    )
     assert "[n/a] d=0: ARC's estimates approach the true values" in report.text
     # the same data judged as a full run: every claim gets a boolean verdict
     data = {c: report.data[c] for c in fig_3.CASES}

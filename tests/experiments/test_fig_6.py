@@ -20,8 +20,14 @@ def test_json_keys_and_figures(report):
     for case in ("0", "2", "exp"):
         for ctrl in ("ARC", "DRC", "AC"):
             v = report.data[case][ctrl]
-            for key in ("max_error", "final_error", "theta_final", "theta_max_abs", "u_max_abs",
-                        "diverged_at"):
+            for key in (
+                "max_error",
+                "final_error",
+                "theta_final",
+                "theta_max_abs",
+                "u_max_abs",
+                "diverged_at",
+            ):
                 assert key in v
             assert len(v["theta_final"]) == 2
     assert report.data["0"]["DRC"]["theta_final"] == [0.0, 12.5]

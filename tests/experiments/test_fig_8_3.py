@@ -27,8 +27,16 @@ def test_report_keys_and_figures(report):
     assert set(report.results) == {"ARC", "DRC", "exact", "ARC-disturbed"}
     assert set(report.data["table"]) == {"ARC", "DRC", "exact", "ARC-disturbed"}
     for row in report.data["table"].values():
-        assert {"max_abs_e_f_N", "final_window_max_e_f_N", "max_abs_e_p_mm", "final_window_max_e_p_mm",
-                "K_e_hat_final_N_per_m", "max_abs_u_Nm", "contact_lost_samples", "settle_e_f_s"} <= set(row)
+        assert {
+            "max_abs_e_f_N",
+            "final_window_max_e_f_N",
+            "max_abs_e_p_mm",
+            "final_window_max_e_p_mm",
+            "K_e_hat_final_N_per_m",
+            "max_abs_u_Nm",
+            "contact_lost_samples",
+            "settle_e_f_s",
+        } <= set(row)
     assert "checks" in report.data
     json.dumps(report.data)  # JSON-able
     assert len(report.figures) == 5 and all(p.exists() and p.stat().st_size > 0 for p in report.figures)

@@ -29,9 +29,13 @@ def test_gravity_matters_for_the_payload(panda):
     traj = arm_trajectory(panda)
     loaded = panda.with_payload_mass(2.0)
     d0, d1 = panda.model.createData(), loaded.model.createData()
-    g = max(np.abs(pin.computeGeneralizedGravity(loaded.model, d1, traj(t)[0])
-                   - pin.computeGeneralizedGravity(panda.model, d0, traj(t)[0])).max()
-            for t in (0.0, 1.0, 2.0))
+    g = max(
+        np.abs(
+            pin.computeGeneralizedGravity(loaded.model, d1, traj(t)[0])
+            - pin.computeGeneralizedGravity(panda.model, d0, traj(t)[0])
+        ).max()
+        for t in (0.0, 1.0, 2.0)
+    )
     assert g > 5.0
 
 

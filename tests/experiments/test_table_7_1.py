@@ -34,7 +34,7 @@ def test_controllers_configured_as_section_7_4_2(name):
         np.testing.assert_array_equal(c.upper, [10.0 + 1e-5])
     integ = name in ("ASMC", "DCARC", "DCRC(I)", "NPID(I)", "PIDAC", "ARCAG")
     assert c.compensator.nc == (2 if integ else 0)
-    if integ:   # Remark 21, kp = 40, ki = 400 (corner 20 rad/s)
+    if integ:  # Remark 21, kp = 40, ki = 400 (corner 20 rad/s)
         np.testing.assert_array_equal(c.compensator.Dz, 40.0 * np.eye(2))
         np.testing.assert_array_equal(c.compensator.Cz @ c.compensator.Bz, 400.0 * np.eye(2))
     else:
@@ -47,8 +47,16 @@ def test_controllers_configured_as_section_7_4_2(name):
         assert c.h_f == 9.0
     else:
         assert isinstance(c.robust, NoRobust)
-    fixed = {"ASMC": [40, 5], "SLAC": [180, 15], "DCARC": [100, 8], "DCAL": [170, 14], "DCRC(I)": [100, 8],
-             "DCRC(NI)": [100, 8], "NPID(I)": [160, 12], "NPID(NI)": [160, 12]}
+    fixed = {
+        "ASMC": [40, 5],
+        "SLAC": [180, 15],
+        "DCARC": [100, 8],
+        "DCAL": [170, 14],
+        "DCRC(I)": [100, 8],
+        "DCRC(NI)": [100, 8],
+        "NPID(I)": [160, 12],
+        "NPID(NI)": [160, 12],
+    }
     if name in fixed:
         np.testing.assert_array_equal(c.K_sigma, np.diag(fixed[name]))
     if name in ("DCARC", "DCRC(I)", "NPID(I)", "PIDAC", "ARCAG"):
@@ -77,9 +85,9 @@ def test_nominal_model_has_no_payload_and_no_friction():
 
     plant = T.plant_robot(1.0)
     data = plant.model.createData()
-    tau_true = pin.rnea(plant.model, data, q, v, a)                # rigid body + payload, no friction
+    tau_true = pin.rnea(plant.model, data, q, v, a)  # rigid body + payload, no friction
     np.testing.assert_allclose(f0 + Y[:, 0] * 1.0, tau_true, atol=1e-9)
-    assert np.all(plant.viscous > 0) and np.all(plant.coulomb > 0)     # the plant does have friction
+    assert np.all(plant.viscous > 0) and np.all(plant.coulomb > 0)  # the plant does have friction
     # ||f|| <= h_f = 9 N.m at the trajectory's peak speeds
     t = np.linspace(0, 10, 2001)
     dq = np.array([T.desired_trajectory()(x)[1] for x in t])

@@ -13,8 +13,18 @@ def _result(scale=1.0, n=101):
     t = np.arange(n) * 1e-3
     q = scale * np.column_stack([np.sin(t), np.cos(t)])
     z = np.zeros((n, 2))
-    return Result(t=t, q=q, dq=z, q_meas=q, dq_meas=z, qd=z, dqd=z, u=q * 10, theta_hat=np.full((n, 1), 9.0),
-                  internal={"K_hat": np.ones((n, 2))})
+    return Result(
+        t=t,
+        q=q,
+        dq=z,
+        q_meas=q,
+        dq_meas=z,
+        qd=z,
+        dqd=z,
+        u=q * 10,
+        theta_hat=np.full((n, 1), 9.0),
+        internal={"K_hat": np.ones((n, 2))},
+    )
 
 
 def test_figures_and_atomic_savefig(tmp_path):

@@ -7,8 +7,9 @@ import pinocchio as pin
 import pytest
 
 
-def planar_two_link(*, armature=(0.0, 0.0), damping=(0.0, 0.0), friction=(0.0, 0.0),
-                    effort=(245.0, 39.2), vertical_axes=True) -> pin.Model:
+def planar_two_link(
+    *, armature=(0.0, 0.0), damping=(0.0, 0.0), friction=(0.0, 0.0), effort=(245.0, 39.2), vertical_axes=True
+) -> pin.Model:
     """A 2-link arm with link lengths 0.36 m / 0.24 m (the SCARA's spacing).
 
     vertical_axes=True: both joints about z, gravity along -z (G = 0, like Fig. 7.1);
@@ -21,7 +22,7 @@ def planar_two_link(*, armature=(0.0, 0.0), damping=(0.0, 0.0), friction=(0.0, 0
     for i, (ell, m) in enumerate(zip(lengths, masses, strict=True)):
         jid = model.addJoint(parent, Joint(), placement, f"joint{i + 1}")
         com = np.array([ell / 2, 0.0, 0.0])
-        rot = np.diag([0.01, m * ell ** 2 / 12, m * ell ** 2 / 12]) + 1e-3 * np.eye(3)
+        rot = np.diag([0.01, m * ell**2 / 12, m * ell**2 / 12]) + 1e-3 * np.eye(3)
         inertia = pin.Inertia(m, com, rot)
         model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
         parent, placement = jid, pin.SE3(np.eye(3), np.array([ell, 0.0, 0.0]))
@@ -53,8 +54,11 @@ class PDGravity:
         qd, dqd, ddqd = self.trajectory(t)
         self._k += 1
         self.theta_hat = np.array([float(t)])  # a recognisable "estimate": the time it was computed
-        ff = pin.rnea(self.model, self.data, qd, dqd, ddqd) if self.feedforward else \
-            pin.computeGeneralizedGravity(self.model, self.data, q)
+        ff = (
+            pin.rnea(self.model, self.data, qd, dqd, ddqd)
+            if self.feedforward
+            else pin.computeGeneralizedGravity(self.model, self.data, q)
+        )
         return ff - self.kp * (q - qd) - self.kd * (dq - dqd)
 
     def state(self):

@@ -84,15 +84,17 @@ def test_aba_rnea_identity_on_robots():
 def test_friction_sign_and_smoothing(two_link):
     model = two_link(damping=(2.0, 0.5), friction=(3.0, 1.0))
     exact = Plant(model)
-    np.testing.assert_allclose(exact.friction_torque(np.array([0.1, -0.2])),
-                               [2.0 * 0.1 + 3.0, -0.5 * 0.2 - 1.0])
+    np.testing.assert_allclose(
+        exact.friction_torque(np.array([0.1, -0.2])), [2.0 * 0.1 + 3.0, -0.5 * 0.2 - 1.0]
+    )
     np.testing.assert_array_equal(exact.friction_torque(np.zeros(2)), [0.0, 0.0])  # sgn(0) = 0
     vs = 0.01
     smooth = Plant(model, coulomb_smoothing=vs)
     v = np.array([vs, -2.65 * vs])
-    np.testing.assert_allclose(smooth.friction_torque(v), [2.0 * vs + 3.0 * np.tanh(1.0),
-                                                            -0.5 * 2.65 * vs - 1.0 * np.tanh(2.65)])
-    assert abs(np.tanh(2.65) - 1.0) < 0.01   # the documented "within 1 % beyond 2.65 v_s"
+    np.testing.assert_allclose(
+        smooth.friction_torque(v), [2.0 * vs + 3.0 * np.tanh(1.0), -0.5 * 2.65 * vs - 1.0 * np.tanh(2.65)]
+    )
+    assert abs(np.tanh(2.65) - 1.0) < 0.01  # the documented "within 1 % beyond 2.65 v_s"
     off = Plant(model, friction=False)
     np.testing.assert_array_equal(off.friction_torque(np.array([1.0, -1.0])), [0.0, 0.0])
     # friction opposes motion: a free horizontal arm coasting with friction slows down
@@ -131,7 +133,7 @@ def test_integrator_orders(two_link):
     for name, order in (("rk4", 4), ("semi_implicit", 1), ("euler", 1)):
         e1 = np.abs(run(name, 4e-3) - ref).max()
         e2 = np.abs(run(name, 2e-3) - ref).max()
-        assert 2 ** order * 0.7 < e1 / e2 < 2 ** order * 1.4, (name, e1 / e2)
+        assert 2**order * 0.7 < e1 / e2 < 2**order * 1.4, (name, e1 / e2)
 
 
 def test_vector_space_fast_path_equals_pin_integrate(two_link):
@@ -155,11 +157,13 @@ def test_disturbance_checks(two_link):
     a0 = Plant(model).acceleration(0.0, np.zeros(2), np.zeros(2), np.array([2.0, 0.0]))
     np.testing.assert_allclose(plant.acceleration(2.0, np.zeros(2), np.zeros(2), np.zeros(2)), a0)
     with pytest.raises(ShapeError, match=r"\(2,\)"):
-        Plant(model, disturbance=lambda t, q, dq: np.zeros(3)).acceleration(0.0, np.zeros(2), np.zeros(2),
-                                                                             np.zeros(2))
+        Plant(model, disturbance=lambda t, q, dq: np.zeros(3)).acceleration(
+            0.0, np.zeros(2), np.zeros(2), np.zeros(2)
+        )
     with pytest.raises(NonFiniteError):
         Plant(model, disturbance=lambda t, q, dq: np.array([np.inf, 0.0])).acceleration(
-            0.0, np.zeros(2), np.zeros(2), np.zeros(2))
+            0.0, np.zeros(2), np.zeros(2), np.zeros(2)
+        )
     with pytest.raises(SimulationError):
         Plant("not a model")
     with pytest.raises(SimulationError):

@@ -74,11 +74,30 @@ def test_shapes_checked():
     n = 3
     z = np.zeros((n, 2))
     with pytest.raises(ShapeError, match=r"Result.u must have shape \(3, k\)"):
-        Result(t=np.zeros(n), q=z, dq=z, q_meas=z, dq_meas=z, qd=z, dqd=z, u=np.zeros((4, 2)),
-               theta_hat=np.zeros((n, 0)))
+        Result(
+            t=np.zeros(n),
+            q=z,
+            dq=z,
+            q_meas=z,
+            dq_meas=z,
+            qd=z,
+            dqd=z,
+            u=np.zeros((4, 2)),
+            theta_hat=np.zeros((n, 0)),
+        )
     with pytest.raises(ShapeError, match="internal"):
-        Result(t=np.zeros(n), q=z, dq=z, q_meas=z, dq_meas=z, qd=z, dqd=z, u=z, theta_hat=np.zeros((n, 0)),
-               internal={"z": np.zeros(2)})
+        Result(
+            t=np.zeros(n),
+            q=z,
+            dq=z,
+            q_meas=z,
+            dq_meas=z,
+            qd=z,
+            dqd=z,
+            u=z,
+            theta_hat=np.zeros((n, 0)),
+            internal={"z": np.zeros(2)},
+        )
 
 
 def test_a_mixed_up_pair_is_refused(tmp_path):
@@ -87,6 +106,6 @@ def test_a_mixed_up_pair_is_refused(tmp_path):
     a = Result(t=t, q=z, dq=z, q_meas=z, dq_meas=z, qd=z, dqd=z, u=z, theta_hat=np.zeros((3, 0)))
     a.save(tmp_path / "a")
     a.save(tmp_path / "b")
-    (tmp_path / "b.json").replace(tmp_path / "a.json")      # a.npz with the side-car of another save
+    (tmp_path / "b.json").replace(tmp_path / "a.json")  # a.npz with the side-car of another save
     with pytest.raises(ResultFileError, match="not one pair"):
         Result.load(tmp_path / "a")

@@ -19,7 +19,7 @@ def test_quantization_on_count_grid_within_half_a_count():
     rng = np.random.default_rng(0)
     s = Sensor(NSK_COUNTS_PER_REV)
     quantum = 2 * math.pi / NSK_COUNTS_PER_REV
-    assert quantum == pytest.approx(4.09e-5, rel=1e-3)   # the text's 4.09e-5 rad
+    assert quantum == pytest.approx(4.09e-5, rel=1e-3)  # the text's 4.09e-5 rad
     s.reset(np.zeros(2), np.zeros(2), DT)
     for _ in range(200):
         q = rng.uniform(-4.0, 4.0, 2)
@@ -59,7 +59,7 @@ def test_filter_dc_gain_and_step_time_constant(fc):
     k = np.arange(1, 2001)
     # exact ZOH discretization of 1/(tau s + 1): y_k = v0 (1 - exp(-k dt / tau))
     np.testing.assert_allclose(out, v0 * (1 - np.exp(-k * DT / tau)), rtol=1e-9, atol=1e-12)
-    assert out[-1] == pytest.approx(v0, rel=1e-9)        # DC gain 1
+    assert out[-1] == pytest.approx(v0, rel=1e-9)  # DC gain 1
     # one time constant after the step: 1 - 1/e of the final value
     assert np.interp(tau, k * DT, out) == pytest.approx(v0 * (1 - math.exp(-1)), rel=0.05)
 
@@ -69,7 +69,7 @@ def test_raw_difference_without_filter_and_velocity_quantum():
     s.reset(np.zeros(1), np.zeros(1), DT)
     quantum = 2 * math.pi / NSK_COUNTS_PER_REV
     _, dqm = s.measure(np.array([quantum * 1.2]), np.zeros(1))
-    assert dqm[0] == pytest.approx(quantum / DT)    # one count in one sample: 0.041 rad/s
+    assert dqm[0] == pytest.approx(quantum / DT)  # one count in one sample: 0.041 rad/s
 
 
 def test_seeded_noise_is_reproducible():

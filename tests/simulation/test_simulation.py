@@ -166,8 +166,13 @@ def test_bad_inputs(two_link, pd_controller):
 def test_disturbance_and_free_flyer_manifold(two_link, pd_controller):
     model = two_link()
     traj = PointToPoint([0.0, 0.0], [0.0, 0.0], 1.0)
-    res = simulate(model, pd_controller(model, traj, kp=0.0, kd=0.0, feedforward=False), 0.1,
-                   disturbance=lambda t, q, dq: np.array([1.0, 0.0]), friction=False)
+    res = simulate(
+        model,
+        pd_controller(model, traj, kp=0.0, kd=0.0, feedforward=False),
+        0.1,
+        disturbance=lambda t, q, dq: np.array([1.0, 0.0]),
+        friction=False,
+    )
     assert res.dq[-1, 0] > 0  # a constant positive torque accelerates joint 1 forward
 
     # a floating body: pin.integrate keeps the quaternion on the unit sphere

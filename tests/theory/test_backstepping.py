@@ -27,17 +27,35 @@ RNG = np.random.default_rng(3)
 @pytest.fixture(scope="module")
 def ctrl2():
     S = section_3_5_system()
-    return BacksteppingController(S, 0.1 * sp.sin(0.5 * sp.pi * S.ts), mode="ARC", k=[5, 5],
-                                  eps=[0.139, 0.2785], w=[1, 0.5], gamma=[5e5, 1.5e5], theta_hat0=[0, 0],
-                                  eps_theta=1.0, filter_beta=[80, 1600])
+    return BacksteppingController(
+        S,
+        0.1 * sp.sin(0.5 * sp.pi * S.ts),
+        mode="ARC",
+        k=[5, 5],
+        eps=[0.139, 0.2785],
+        w=[1, 0.5],
+        gamma=[5e5, 1.5e5],
+        theta_hat0=[0, 0],
+        eps_theta=1.0,
+        filter_beta=[80, 1600],
+    )
 
 
 @pytest.fixture(scope="module")
 def ctrl3():
     S = third_order_example()
-    return BacksteppingController(S, 0.5 * sp.sin(S.ts), mode="ARC", k=[2, 2, 2], eps=[1.0] * 3,
-                                  w=[1, 2, 0.5], gamma=[2, 2], theta_hat0=[0.9, 0.9], eps_theta=0.2,
-                                  filter_beta=[15, 75, 125])
+    return BacksteppingController(
+        S,
+        0.5 * sp.sin(S.ts),
+        mode="ARC",
+        k=[2, 2, 2],
+        eps=[1.0] * 3,
+        w=[1, 2, 0.5],
+        gamma=[2, 2],
+        theta_hat0=[0.9, 0.9],
+        eps_theta=0.2,
+        filter_beta=[15, 75, 125],
+    )
 
 
 def _random_point(c, spread=1.0):
@@ -61,12 +79,18 @@ def test_partial_derivatives_against_finite_differences(which, request):
             th = np.where(np.abs(th - c.pi.upper) < 1e-3, th + 0.01, th)
             al = f["alpha"]
             h = 1e-6
-            fd_x = [(float(al(x + h * e, th, R, t)) - float(al(x - h * e, th, R, t))) / (2 * h)
-                    for e in np.eye(c.n)]
-            fd_th = [(float(al(x, th + h * e, R, t)) - float(al(x, th - h * e, R, t))) / (2 * h)
-                     for e in np.eye(c.p)]
-            fd_R = [(float(al(x, th, R + h * e, t)) - float(al(x, th, R - h * e, t))) / (2 * h)
-                    for e in np.eye(c.n + 1)]
+            fd_x = [
+                (float(al(x + h * e, th, R, t)) - float(al(x - h * e, th, R, t))) / (2 * h)
+                for e in np.eye(c.n)
+            ]
+            fd_th = [
+                (float(al(x, th + h * e, R, t)) - float(al(x, th - h * e, R, t))) / (2 * h)
+                for e in np.eye(c.p)
+            ]
+            fd_R = [
+                (float(al(x, th, R + h * e, t)) - float(al(x, th, R - h * e, t))) / (2 * h)
+                for e in np.eye(c.n + 1)
+            ]
             fd_t = (float(al(x, th, R, t + h)) - float(al(x, th, R, t - h))) / (2 * h)
             scale = 1.0 + abs(float(al(x, th, R, t)))
             assert np.allclose(f["dx"](x, th, R, t), fd_x, rtol=1e-5, atol=1e-5 * scale)
@@ -78,17 +102,27 @@ def test_partial_derivatives_against_finite_differences(which, request):
 def test_section_3_5_bounding_functions_as_printed(ctrl2):
     """h1 = theta_1M x1^2 + delta_1 = 4 x1^2 + 2 ([L2990]) comes out exactly."""
     x1 = ctrl2.system.xs[0]
-    assert sp.simplify(ctrl2._sym["h"][0] - (4 * x1 ** 2 + 2)) == 0
+    assert sp.simplify(ctrl2._sym["h"][0] - (4 * x1**2 + 2)) == 0
 
 
 @pytest.mark.parametrize("which", ["ctrl2", "ctrl3"])
 @pytest.mark.parametrize("mode", ["ARC", "DRC", "AC"])
 def test_lemma_2_initialization_gives_zero_z(which, mode, request):
     base = request.getfixturevalue(which)
-    c = base if mode == "ARC" else BacksteppingController(
-        base.system, lambda t: np.r_[np.sin(t), np.cos(t), -np.sin(t), -np.cos(t)][: base.n + 1],
-        mode=mode, k=base.k, eps=[1.0] * base.n, gamma=base.gamma, theta_hat0=np.clip(base.theta_hat0, *(
-            base.system.theta_min, base.system.theta_max)), filter_beta=base.filter_beta)
+    c = (
+        base
+        if mode == "ARC"
+        else BacksteppingController(
+            base.system,
+            lambda t: np.r_[np.sin(t), np.cos(t), -np.sin(t), -np.cos(t)][: base.n + 1],
+            mode=mode,
+            k=base.k,
+            eps=[1.0] * base.n,
+            gamma=base.gamma,
+            theta_hat0=np.clip(base.theta_hat0, *(base.system.theta_min, base.system.theta_max)),
+            filter_beta=base.filter_beta,
+        )
+    )
     for _ in range(4):
         x0 = RNG.normal(0, 0.5, c.n)
         c.reset(0.3, x0)
@@ -116,8 +150,16 @@ def test_ac_lyapunov_decreases_and_h_is_zero():
     """AC (h_i = 0, no projection): V = sum w z^2/2 + theta_tilde^T Gamma^-1 theta_tilde/2 nonincreasing."""
     S = third_order_example()
     theta = np.array([0.5, -0.7])
-    c = BacksteppingController(S, 0.5 * sp.sin(S.ts), mode="AC", k=[2, 2, 2], gamma=[2, 2],
-                               theta_hat0=[0.9, 0.9], filter_beta=[15, 75, 125], initialize=False)
+    c = BacksteppingController(
+        S,
+        0.5 * sp.sin(S.ts),
+        mode="AC",
+        k=[2, 2, 2],
+        gamma=[2, 2],
+        theta_hat0=[0.9, 0.9],
+        filter_beta=[15, 75, 125],
+        initialize=False,
+    )
     r = simulate_sampled(S.plant(theta), c, [0.2, -0.1, 0.3], 3.0, substeps=2)
     assert np.all(r.signals["h"] == 0)
     V = np.array([c.lyapunov(z, th, theta) for z, th in zip(r.z, r.theta_hat, strict=True)])
@@ -127,8 +169,17 @@ def test_ac_lyapunov_decreases_and_h_is_zero():
 
 def test_drc_keeps_estimates_and_bounds_disturbance(ctrl2):
     S = ctrl2.system
-    c = BacksteppingController(S, 0.1 * sp.sin(0.5 * sp.pi * S.ts), mode="DRC", k=[5, 5], eps=[0.139, 0.2785],
-                               w=[1, 0.5], gamma=[5e5, 1.5e5], theta_hat0=[0, 0], filter_beta=[80, 1600])
+    c = BacksteppingController(
+        S,
+        0.1 * sp.sin(0.5 * sp.pi * S.ts),
+        mode="DRC",
+        k=[5, 5],
+        eps=[0.139, 0.2785],
+        w=[1, 0.5],
+        gamma=[5e5, 1.5e5],
+        theta_hat0=[0, 0],
+        filter_beta=[80, 1600],
+    )
     r = simulate_sampled(S.plant([-2, -3], section_3_5_disturbance(2, 2)), c, [0, 0], 2.0)
     assert np.all(r.theta_hat == 0)
     # Theorem 6: V_s(t) <= eps_v max/(2 k_v) with z(0) = 0, eps_v = sum w_k eps_k, k_v = min k_i
@@ -171,8 +222,15 @@ def test_bad_input():
 
 def test_divergence_names_time_and_signal():
     S = section_3_5_system()
-    c = BacksteppingController(S, 0.1 * sp.sin(0.5 * sp.pi * S.ts), mode="AC", k=[5, 5], w=[1, 0.5],
-                               gamma=[5e5, 1.5e5], filter_beta=[80, 1600])
+    c = BacksteppingController(
+        S,
+        0.1 * sp.sin(0.5 * sp.pi * S.ts),
+        mode="AC",
+        k=[5, 5],
+        w=[1, 0.5],
+        gamma=[5e5, 1.5e5],
+        filter_beta=[80, 1600],
+    )
     # a true theta far outside the model's reach plus a tiny guard makes the run "diverge"
     with pytest.raises(DivergenceError) as ei:
         simulate_sampled(S.plant([-2, -3]), c, [0.5, 0.5], 2.0, guard=20.0)
@@ -182,13 +240,13 @@ def test_divergence_names_time_and_signal():
 def test_user_time_symbol_is_recognized_without_t_symbol():
     """yd written in the user's own (non-real) t gives the same law as with the internal symbol."""
     x1, x2, t = sp.symbols("x1 x2 t")
-    S = SemiStrictFeedbackSystem([x1, x2], t, [[x1 ** 2], [sp.sin(t)]], 1, [-1.0], [1.0], [0.1, 0.1])
+    S = SemiStrictFeedbackSystem([x1, x2], t, [[x1**2], [sp.sin(t)]], 1, [-1.0], [1.0], [0.1, 0.1])
     a = BacksteppingController(S, 0.3 * sp.sin(2 * t), eps=[0.2, 0.2 + 0.1 * sp.cos(t)], filter_beta=[10, 25])
+
     def yd(tt):
         return [0.3 * np.sin(2 * tt), 0.6 * np.cos(2 * tt), -1.2 * np.sin(2 * tt)]
 
-    b = BacksteppingController(S, yd,
-                               eps=[0.2, 0.2 + 0.1 * sp.cos(S.ts)], filter_beta=[10, 25])
+    b = BacksteppingController(S, yd, eps=[0.2, 0.2 + 0.1 * sp.cos(S.ts)], filter_beta=[10, 25])
     for c in (a, b):
         c.reset(0.2, [0.1, -0.1])
     ua, _ = a.control(0.2, [0.15, -0.05])
@@ -214,21 +272,28 @@ def test_n2_law_equals_the_explicit_section_3_5_controller(ctrl2):
         x1, x2 = x
         xd, dxd, ddxd = R
         z1 = x1 - xd
-        h1 = 4 * x1 ** 2 + 2
+        h1 = 4 * x1**2 + 2
         s1 = kap * h1 * z1 / e1
-        a1 = dxd - P[0] * x1 ** 2 - k1 * z1 - h1 * np.tanh(s1)
+        a1 = dxd - P[0] * x1**2 - k1 * z1 - h1 * np.tanh(s1)
         z2 = x2 - a1
         sech2 = 1 - np.tanh(s1) ** 2
         A = -2 * P[0] * x1 - k1 - 8 * x1 * np.tanh(s1) - h1 * sech2 * kap * (8 * x1 * z1 + h1) / e1
         dadt = ddxd + k1 * dxd + h1 * sech2 * kap * h1 * dxd / e1
-        dadth = np.array([-x1 ** 2 * dP[0], 0.0])
-        phi22 = (x1 ** 2 + x2 ** 2) * np.sin(t) ** 3
-        om1 = np.array([x1 ** 2, 0.0])
-        om2 = np.array([-A * x1 ** 2, phi22])
+        dadth = np.array([-(x1**2) * dP[0], 0.0])
+        phi22 = (x1**2 + x2**2) * np.sin(t) ** 3
+        om1 = np.array([x1**2, 0.0])
+        om2 = np.array([-A * x1**2, phi22])
         tau2 = om1 * z1 + w2 * z2 * om2
-        h2 = 4 * abs(A) * x1 ** 2 + 5 * abs(phi22) + 2 + 2 * abs(A)
-        u = (-z1 / w2 - k2 * z2 - h2 * np.tanh(kap * h2 * z2 / e2) - P @ om2 + A * x2 + dadt
-             + dadth @ (G * tau2))
+        h2 = 4 * abs(A) * x1**2 + 5 * abs(phi22) + 2 + 2 * abs(A)
+        u = (
+            -z1 / w2
+            - k2 * z2
+            - h2 * np.tanh(kap * h2 * z2 / e2)
+            - P @ om2
+            + A * x2
+            + dadt
+            + dadth @ (G * tau2)
+        )
         assert float(alpha2(x, th, R, t)) == pytest.approx(u, rel=1e-9, abs=1e-9)
 
 
@@ -239,9 +304,18 @@ def ctrl4():
     t = sp.Symbol("t", real=True)
     phi = [[x[0] ** 2, 0], [0, 0], [0, x[1]], [0, 0]]
     S = SemiStrictFeedbackSystem(list(x), t, phi, 1, [-1.0, -1.0], [1.0, 1.0], [0.0] * 4)
-    return BacksteppingController(S, 0.3 * sp.sin(t), t_symbol=t, mode="ARC", k=[2, 2, 2, 2], eps=[1.0] * 4,
-                                  gamma=[2, 2], theta_hat0=[0.9, 0.9], eps_theta=0.2,
-                                  filter_beta=[20, 150, 500, 625])
+    return BacksteppingController(
+        S,
+        0.3 * sp.sin(t),
+        t_symbol=t,
+        mode="ARC",
+        k=[2, 2, 2, 2],
+        eps=[1.0] * 4,
+        gamma=[2, 2],
+        theta_hat0=[0.9, 0.9],
+        eps_theta=0.2,
+        filter_beta=[20, 150, 500, 625],
+    )
 
 
 def test_relative_degree_four_lemma_2_and_lyapunov_decrease(ctrl4):
@@ -251,14 +325,14 @@ def test_relative_degree_four_lemma_2_and_lyapunov_decrease(ctrl4):
     assert isinstance(c.pi, SmoothProjectionCk) and c.pi.max_order >= 3
     x0 = np.array([0.1, 0.2, -0.3, 0.4])
     c.reset(0.3, x0)
-    assert np.allclose(c.control(0.3, x0)[1]["z"], 0.0, atol=1e-12)       # Lemma 2
+    assert np.allclose(c.control(0.3, x0)[1]["z"], 0.0, atol=1e-12)  # Lemma 2
     theta = np.array([0.5, -0.7])
     c.initialize = False
     try:
         r = simulate_sampled(c.system.plant(theta), c, [0.2, -0.1, 0.3, 0.0], 3.0, substeps=2)
     finally:
         c.initialize = True
-    assert np.any(np.abs(r.theta_hat) > 1.0)     # the estimate leaves the box: pi', pi'', pi''' are used
+    assert np.any(np.abs(r.theta_hat) > 1.0)  # the estimate leaves the box: pi', pi'', pi''' are used
     V = np.array([c.lyapunov(z, th, theta) for z, th in zip(r.z, r.theta_hat, strict=True)])
     assert np.max(np.diff(V)) <= 1e-5 * V[0]
     assert V[-1] < 0.5 * V[0]

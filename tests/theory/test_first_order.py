@@ -49,8 +49,18 @@ def run(ctrl, x0, t_final, d=disturbance, sysm=None):
 @pytest.mark.parametrize("robust", ["sm", "cm"])
 def test_theorem_2_4_bound_2_19_under_disturbance(mode, robust):
     k, eps, dt = 4.0, 0.05, 2e-4
-    c = FirstOrderController(system(), desired, mode=mode, k=k, eps=eps, gamma=[20.0, 20.0],
-                             theta_hat0=[2.0, 1.0], robust=robust, eps_theta=0.2, dt=dt)
+    c = FirstOrderController(
+        system(),
+        desired,
+        mode=mode,
+        k=k,
+        eps=eps,
+        gamma=[20.0, 20.0],
+        theta_hat0=[2.0, 1.0],
+        robust=robust,
+        eps_theta=0.2,
+        dt=dt,
+    )
     r = run(c, 0.6, 2.0)
     Vs = 0.5 * r.z[:, 0] ** 2
     bound = theorem2_bound(r.t, Vs[0], k, r.signals["eps"][:, 0])
@@ -65,8 +75,9 @@ def test_theorem_bound_with_time_varying_eps_remark_4():
     k, ka, dt = 3.0, 60.0, 2e-4
     s = system()
     eps_t = remark4_epsilon(lambda t: float(np.array([2.2, 2.2]) @ np.abs(phi(np.sin(t), t)) + 0.8), k, ka)
-    c = FirstOrderController(s, desired, mode="ARC", k=k, eps=eps_t, gamma=10.0, theta_hat0=[0.0, 0.0],
-                             eps_theta=0.2, dt=dt)
+    c = FirstOrderController(
+        s, desired, mode="ARC", k=k, eps=eps_t, gamma=10.0, theta_hat0=[0.0, 0.0], eps_theta=0.2, dt=dt
+    )
     r = run(c, -0.5, 1.5)
     Vs = 0.5 * r.z[:, 0] ** 2
     bound = theorem2_bound(r.t, Vs[0], k, r.signals["eps"][:, 0])
@@ -90,12 +101,22 @@ def test_remark_4_effective_gain():
 
 def test_theorem_4b_asymptotic_tracking_and_lyapunov_decrease_without_disturbance():
     dt = 5e-4
-    c = FirstOrderController(system(delta=0.0), desired, mode="ARC", k=3.0, eps=0.05, gamma=[30.0, 30.0],
-                             theta_hat0=[2.0, 1.0], eps_theta=0.2, dt=dt)
+    c = FirstOrderController(
+        system(delta=0.0),
+        desired,
+        mode="ARC",
+        k=3.0,
+        eps=0.05,
+        gamma=[30.0, 30.0],
+        theta_hat0=[2.0, 1.0],
+        eps_theta=0.2,
+        dt=dt,
+    )
     r = run(c, 0.3, 6.0, d=None)
     z = r.z[:, 0]
-    Vt = np.array([0.5 * zz ** 2 + c.lyapunov_parameter_term(th, THETA)
-                   for zz, th in zip(z, r.theta_hat, strict=True)])
+    Vt = np.array(
+        [0.5 * zz**2 + c.lyapunov_parameter_term(th, THETA) for zz, th in zip(z, r.theta_hat, strict=True)]
+    )
     # V_t nonincreasing (2.39), up to the sampling error: no step increases it by more than 1e-6 of V_t(0)
     assert np.max(np.diff(Vt)) <= 1e-6 * Vt[0]
     assert Vt[-1] < 0.5 * Vt[0]
@@ -116,8 +137,16 @@ def test_dynamic_sliding_mode_corollary_1():
     xc0 = corollary1_initial_state(Cc, 0.4)
     assert float(Cc @ xc0) == pytest.approx(-0.4)
     dt = 1e-4
-    c = FirstOrderController(system(), desired, mode="DRC", k=2.0, robust="sgn", theta_hat0=[1.0, 0.0],
-                             compensator=(Ac, Bc, Cc), dt=dt)
+    c = FirstOrderController(
+        system(),
+        desired,
+        mode="DRC",
+        k=2.0,
+        robust="sgn",
+        theta_hat0=[1.0, 0.0],
+        compensator=(Ac, Bc, Cc),
+        dt=dt,
+    )
     r = run(c, 0.4, 1.0)
     assert r.z[0, 0] == pytest.approx(0.0, abs=1e-12)
     hmax = np.max(r.signals["h"])
@@ -127,8 +156,16 @@ def test_dynamic_sliding_mode_corollary_1():
 
 
 def test_box_projection_keeps_estimate_in_bounds():
-    c = FirstOrderController(system(), desired, mode="ARC", k=3.0, eps=0.05, gamma=[500.0, 500.0],
-                             theta_hat0=[2.0, 1.0], projection="box")
+    c = FirstOrderController(
+        system(),
+        desired,
+        mode="ARC",
+        k=3.0,
+        eps=0.05,
+        gamma=[500.0, 500.0],
+        theta_hat0=[2.0, 1.0],
+        projection="box",
+    )
     r = run(c, 0.3, 2.0)
     assert np.all(r.theta_hat >= np.array([0.0, -1.0])) and np.all(r.theta_hat <= np.array([2.0, 1.0]))
     assert np.array_equal(r.signals["theta_hat_pi"], r.theta_hat)

@@ -27,8 +27,17 @@ def sys63():
 
 
 def make(S, mode="ARC", **kw):
-    opts = dict(E1=1.0, Q1=10.0, E2=1.0, Q2=[100.0, 100.0], kz1=0.1, kz2=0.1, gamma=[100.0, 500.0],
-                theta_hat0=[0.0, 12.5], eps_theta=1.0)
+    opts = dict(
+        E1=1.0,
+        Q1=10.0,
+        E2=1.0,
+        Q2=[100.0, 100.0],
+        kz1=0.1,
+        kz2=0.1,
+        gamma=[100.0, 500.0],
+        theta_hat0=[0.0, 12.5],
+        eps_theta=1.0,
+    )
     opts.update(kw)
     return MimoController(S, yd_sin(S.ts), mode=mode, **opts)
 
@@ -42,10 +51,12 @@ def test_step1_derivatives_against_finite_differences(sys63):
         t = RNG.uniform(0, 5)
         d = c.step1(x1, th, y, dy, t)
         a = lambda x1=x1, th=th, y=y, dy=dy, t=t: c.step1(x1, th, y, dy, t)["alpha1"]  # noqa: E731
-        fd = {"dx1": (a(x1=x1 + h) - a(x1=x1 - h)) / (2 * h),
-              "dyt1": (a(y=y + h) - a(y=y - h)) / (2 * h),
-              "ddyt1": (a(dy=dy + h) - a(dy=dy - h)) / (2 * h),
-              "dt": (a(t=t + h) - a(t=t - h)) / (2 * h)}
+        fd = {
+            "dx1": (a(x1=x1 + h) - a(x1=x1 - h)) / (2 * h),
+            "dyt1": (a(y=y + h) - a(y=y - h)) / (2 * h),
+            "ddyt1": (a(dy=dy + h) - a(dy=dy - h)) / (2 * h),
+            "dt": (a(t=t + h) - a(t=t - h)) / (2 * h),
+        }
         fd_th = np.column_stack([(a(th=th + h * e) - a(th=th - h * e)) / (2 * h) for e in np.eye(2)])
         scale = 1 + abs(d["alpha1"][0])
         for k, v in fd.items():
@@ -80,7 +91,7 @@ def test_arc_bounded_under_disturbance_and_estimates_projected(sys63):
     assert np.all(P >= np.array([-2.0, 9.0]) - 1e-12) and np.all(P <= np.array([2.0, 16.0]) + 1e-12)
     assert np.all(r.signals["delta_u1"] < 1)
     # Theorem 10 A with z(0) = 0: V_s(t) <= c_V/lambda_V, c_V = eps_e1 + eps_e2 = 5, lambda_V = 2 min(Q_i)/E_i
-    Vs = 0.5 * np.sum(r.z ** 2, axis=1)
+    Vs = 0.5 * np.sum(r.z**2, axis=1)
     assert np.max(Vs) <= 5.0 / (2 * 10.0)
 
 
@@ -89,15 +100,39 @@ def test_another_system_of_the_same_form():
     a, b, c_, d_, e_, t = sp.symbols("a b c d e t", real=True)
     p1, p2 = sp.symbols("p1 p2", real=True)
     S = MimoSemiStrictSystem(
-        [a, b], [c_, d_, e_], t, [p1, p2],
-        f1=[0, sp.sin(a)], F1=[[a ** 2, 0], [0, b]], B1=[[2 + p2, 0], [p1, 1]], D1=[[1], [0]], delta1=0.1,
-        f2=[0, 0, 0], F2=[[c_, 0], [0, d_ * a], [e_, 0]], B2=sp.eye(3), D2=[[1], [1], [1]], delta2=0.1,
-        theta_min=[-0.3, -0.3], theta_max=[0.3, 0.3])
+        [a, b],
+        [c_, d_, e_],
+        t,
+        [p1, p2],
+        f1=[0, sp.sin(a)],
+        F1=[[a**2, 0], [0, b]],
+        B1=[[2 + p2, 0], [p1, 1]],
+        D1=[[1], [0]],
+        delta1=0.1,
+        f2=[0, 0, 0],
+        F2=[[c_, 0], [0, d_ * a], [e_, 0]],
+        B2=sp.eye(3),
+        D2=[[1], [1], [1]],
+        delta2=0.1,
+        theta_min=[-0.3, -0.3],
+        theta_max=[0.3, 0.3],
+    )
     yd = ([sp.sin(t), 0.5 * sp.cos(t)], [0.3 * sp.sin(2 * t)])
     theta = np.array([0.25, -0.2])
     for mode in ("ARC", "AC"):
-        ctrl = MimoController(S, yd, mode=mode, Q1=5.0, Q2=20.0, gamma=5.0, theta_hat0=[0.0, 0.0],
-                              eps_theta=0.1, beta1=(20.0, 100.0), beta2=10.0, initialize=False)
+        ctrl = MimoController(
+            S,
+            yd,
+            mode=mode,
+            Q1=5.0,
+            Q2=20.0,
+            gamma=5.0,
+            theta_hat0=[0.0, 0.0],
+            eps_theta=0.1,
+            beta1=(20.0, 100.0),
+            beta2=10.0,
+            initialize=False,
+        )
         r = simulate_sampled(S.plant(theta), ctrl, np.array([0.2, 0.1, 0.0, 0.0, 0.1]), 2.0, substeps=2)
         V = np.array([ctrl.lyapunov(z, th, theta) for z, th in zip(r.z, r.theta_hat, strict=True)])
         assert np.max(np.diff(V)) <= 1e-5 * V[0]
@@ -107,16 +142,27 @@ def test_another_system_of_the_same_form():
 def test_bad_input(sys63):
     x1, x21, x22, t = sp.symbols("x1 x21 x22 t")
     q1, q2 = sp.symbols("q1 q2")
-    base = dict(f1=[0], F1=[[x1 ** 2, 0]], B1=[[q2]], D1=[[1]], delta1=1, f2=[0, 0],
-                F2=[[x1, 0], [x22, 0]], B2=sp.eye(2), D2=[[1], [1]], delta2=1,
-                theta_min=[-1, 10], theta_max=[1, 15])
+    base = dict(
+        f1=[0],
+        F1=[[x1**2, 0]],
+        B1=[[q2]],
+        D1=[[1]],
+        delta1=1,
+        f2=[0, 0],
+        F2=[[x1, 0], [x22, 0]],
+        B2=sp.eye(2),
+        D2=[[1], [1]],
+        delta2=1,
+        theta_min=[-1, 10],
+        theta_max=[1, 15],
+    )
 
     def build(**kw):
         return MimoSemiStrictSystem([x1], [x21, x22], t, [q1, q2], **{**base, **kw})
 
     build()
     with pytest.raises(SystemDefinitionError, match="affine"):
-        build(B1=[[q2 ** 2]])
+        build(B1=[[q2**2]])
     with pytest.raises(SystemDefinitionError, match="semi-strict"):
         build(F1=[[x21, 0]])
     with pytest.raises(SystemDefinitionError):
