@@ -34,6 +34,22 @@ class JointError(RobotError, ValueError):
     """A joint is malformed: zero axis, lower limit above upper limit, unknown name."""
 
 
+class XacroError(URDFError):
+    """A xacro file cannot be expanded (missing argument, unknown macro, ``$(find pkg)`` without ROS)."""
+
+
+class MimicJointError(JointError):
+    """Mimic joints were asked to be kept: Pinocchio 4.1 cannot simulate or regress them (lock them)."""
+
+
+class FloatingBaseError(JointError):
+    """A floating or planar joint (a mobile base) is not locked: arc_pin simulates fixed-base arms."""
+
+
+class NoMovingJointError(JointError):
+    """The robot has no moving joint (every joint fixed or locked): nothing to control."""
+
+
 class FrameError(RobotError, KeyError):
     """A frame or joint name does not exist in the model."""
 
