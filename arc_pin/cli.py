@@ -51,7 +51,7 @@ def _finish(report, args) -> int:
 def _serve(report) -> None:
     from arc_pin.viz import serve_results
 
-    serve_results(report.results)
+    serve_results(report.results, robot=getattr(report, "robot", None))
 
 
 def _cmd_reproduce(args) -> int:

@@ -17,6 +17,8 @@ class Report:
         data: JSON-able dict written by ``--json``.
         figures: PNG files written into ``out_dir``.
         results: simulation results by case/controller name (``Result`` objects or arrays).
+        robot: the Robot the results were simulated on, when there is one (``--view`` plays them
+            with it, not with a robot reloaded by name).
     """
 
     name: str
@@ -24,6 +26,7 @@ class Report:
     data: dict[str, Any]
     figures: list[Path] = field(default_factory=list)
     results: dict[str, Any] = field(default_factory=dict)
+    robot: Any = None
 
 
 # --- verdicts of the dissertation's claims ------------------------------------------------------------

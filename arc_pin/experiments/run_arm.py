@@ -168,4 +168,6 @@ def run(
             out_dir / f"{controller}_{nominal.name}_torques.png",
             name=controller,
         )
-    return Report(name=NAME, text="\n".join(lines), data=data, figures=figures, results={controller: res})
+    return Report(
+        name=NAME, text="\n".join(lines), data=data, figures=figures, results={controller: res}, robot=plant
+    )
