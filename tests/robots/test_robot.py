@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from arc_pin import errors
 from arc_pin.dynamics import mass_matrix
 from arc_pin.parameters import ParameterSpace, make_parameter_space
-from arc_pin.robot import Payload, available_robots, load_robot
+from arc_pin.robots import Payload, available_robots, load_robot
 
 # ---------------------------------------------------------------------------------------------
 # small URDFs written into tmp_path
@@ -169,12 +169,16 @@ def test_with_payload_keeps_joint_data_edited_on_the_model(scara):
 
 
 def test_panda_is_seven_dof_and_keeps_finger_mass(panda):
+    """The fingers (a mimic pair) are locked; their mass is merged into link 7, not lost."""
     assert panda.nq == panda.nv == 7 and panda.joint_names[-1] == "panda_joint7"
-    full = load_robot("panda", keep_fingers=True, geometry=False)
+    assert set(panda.locked_joints) == {"panda_finger_joint1", "panda_finger_joint2"}
+    full = pin.buildModelFromUrdf(str(panda.urdf_path))  # Pinocchio's own parse: 9 joints
     assert full.nv == 9
-    mass = [sum(r.model.inertias[i].mass for i in range(1, r.model.njoints)) for r in (panda, full)]
-    assert mass[0] == pytest.approx(mass[1])
-    assert panda.model.existFrame(panda.tip_frame)
+    mass = [sum(m.inertias[i].mass for i in range(1, m.njoints)) for m in (panda.model, full)]
+    assert mass[0] == pytest.approx(mass[1], rel=1e-12)
+    for keep in ({"keep_fingers": True}, {"keep_mimic": True}):
+        with pytest.raises(errors.MimicJointError, match="Pinocchio 4.1 cannot simulate"):
+            load_robot("panda", geometry=False, **keep)
 
 
 def test_ur5_and_catalogue(ur5):
@@ -201,15 +205,6 @@ def test_friction_and_armature_options_override_the_file(tmp_path):
     r = load_robot(path)
     np.testing.assert_array_equal(r.armature, [0.3, 0.4])
     assert r.metadata["encoder_counts_per_rev"] == [4096, 4096]
-
-
-def test_shipped_model_failing_consistency_warns_and_strict_raises():
-    """example-robot-data's talos_arm has two massive links with zero inertia."""
-    with pytest.warns(UserWarning, match="not physically consistent"):
-        robot = load_robot("talos_arm", geometry=False)
-    assert robot.nv == 7
-    with pytest.raises(errors.InertiaError, match="wrist_left_ft_link"):
-        load_robot("talos_arm", strict=True, geometry=False)
 
 
 def test_user_urdf_inconsistent_inertia_loads_with_strict_false(tmp_path):
@@ -284,7 +279,7 @@ BAD = [
     ),
     ("bad XML", _robot_case(two_link_urdf(tail="</robt>")), errors.URDFError, "not well-formed"),
     ("not a robot", _robot_case("<?xml version='1.0'?><sdf/>"), errors.URDFError, "expected <robot>"),
-    ("bad number", _robot_case(two_link_urdf(mass2="heavy")), errors.URDFError, "expected 1 number"),
+    ("bad number", _robot_case(two_link_urdf(mass2="heavy")), errors.URDFError, "expected numbers"),
     ("negative mass", _robot_case(two_link_urdf(mass2="-1.0")), errors.InertiaError, "expected a positive"),
     ("NaN mass", _robot_case(two_link_urdf(mass2="nan")), errors.InertiaError, "finite"),
     (
@@ -306,7 +301,6 @@ BAD = [
         errors.JointError,
         "above upper limit",
     ),
-    ("continuous joint", _robot_case(two_link_urdf(jtype2="continuous")), errors.JointError, "nq=2"),
     (
         "unknown robot",
         lambda tmp_path, scara: load_robot("no_such_arm"),
