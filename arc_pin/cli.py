@@ -65,9 +65,10 @@ def _cmd_reproduce(args) -> int:
 
 def _cmd_run(args) -> int:
     from arc_pin.experiments import run_arm
+    from arc_pin.robots.cli import robot_from_args
 
     report = run_arm.run(
-        robot=args.robot,
+        robot=robot_from_args(args),
         controller=args.controller,
         uncertain=args.uncertain,
         t_final=args.t_final,
@@ -108,7 +109,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_reproduce)
 
     s = sub.add_parser("run", help="one controller on any arm (bundled, example-robot-data or URDF path)")
-    s.add_argument("--robot", required=True)
+    s.add_argument("--robot", required=True, help="bundled or example-robot-data name, or URDF/xacro path")
+    from arc_pin.robots.cli import add_loading_arguments
+
+    add_loading_arguments(s)
     s.add_argument("--controller", default="DCARC")
     s.add_argument("--uncertain", default="payload")
     s.add_argument("--payload-mass", type=float, default=2.0, help="true payload mass [kg]")
