@@ -144,12 +144,33 @@ def _check_belongs(gm: Any, model: Any, what: str, name: str) -> None:
         )
 
 
+def _readable(vm: Any, name: str) -> tuple[list[Any], set[int]]:
+    """The drawable objects of ``vm`` and the joints of those whose mesh file cannot be read."""
+    keep: list[Any] = []
+    missing: set[int] = set()
+    for go in vm.geometryObjects if vm is not None else []:
+        if _usable(go):
+            keep.append(go.copy())
+            continue
+        warnings.warn(
+            f"arc_pin.viz: mesh file {go.meshPath!r} of {go.name!r} ({name}) cannot be read; "
+            f"drawing that link from its collision geometry or simple shapes",
+            stacklevel=4,
+        )
+        missing.add(go.parentJoint)
+    return keep, missing
+
+
 def drawable_visuals(robot: Any, model: Any, name: str) -> Any:
     """The geometry the viewer draws: visual geometry, else collision geometry, else simple shapes.
 
+    A joint is substituted when one of its visual objects cannot be read, when the loader dropped
+    meshes it could not find (``robot.missing_meshes``) and the joint has no visual left, or, for
+    every joint, when there is no visual geometry at all.
+
     Args:
         robot: has ``visual_model`` and ``collision_model`` (Pinocchio GeometryModels or None),
-            built for ``model``.
+            built for ``model``, and optionally ``missing_meshes`` (names of meshes not found).
         model: the robot's ``pin.Model``.
         name: the robot's name (for the warnings).
 
@@ -162,40 +183,46 @@ def drawable_visuals(robot: Any, model: Any, name: str) -> Any:
     """
     import pinocchio as pin
 
-    vm = robot.visual_model
-    cm = robot.collision_model
+    vm, cm = robot.visual_model, robot.collision_model
     for gm, what in ((vm, "visual"), (cm, "collision")):
         if gm is not None:
             _check_belongs(gm, model, what, name)
+    keep, missing = _readable(vm, name)
+    every = set(range(1, model.njoints))
+    dropped = list(getattr(robot, "missing_meshes", None) or [])
+    bare = every - {go.parentJoint for go in keep} - missing
+    if not keep and not missing:
+        warnings.warn(
+            f"arc_pin.viz: robot {name!r} has no visual geometry"
+            + (f" (meshes not found: {dropped[:3]})" if dropped else " (its loader built none)")
+            + "; drawing its collision geometry or simple shapes",
+            stacklevel=3,
+        )
+        missing = every
+    elif dropped and bare:
+        warnings.warn(
+            f"arc_pin.viz: meshes {dropped[:3]} of robot {name!r} were not found; drawing the links of "
+            f"joints {sorted(model.names[j] for j in bare)} from collision geometry or simple shapes",
+            stacklevel=3,
+        )
+        missing |= bare
     out = pin.GeometryModel()
-    missing: set[int] = set()
-    for go in vm.geometryObjects if vm is not None else []:
-        if _usable(go):
-            out.addGeometryObject(go.copy())
-            continue
-        warnings.warn(
-            f"arc_pin.viz: mesh file {go.meshPath!r} of {go.name!r} ({name}) cannot be read; "
-            f"drawing that link from its collision geometry or simple shapes",
-            stacklevel=3,
-        )
-        missing.add(go.parentJoint)
-    if out.ngeoms == 0 and not missing:
-        warnings.warn(
-            f"arc_pin.viz: robot {name!r} has no visual geometry (its loader built none; see its "
-            f"warning, e.g. a mesh it could not find); drawing its collision geometry or simple shapes",
-            stacklevel=3,
-        )
-        missing = set(range(1, model.njoints))
-    covered: set[int] = set()
-    for go in cm.geometryObjects if (cm is not None and missing) else []:
-        if go.parentJoint in missing and _usable(go):
+    for go in keep + _substitutes(model, cm, missing):
+        out.addGeometryObject(go)
+    return out
+
+
+def _substitutes(model: Any, cm: Any, joints: set[int]) -> list[Any]:
+    """Collision geometry of ``joints``, and simple shapes for those without any."""
+    out, covered = [], set()
+    for go in cm.geometryObjects if (cm is not None and joints) else []:
+        if go.parentJoint in joints and _usable(go):
             c = go.copy()
             c.name = "collision_" + c.name
-            out.addGeometryObject(c)
+            out.append(c)
             covered.add(go.parentJoint)
-    if missing - covered:
-        for go in stick_figure(model, missing - covered).geometryObjects:
-            out.addGeometryObject(go)
+    if joints - covered:
+        out += list(stick_figure(model, joints - covered).geometryObjects)
     return out
 
 

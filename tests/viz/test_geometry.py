@@ -40,7 +40,9 @@ def test_stick_figure_cylinders_join_the_joints_in_any_pose(ur5, rng):
     data, placed = _world_points(model, gm, q)
     for j in range(1, model.njoints):
         # a sphere sits on every joint
-        np.testing.assert_allclose(placed[f"stick_{model.names[j]}_joint"].translation, data.oMi[j].translation)
+        np.testing.assert_allclose(
+            placed[f"stick_{model.names[j]}_joint"].translation, data.oMi[j].translation
+        )
     for c in range(2, model.njoints):
         p, a, b = model.parents[c], data.oMi[model.parents[c]].translation, data.oMi[c].translation
         if np.linalg.norm(a - b) < 1e-6:
@@ -113,7 +115,9 @@ def test_tinted_copy_overrides_every_material(panda):
     assert gm.ngeoms == panda.visual_model.ngeoms
     assert all(g.overrideMaterial for g in gm.geometryObjects)
     np.testing.assert_allclose([g.meshColor for g in gm.geometryObjects], [geo.GHOST_RGBA] * gm.ngeoms)
-    assert not all(g.overrideMaterial for g in panda.visual_model.geometryObjects)  # the original is untouched
+    assert not all(
+        g.overrideMaterial for g in panda.visual_model.geometryObjects
+    )  # the original is untouched
 
 
 def test_arrow_points_along_the_force_with_its_length():
@@ -132,7 +136,9 @@ def test_ground_grid_spans_the_robot(ur5):
     pin.forwardKinematics(ur5.model, data, pin.neutral(ur5.model))
     pin.updateFramePlacements(ur5.model, data)
     pts = np.array([m.translation for m in list(data.oMi) + list(data.oMf)])
-    assert math.isclose(size, float(np.linalg.norm(pts, axis=1).max())) and size > 0.5  # the UR5 reaches ~0.9 m
+    assert (
+        math.isclose(size, float(np.linalg.norm(pts, axis=1).max())) and size > 0.5
+    )  # the UR5 reaches ~0.9 m
     assert math.isclose(height, float(pts[:, 2].max()))
     grid = np.asarray(geo.ground_grid(size).geometry.position)
     assert grid.shape[0] == 3 and np.all(grid[2] == 0.0)
