@@ -63,7 +63,7 @@ _VERIFY_RTOL = 1e-8
 _DSBL = mujoco.mjtDisableBit
 _MAXVAL = 1e10  # MuJoCo's mjMAXVAL: a larger control, position, velocity or acceleration is "bad"
 _W = mujoco.mjtWarning
-_BAD_STATE = slice(int(_W.mjWARN_BADQPOS), int(_W.mjWARN_BADQACC) + 1)
+_BADQPOS, _BADQVEL, _BADQACC = int(_W.mjWARN_BADQPOS), int(_W.mjWARN_BADQVEL), int(_W.mjWARN_BADQACC)
 
 
 def _fix_joint(joint: ET.Element, value: float) -> None:
@@ -377,8 +377,8 @@ class MujocoPlant:
 
         Raises:
             ShapeError: ``u`` is not of shape (nu,).
-            NonFiniteError: ``u`` is not finite or exceeds MuJoCo's ``mjMAXVAL`` (1e10), which
-                MuJoCo would silently replace by 0.
+            NonFiniteError: ``u`` is not finite or its norm exceeds MuJoCo's ``mjMAXVAL`` (1e10
+                N·m; MuJoCo would silently replace a larger entry by 0).
             DivergenceError: MuJoCo reports a position, velocity or acceleration that is not finite
                 or exceeds ``mjMAXVAL``.
             TimingError: ``dt`` is not a whole number of ``physics_dt``.
@@ -386,13 +386,14 @@ class MujocoPlant:
         n = self._steps(dt)
         if u.shape != self._ushape:
             raise ShapeError(f"u must have shape ({self.nu},) [N·m], got {u.shape}")
-        if not np.abs(u).max(initial=0.0) <= _MAXVAL:  # also False for NaN
-            raise NonFiniteError(f"u must be finite and within ±{_MAXVAL:g} N·m at t = {t} s, got {u}")
+        if not u @ u <= _MAXVAL * _MAXVAL:  # False for NaN and inf too
+            raise NonFiniteError(f"u must be finite with |u| <= {_MAXVAL:g} N·m at t = {t} s, got {u}")
         d = self.data
         d.time = t
         d.ctrl[:] = u
         mujoco.mj_step(self.model, d, n)
-        if self._warnings[_BAD_STATE].any():
+        w = self._warnings
+        if w[_BADQPOS] or w[_BADQVEL] or w[_BADQACC]:
             raise DivergenceError(
                 f"MuJoCo reports a non-finite or huge (> {_MAXVAL:g}) position, velocity or "
                 f"acceleration between t = {t} s and {t + dt} s",
