@@ -8,11 +8,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
+from typing import Any
 
 from arc_pin.errors import ArcPinError
 from arc_pin.io import write_json
+
+#: where ``arc-pin reproduce NAME`` writes its figures and JSON when given neither ``--out`` nor ``--json``
+DEFAULT_OUT = Path("arc-pin-out")
 
 
 def _cmd_list(args) -> int:
@@ -20,7 +25,7 @@ def _cmd_list(args) -> int:
     from arc_pin.control.presets import PRESET_NAMES
     from arc_pin.robot import available_robots
 
-    data = {
+    data: dict[str, Any] = {
         "robots": available_robots(),
         "controllers": list(PRESET_NAMES),
         "experiments": {n: experiments.get(n).DESCRIPTION for n in experiments.names()},
@@ -36,11 +41,12 @@ def _cmd_list(args) -> int:
     return 0
 
 
-def _finish(report, args) -> int:
+def _finish(report, args, json_path: Path | None = None) -> int:
     print(report.text)
-    if getattr(args, "json", None):
-        write_json(args.json, report.data)
-        print(f"wrote {args.json}")
+    json_path = json_path or (Path(args.json) if getattr(args, "json", None) else None)
+    if json_path is not None:
+        write_json(json_path, report.data)
+        print(f"wrote {json_path}")
     for f in report.figures:
         print(f"wrote {f}")
     if getattr(args, "view", False):
@@ -59,8 +65,29 @@ def _cmd_reproduce(args) -> int:
 
     mod = experiments.get(args.name)
     out = Path(args.out) if args.out else None
+    json_path = Path(args.json) if args.json else None
+    if out is None and json_path is None:  # the default: everything under ./arc-pin-out/NAME/
+        out = DEFAULT_OUT / mod.NAME
+        json_path = out / f"{mod.NAME}.json"
     report = mod.reproduce(out, quick=args.quick, progress=not args.no_progress)
-    return _finish(report, args)
+    code = _finish(report, args, json_path)
+    if out is not None:
+        print(f"results of {mod.NAME} in {out}{os.sep}")
+    if args.strict:
+        return _strict(mod.NAME, report.data, args.quick) or code
+    return code
+
+
+def _strict(name: str, data: dict, quick: bool) -> int:
+    """1 when a verdict differs from the documented one (:mod:`arc_pin.experiments.report`), else 0."""
+    from arc_pin.experiments.report import unexpected_verdicts
+
+    problems = unexpected_verdicts(name, data, quick=quick)
+    for line in problems:
+        print(f"arc-pin: strict: {line}", file=sys.stderr)
+    if not problems:
+        print(f"strict: every verdict of {name} is the documented one")
+    return 1 if problems else 0
 
 
 def _cmd_run(args) -> int:
@@ -103,9 +130,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("name")
     s.add_argument("--json", metavar="FILE", help="write the results as JSON")
     s.add_argument("--out", metavar="DIR", help="write figures (PNG) into DIR")
+    # without --out and --json: figures and NAME.json under ./arc-pin-out/NAME/
     s.add_argument("--quick", action="store_true", help="short horizon (smoke test)")
     s.add_argument("--view", action="store_true", help="serve a Meshcat playback until interrupted")
-    s.add_argument("--no-progress", action="store_true")
+    s.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit 1 when a check's verdict differs from the documented one (e.g. an unexpected FAIL)",
+    )
+    s.add_argument("--no-progress", action="store_true", help="no progress bar (drawn only on a terminal)")
     s.set_defaults(func=_cmd_reproduce)
 
     s = sub.add_parser("run", help="one controller on any arm (bundled, example-robot-data or URDF path)")

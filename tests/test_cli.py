@@ -1,4 +1,5 @@
 import json
+import os
 import subprocess
 import sys
 
@@ -36,3 +37,43 @@ def test_console_script_entry_point_runs():
         [sys.executable, "-m", "arc_pin.cli", "--help"], capture_output=True, text=True, check=True
     ).stdout
     assert "reproduce" in out and "bench" in out
+
+
+def test_reproduce_without_out_or_json_writes_under_arc_pin_out_and_strict_passes(
+    tmp_path, monkeypatch, capsys
+):
+    monkeypatch.chdir(tmp_path)
+    assert main(["reproduce", "sec-8.2", "--quick", "--no-progress", "--strict"]) == 0
+    out = capsys.readouterr().out
+    folder = tmp_path / "arc-pin-out" / "sec-8.2"
+    data = json.loads((folder / "sec-8.2.json").read_text())
+    assert data["checks"] and list(folder.glob("*.png"))
+    assert f"results of sec-8.2 in arc-pin-out{os.sep}sec-8.2{os.sep}" in out
+    assert "strict: every verdict of sec-8.2 is the documented one" in out
+
+
+def test_reproduce_strict_exits_1_on_an_unexpected_verdict(tmp_path, monkeypatch, capsys):
+    from arc_pin.experiments import report
+
+    table = json.loads(report.EXPECTED_FILE.read_text())
+    check = next(iter(table["sec-8.2"]["quick"]))
+    table["sec-8.2"]["quick"][check] = "fail"  # documented FAIL: the run's PASS is now unexpected
+    path = tmp_path / "expected.json"
+    path.write_text(json.dumps(table))
+    monkeypatch.setattr(report, "EXPECTED_FILE", path)
+    assert (
+        main(
+            [
+                "reproduce",
+                "sec-8.2",
+                "--quick",
+                "--no-progress",
+                "--json",
+                str(tmp_path / "r.json"),
+                "--strict",
+            ]
+        )
+        == 1
+    )
+    assert f"sec-8.2: documented FAIL, now PASS: {check}" in capsys.readouterr().err
+    assert not (tmp_path / "arc-pin-out").exists()  # --json alone writes only that file

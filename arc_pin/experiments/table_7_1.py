@@ -36,6 +36,7 @@ from arc_pin.control.presets import PRESET_NAMES, make_controller
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import ParameterError
 from arc_pin.experiments.report import Report
+from arc_pin.progress import track
 
 NAME = "table-7.1"
 DESCRIPTION = "Table 7.1: the ten tracking controllers on the UCB/NSK SCARA (payload 1 kg, estimate 9 kg)"
@@ -282,21 +283,17 @@ def run_all(
     velocity filter and ``friction_scale`` multiplying the plant's viscous and Coulomb friction.
     """
     out = {}
+    desc = f"table-7.1 {t_final:g} s"
     if workers <= 1:
-        for n in names:
-            _, r, w = _simulate_one(n, t_final, plant_options)
-            out[n] = r
-            if progress:
-                print(f"  {n:9s} done in {w:5.1f} s", flush=True)
+        for n in track(names, desc, progress=progress, unit="controller"):
+            out[n] = _simulate_one(n, t_final, plant_options)[1]
         return out
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
         futs = [ex.submit(_simulate_one, n, t_final, plant_options) for n in names]
-        for f in cf.as_completed(futs):
-            n, r, w = f.result()
+        for f in track(cf.as_completed(futs), desc, progress=progress, total=len(futs), unit="controller"):
+            n, r, _ = f.result()
             out[n] = r
-            if progress:
-                print(f"  {n:9s} done in {w:5.1f} s", flush=True)
     return {n: out[n] for n in names}
 
 
@@ -447,7 +444,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     Args:
         out_dir: folder for Figures 7.3–7.11 (PNG); ``None`` writes no figure.
         quick: short horizon (1.5 s) for tests and smoke runs (indexes are then not comparable).
-        progress: print one line per finished controller.
+        progress: a progress bar over the controllers (:mod:`arc_pin.progress`; only on a terminal).
 
     Returns:
         :class:`~arc_pin.experiments.report.Report` with ``data[name]`` = the indexes (``eM, eF,
@@ -456,11 +453,6 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     """
     t_final = T_QUICK if quick else T_FINAL
     wall = time.perf_counter()
-    if progress:
-        print(
-            f"table-7.1: simulating {len(PRESET_NAMES)} controllers for {t_final} s on 2 processes ...",
-            flush=True,
-        )
     results = run_all(PRESET_NAMES, t_final, workers=2, progress=progress)
     rows, payload_final, gains_final, checks = evaluate(results, t_final)
     data: dict = {}

@@ -57,12 +57,12 @@ def plot_force_tracking(results):
 
 
 def plot_force_error(results):
-    """|e_f| = |f_n - f_nd| [N], log scale."""
+    r""":math:`|e_f| = |f_n - f_{nd}|` [N], log scale."""
     return _series(results, "e_f", "|e_f| [N]", "Force tracking error", logy=True)
 
 
 def plot_position_error(results):
-    """|e_p| along the wall [mm], log scale."""
+    r""":math:`|e_p|` along the wall [mm], log scale."""
     return _series(results, "e_p", "|e_p| [mm]", "Position error along the wall", 1e3, logy=True)
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -57,7 +58,7 @@ def savefig(fig: Figure, path, *, dpi: int = 120, **kwargs) -> Path:
     return path
 
 
-def _named(results, labels=None) -> list[tuple[str, object]]:
+def _named(results, labels=None) -> list[tuple[str, Any]]:
     if isinstance(results, Mapping):
         items = [(str(k), v) for k, v in results.items()]
     elif isinstance(results, Sequence) and not hasattr(results, "t"):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -52,7 +53,7 @@ def _end_marker(ax, name: str, r) -> None:
 
 
 def plot_signal(
-    results: Mapping[str, object],
+    results: Mapping[str, Any],
     signal: str,
     index: int,
     path,
@@ -94,7 +95,7 @@ def plot_signal(
 
 
 def plot_estimates(
-    results: Mapping[str, object],
+    results: Mapping[str, Any],
     theta_true: Sequence[float],
     path,
     *,
