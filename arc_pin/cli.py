@@ -100,7 +100,28 @@ def _cmd_run(args) -> int:
         uncertain=args.uncertain,
         t_final=args.t_final,
         payload_mass=args.payload_mass,
+        payload_bound=args.payload_bound,
+        force=args.force,
         out_dir=Path(args.out) if args.out else None,
+        progress=not args.no_progress,
+    )
+    code = _finish(report, args)
+    verdict = report.data.get("verdict", {"ok": True})
+    if not verdict["ok"]:
+        print("arc-pin: WARNING: the run FAILED its verdict:", file=sys.stderr)
+        for reason in verdict["reasons"]:
+            print(f"  - {reason}", file=sys.stderr)
+        return 3
+    return code
+
+
+def _cmd_zoo(args) -> int:
+    from arc_pin.experiments import zoo
+
+    report = zoo.reproduce(
+        Path(args.out) if args.out else None,
+        t_final=args.t_final,
+        names=args.names or None,
         progress=not args.no_progress,
     )
     return _finish(report, args)
@@ -146,15 +167,58 @@ def build_parser() -> argparse.ArgumentParser:
     from arc_pin.robots.cli import add_loading_arguments
 
     add_loading_arguments(s)
-    s.add_argument("--controller", default="DCARC")
-    s.add_argument("--uncertain", default="payload")
-    s.add_argument("--payload-mass", type=float, default=2.0, help="true payload mass [kg]")
-    s.add_argument("--t-final", type=float, default=10.0, help="horizon [s]")
-    s.add_argument("--json", metavar="FILE")
-    s.add_argument("--out", metavar="DIR")
-    s.add_argument("--view", action="store_true")
-    s.add_argument("--no-progress", action="store_true")
+    from arc_pin.control.presets import PRESET_NAMES
+    from arc_pin.parameters import PRESETS as SPACES
+
+    s.add_argument(
+        "--controller",
+        default="DCARC",
+        choices=PRESET_NAMES,
+        metavar="NAME",
+        help="preset of Table 7.1: " + ", ".join(PRESET_NAMES) + " (default DCARC)",
+    )
+    s.add_argument(
+        "--uncertain",
+        default="payload",
+        choices=list(SPACES),
+        metavar="SPACE",
+        help="what θ is: " + ", ".join(SPACES) + " (default payload)",
+    )
+    s.add_argument(
+        "--payload-mass",
+        type=float,
+        default=None,
+        metavar="KG",
+        help="true payload mass [kg] >= 0 (default min(2, bound/2))",
+    )
+    s.add_argument(
+        "--payload-bound",
+        type=float,
+        default=None,
+        metavar="KG",
+        help="upper payload bound [kg] > 0 of θ's box (default: the largest of 10, 5, 2, 1, 0.5, 0.2 kg "
+        "for which a feasible exciting trajectory exists)",
+    )
+    s.add_argument("--t-final", type=float, default=10.0, metavar="S", help="horizon [s] > 0 (default 10)")
+    s.add_argument(
+        "--force", action="store_true", help="run even when the feasibility check finds a violated limit"
+    )
+    s.add_argument("--json", metavar="FILE", help="write indexes, estimate and verdict as JSON")
+    s.add_argument("--out", metavar="DIR", help="write the error and torque figures (PNG) into DIR")
+    s.add_argument("--view", action="store_true", help="serve a Meshcat playback until interrupted")
+    s.add_argument("--no-progress", action="store_true", help="no progress line")
+    s.epilog = "exit status: 0 ok, 2 error (e.g. infeasible: see --force), 3 the run failed its verdict"
     s.set_defaults(func=_cmd_run)
+
+    s = sub.add_parser("zoo", help="every example-robot-data robot: loaded and run, or refused with a reason")
+    s.add_argument(
+        "--t-final", type=float, default=10.0, metavar="S", help="horizon [s] per run (default 10)"
+    )
+    s.add_argument("--names", nargs="+", metavar="NAME", help="only these example-robot-data names")
+    s.add_argument("--json", metavar="FILE", help="write the table as JSON")
+    s.add_argument("--out", metavar="DIR", help="write zoo.md (the table) into DIR")
+    s.add_argument("--no-progress", action="store_true", help="no progress lines")
+    s.set_defaults(func=_cmd_zoo)
 
     s = sub.add_parser("bench", help="timings of regressors, plant steps and controller steps")
     s.add_argument("--json", metavar="FILE")

@@ -98,6 +98,14 @@ class TrajectoryError(ArcPinError, ValueError):
     """A trajectory returned values of the wrong shape or non-finite values."""
 
 
+class InfeasibleError(ArcPinError, ValueError):
+    """A run cannot be done within the arm's limits: which joint, when, by how much, what to do.
+
+    Raised by :func:`arc_pin.robots.feasibility.check_feasible` (``force=True`` runs anyway) and by
+    :func:`arc_pin.trajectories.exciting_trajectory` when no feasible trajectory exists.
+    """
+
+
 class SystemDefinitionError(ArcPinError, ValueError):
     """A user-supplied nonlinear system (Part I) is inconsistent: shapes, degree, bounds."""
 

@@ -2,20 +2,20 @@ r"""The ten controllers of Table 7.1 as presets of the one law :class:`ARCContro
 
 Each name switches the parts of :mod:`arc_pin.control.controller` on or off:
 
-=========  ==============  ===================  ===========  ===========  ===================
-name       model comp.     param. adaptation    sliding      robust term  gains
-=========  ==============  ===================  ===========  ===========  ===================
-ASMC       actual (7.17)   Proj (7.28), (7.24)  integrator   (7.22)       Kσ
-SLAC       actual          gradient (Rem. 22)   plain Dz e   none         Kσ
-DCARC      desired (7.34)  Proj (7.28), (7.36)  integrator   (7.22)       Kσ, Kx, γ5
-DCAL       desired         gradient (Rem. 25)   plain Dz e   none         Kσ, Kx, γ5
-DCRC(I)    desired         off                  integrator   (7.22)       Kσ, Kx, γ5
-DCRC(NI)   desired         off                  plain Dz e   (7.22)       Kσ, Kx, γ5
-NPID(I)    none, fc (7.48) off                  integrator   none         Kσ, Kx, γ5
-NPID(NI)   none, fc        off                  plain Dz e   none         Kσ, Kx, γ5
-PIDAC      none, f̂c (7.53) off                  integrator   none         K̂σ, γ̂5, f̂c (7.55)
-ARCAG      desired (7.65)  Proj (7.28), (7.36)  integrator   (7.22)       K̂σ, γ̂5 (7.66), Kx
-=========  ==============  ===================  ===========  ===========  ===================
+=========  ================  ===================  ===========  ===========  ===================
+name       model comp.       param. adaptation    sliding      robust term  gains
+=========  ================  ===================  ===========  ===========  ===================
+ASMC       actual (7.17)     Proj (7.28), (7.24)  integrator   (7.22)       Kσ
+SLAC       actual            gradient (Rem. 22)   plain Dz e   none         Kσ
+DCARC      desired (7.34)    Proj (7.28), (7.36)  integrator   (7.22)       Kσ, Kx, γ5
+DCAL       desired           gradient (Rem. 25)   plain Dz e   none         Kσ, Kx, γ5
+DCRC(I)    desired           off                  integrator   (7.22)       Kσ, Kx, γ5
+DCRC(NI)   desired           off                  plain Dz e   (7.22)       Kσ, Kx, γ5
+NPID(I)    none, fc (7.48)   off                  integrator   none         Kσ, Kx, γ5
+NPID(NI)   none, fc          off                  plain Dz e   none         Kσ, Kx, γ5
+PIDAC      none, f̂c (7.53)   off                  integrator   none         K̂σ, γ̂5, f̂c (7.55)
+ARCAG      desired (7.65)    Proj (7.28), (7.36)  integrator   (7.22)       K̂σ, γ̂5 (7.66), Kx
+=========  ================  ===================  ===========  ===========  ===================
 
 "integrator" is Remark 21's :math:`G_\sigma^{-1}(s) = s/(s^2 + k_p s + k_i)` with
 :math:`k_p = 2\omega_\sigma`, :math:`k_i = \omega_\sigma^2` (critically damped, corner
@@ -80,10 +80,13 @@ import math
 import numpy as np
 
 from arc_pin.control.controller import ARCController, as_gain_matrix
+from arc_pin.control.defaults import SCARA_M11, mean_inertia
 from arc_pin.control.gains import GainAdaptation
+from arc_pin.control.options import FIELD_NAMES, ControllerOptions, from_keywords
 from arc_pin.control.robust import ModifiedBoundaryLayer
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, TrajectoryError, UnknownControllerError
+from arc_pin.robots.feasibility import FeasibilityReport, check_feasible, feasibility_report
 
 #: The ten controllers of Table 7.1, in the table's order.
 PRESET_NAMES = (
@@ -122,9 +125,6 @@ PARTS = {
     ),
 }
 
-#: SCARA joint-1 inertia M11(0) [kg·m²] that the §7.4.2 gains were tuned for.
-SCARA_M11 = 3.508
-
 #: §7.4.2 values on the SCARA joint 1 (divided by SCARA_M11 to give per-unit-inertia defaults).
 _K_SIGMA = {
     "ASMC": 40.0,
@@ -139,44 +139,8 @@ _K_SIGMA = {
 #: sigma-bar [rad/s]: the default Delta of (7.22) keeps ||sigma|| <= sigma-bar in the linear part
 _SIGMA_BAR = {"ASMC": 7.5}  # others 5.0 (section 7.4.2: Delta = 300 and 200 on the SCARA)
 
-#: keyword overrides accepted by :func:`make_controller`
-GAIN_KEYS = (
-    "K_sigma",
-    "K_x",
-    "Q_sigma",
-    "gamma5",
-    "omega_sigma",
-    "kp",
-    "ki",
-    "Dz",
-    "compensator",
-    "Gamma",
-    "lambda_theta",
-    "theta0",
-    "lower",
-    "upper",
-    "eps_theta",
-    "adaptation",
-    "robust",
-    "Ks",
-    "delta",
-    "eps1",
-    "eps2",
-    "h_f",
-    "f_c",
-    "K0",
-    "rate_K",
-    "leak_K",
-    "gamma5_0",
-    "rate_gamma5",
-    "leak_gamma5",
-    "fc0",
-    "rate_fc",
-    "leak_fc",
-    "shape",
-    "torque_limit",
-    "space",
-)
+#: keyword overrides accepted by :func:`make_controller` (the fields of ControllerOptions)
+GAIN_KEYS = FIELD_NAMES
 
 
 def _check_name(name: str) -> str:
@@ -188,26 +152,8 @@ def _check_name(name: str) -> str:
 
 
 def inertia_scale(robot, trajectory, *, t_span: float = 10.0, n_samples: int = 41) -> np.ndarray:
-    r"""The mean joint-space inertia :math:`\bar M = \frac1N\sum_k M(q_d(t_k))` [kg·m²] (s.p.d.).
-
-    It is taken on the nominal model (armature included) along the first ``t_span`` [s] of the
-    desired trajectory.
-
-    The default gain *matrices* are :math:`k\,\bar M`: then :math:`M\dot\sigma = -K_\sigma\sigma` has
-    the same rate :math:`k` in every direction near the trajectory. Gains proportional to the diagonal
-    of :math:`M` alone are not enough on arms with nearly aligned axes (Panda joints 1 and 3 at
-    :math:`q_2 \approx 0`): :math:`\lambda_{max}(M^{-1}\mathrm{diag}(M)) \approx 70` there, which puts a
-    closed-loop pole beyond what a 1 kHz loop can hold.
-    """
-    import pinocchio as pin
-
-    data = robot.model.createData()
-    acc = np.zeros((robot.nv, robot.nv))
-    for t in np.linspace(0.0, t_span, n_samples):
-        M = pin.crba(robot.model, data, np.asarray(trajectory(float(t))[0], dtype=float))
-        acc += np.triu(M) + np.triu(M, 1).T
-    Mbar = acc / n_samples
-    return 0.5 * (Mbar + Mbar.T)
+    """The mean inertia along the trajectory (:func:`arc_pin.control.defaults.mean_inertia`)."""
+    return mean_inertia(robot, trajectory, t_span=t_span, n_samples=n_samples)
 
 
 def pin_neutral(model) -> np.ndarray:
@@ -240,7 +186,7 @@ def regressor_statistics(
     :math:`R_{jj} = \frac1N\sum_k \lVert Y_{:,j}(q_d,\dot q_d,\dot q_d,\ddot q_d)(t_k)\rVert^2` (p,)
     and :math:`\max_k h_\theta(t_k)` [N·m] with :math:`h_\theta = \lVert |Y|\theta_M\rVert` (7.32).
     """
-    R = None
+    R = np.zeros(0)
     hmax = 0.0
     for t in np.linspace(0.0, t_span, n_samples):
         qd, dqd, ddqd = trajectory(float(t))
@@ -249,9 +195,44 @@ def regressor_statistics(
         )
         Y = np.asarray(Y, dtype=float)
         r = np.einsum("ij,ij->j", Y, Y)
-        R = r if R is None else R + r
+        R = r if R.size == 0 else R + r
         hmax = max(hmax, float(np.linalg.norm(np.abs(Y) @ theta_M)))
     return R / n_samples, hmax
+
+
+def _check_feasible(name, robot, trajectory, uncertain, force: bool) -> FeasibilityReport:
+    """Refuse (InfeasibleError) a trajectory the arm cannot follow for some θ of the box."""
+    period = getattr(trajectory, "base_freq_hz", None)
+    horizon = min(10.0, 1.0 / period) if period else 10.0
+    rep = feasibility_report(robot, trajectory, uncertain, t_final=horizon)
+    check_feasible(rep, force=force, what=f"{name} along this trajectory")
+    return rep
+
+
+def _default_inertia(
+    name, parts, robot, trajectory, uncertain, report, control_dt, gains, cutoff
+) -> np.ndarray:
+    """The gain inertia M_g of :func:`~arc_pin.control.defaults.gain_inertia` for preset ``name``."""
+    from arc_pin.control.defaults import gain_inertia
+    from arc_pin.parameters import make_parameter_space
+
+    k = _K_SIGMA.get(name, 80.0 if parts.get("gain_law") == "7.55" else 50.0)
+    if parts["robust"]:
+        k += 60.0
+    w = float(gains.get("omega_sigma", 20.0))
+    kp = 2.0 * w if parts["integrator"] else w
+    headroom = np.nan_to_num(report.effort_margin, nan=np.inf)
+    space = make_parameter_space(robot, uncertain)
+    gi = gain_inertia(
+        robot,
+        trajectory,
+        space,
+        rate=k / SCARA_M11,
+        kp=kp,
+        control_dt=control_dt,
+        headroom=np.maximum(headroom, 0.0),
+    )
+    return gi.M
 
 
 def _joint_gain(name, value, n):
@@ -259,7 +240,15 @@ def _joint_gain(name, value, n):
 
 
 def make_controller(
-    name: str, robot, trajectory, uncertain="payload", *, control_dt: float = 1e-3, **gains
+    name: str,
+    robot,
+    trajectory,
+    uncertain="payload",
+    *,
+    options: ControllerOptions | None = None,
+    control_dt: float = 1e-3,
+    force: bool = False,
+    **gains,
 ) -> ARCController:
     r"""Build preset ``name`` (one of :data:`PRESET_NAMES`) for ``robot`` tracking ``trajectory``.
 
@@ -270,7 +259,12 @@ def make_controller(
         trajectory: callable ``t -> (qd, dqd, ddqd)``.
         uncertain: what θ is: a name for :func:`~arc_pin.parameters.make_parameter_space`
             (``"payload"``, ``"links"``, ...) or a ready :class:`~arc_pin.parameters.ParameterSpace`.
+        options: a :class:`~arc_pin.control.options.ControllerOptions` (typed, validated settings;
+            ``None`` = every default).
         control_dt: control period [s].
+        force: build the controller even if the feasibility report
+            (:func:`~arc_pin.robots.feasibility.feasibility_report` over the box of ``uncertain``)
+            finds a violated limit.
         **gains: overrides, any of :data:`GAIN_KEYS`. Matrices accept a scalar, a per-joint
             diagonal or a full matrix. ``K_sigma`` [N·m·s/rad], ``K_x`` (n, n_c + n) or ``Q_sigma``
             (for (7.11)), ``gamma5``, ``omega_sigma`` [rad/s] (or ``kp``, ``ki``, ``Dz`` /
@@ -288,15 +282,16 @@ def make_controller(
         GainError: a gain of the wrong shape, not positive definite, or an unknown keyword.
         BoundsError: ``lower >= upper`` or ``theta0`` outside the bounds.
         TrajectoryError: the trajectory returns the wrong shape or non-finite values.
+        InfeasibleError: a joint would exceed its effort, velocity or position limit for some θ of
+            the box (the message says which, when, by how much and what to do); ``force=True``.
     """
     parts = PARTS[_check_name(name)]
-    unknown = sorted(set(gains) - set(GAIN_KEYS))
-    if unknown:
-        raise GainError(
-            f"unknown gain keyword(s) {unknown} for {name}; expected some of: {', '.join(GAIN_KEYS)}"
-        )
+    if options is not None and not isinstance(options, ControllerOptions):
+        raise GainError(f"options must be a ControllerOptions; got {type(options).__name__}")
+    opts = from_keywords(options, **gains) if gains else (options or ControllerOptions())
     n = robot.nv
-    g = dict(gains)
+    g = opts.given()
+    cutoff = g.pop("velocity_cutoff_hz", None)
     traj0 = trajectory(0.0)
     try:
         q0 = np.asarray(traj0[0], dtype=float)
@@ -304,7 +299,9 @@ def make_controller(
         raise TrajectoryError(f"trajectory(0) must return (qd, dqd, ddqd); got {traj0!r}") from None
     if q0.shape != (n,) or not np.all(np.isfinite(q0)):
         raise TrajectoryError(f"trajectory(0) must give a finite qd of shape ({n},); got {q0!r}")
-    Mbar = inertia_scale(robot, trajectory)
+    space_for_box = g.get("space", uncertain)
+    report = _check_feasible(name, robot, trajectory, space_for_box, force)
+    Mbar = _default_inertia(name, parts, robot, trajectory, space_for_box, report, control_dt, g, cutoff)
     d = np.diag(Mbar).copy()
     ev = np.linalg.eigvalsh(Mbar)
     dmax, dmin = float(ev[-1]), float(ev[0])
@@ -463,10 +460,13 @@ def make_controller(
                 Gamma = g.pop("Gamma")
                 g.pop("lambda_theta", None)
             else:
-                kbar = float(np.mean(np.diag(K_sigma) if K_sigma is not None else gain_adaptation.K0))
+                assert K_sigma is not None or gain_adaptation is not None
+                k_lin = np.diag(K_sigma) if K_sigma is not None else gain_adaptation.K0  # type: ignore[union-attr]
+                kbar = float(np.mean(k_lin))
                 if robust is not None and hasattr(robust, "Ks"):
                     kbar += float(np.mean(np.diag(robust.Ks)))
                 lam = float(g.pop("lambda_theta", 2.0))
+                assert R is not None
                 Gamma = lam * kbar / np.maximum(R, 1e-3 * max(float(R.max()), 1e-12))
         else:
             g.pop("Gamma", None)
@@ -485,7 +485,7 @@ def make_controller(
         K_sigma if K_sigma is not None else 1.0,
         K_x=K_x,
         gamma5=gamma5,
-        compensation=parts["compensation"],
+        compensation=str(parts["compensation"]),
         regressor=regressor,
         theta0=theta0,
         lower=lower,

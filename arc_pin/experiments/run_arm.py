@@ -52,13 +52,43 @@ def friction_rate(robot, q) -> float:
     return float(np.max(np.linalg.eigvals(np.linalg.solve(M, B)).real, initial=0.0))
 
 
-def arm_trajectory(robot, seed: int = 0):
-    """The exciting multi-sine used by :func:`run` (0.2 Hz fundamental, 4 harmonics, within limits)."""
+#: payload bounds [kg] tried from the top by :func:`arm_setup` (the SCARA's 10 kg first)
+PAYLOAD_LADDER = (10.0, 5.0, 2.0, 1.0, 0.5, 0.2)
+
+
+def arm_setup(robot, seed: int = 0, payload_bound: float | None = None):
+    """The run's payload box [0, m̄] and its exciting trajectory, feasible at m̄ by construction.
+
+    m̄ is ``payload_bound`` or the largest of :data:`PAYLOAD_LADDER` for which
+    :func:`~arc_pin.trajectories.exciting_trajectory` finds a trajectory whose worst-case torque
+    over [0, m̄] stays within 60 % of every effort limit.
+
+    Returns:
+        ``(trajectory, m̄)``.
+
+    Raises:
+        InfeasibleError: not even the smallest bound of the ladder (or the given one) is feasible.
+    """
+    from arc_pin.errors import InfeasibleError
+    from arc_pin.parameters import make_parameter_space
     from arc_pin.trajectories import exciting_trajectory
 
-    return exciting_trajectory(
-        robot, n_harmonics=4, base_freq_hz=0.2, position_fraction=0.5, velocity_fraction=0.4, seed=seed
+    ladder = (float(payload_bound),) if payload_bound is not None else PAYLOAD_LADDER
+    err = None
+    for m in ladder:
+        space = make_parameter_space(robot, "payload", lower=0.0, upper=m, nominal=0.0)
+        try:
+            return exciting_trajectory(robot, space=space, seed=seed), m
+        except InfeasibleError as exc:
+            err = exc
+    raise InfeasibleError(
+        f"{robot.name} cannot carry even {ladder[-1]} kg along an exciting trajectory: {err}"
     )
+
+
+def arm_trajectory(robot, seed: int = 0):
+    """The exciting multi-sine of :func:`run` (:func:`arm_setup`'s trajectory)."""
+    return arm_setup(robot, seed)[0]
 
 
 def run(
@@ -66,15 +96,17 @@ def run(
     controller: str = "DCARC",
     uncertain: str = "payload",
     t_final: float = 10.0,
-    payload_mass: float = 2.0,
+    payload_mass: float | None = None,
     out_dir: Path | None = None,
     progress: bool = True,
     *,
+    payload_bound: float | None = None,
+    force: bool = False,
     control_dt: float = 1e-3,
     seed: int = 0,
     **gains,
 ) -> Report:
-    """Simulate ``controller`` on ``robot`` carrying an unknown ``payload_mass`` [kg].
+    """Simulate ``controller`` on ``robot`` carrying an unknown payload; the report has a verdict.
 
     Args:
         robot: a bundled / example-robot-data name, a URDF path, or a :class:`~arc_pin.robot.Robot`
@@ -83,66 +115,71 @@ def run(
         uncertain: ``"payload"`` or ``"links"`` (or any name of
             :func:`~arc_pin.parameters.make_parameter_space`).
         t_final: horizon [s].
-        payload_mass: true payload [kg] of the plant.
+        payload_mass: true payload [kg] of the plant (default: min(2 kg, m̄/2)).
         out_dir: if given, the tracking-error and torque figures are written there.
         progress: print a progress line.
+        payload_bound: m̄ [kg], the upper payload bound (default: from :func:`arm_setup`).
+        force: run even if the feasibility check fails.
         control_dt: control period [s].
         seed: seed of the exciting trajectory.
         **gains: gain overrides passed to ``make_controller``.
 
     Returns:
-        a :class:`~arc_pin.experiments.report.Report` with the indexes, ``payload_final`` and the
-        Result under ``results[controller]``.
+        a :class:`~arc_pin.experiments.report.Report` with the indexes, ``payload_final``,
+        ``verdict`` (``{"ok", "reasons", "checks"}``) and the Result under ``results[controller]``
+        (absent if the run diverged).
     """
     from arc_pin.control.presets import PARTS, _check_name, make_controller
-    from arc_pin.metrics import tracking_indexes
+    from arc_pin.errors import DivergenceError
     from arc_pin.parameters import make_parameter_space
     from arc_pin.robot import Robot, load_robot
-    from arc_pin.simulation.simulation import simulate
+    from arc_pin.simulation import simulate
+    from arc_pin.verdict import diverged, judge
 
     wall = time.perf_counter()
     nominal = robot if isinstance(robot, Robot) else load_robot(robot)
+    traj, bound = arm_setup(nominal, seed=seed, payload_bound=payload_bound)
+    if payload_mass is None:
+        payload_mass = min(2.0, 0.5 * bound)
     plant = nominal.with_payload_mass(payload_mass) if payload_mass else nominal
-    traj = arm_trajectory(nominal, seed=seed)
     lam = friction_rate(nominal, traj(0.0)[0])
     n_sub = int(min(50, max(1, np.ceil(lam * control_dt))))
     # friction at the desired velocity (desired compensation) is pure feed-forward: always model it
     desired = PARTS[_check_name(controller)]["compensation"] == "desired"
     include_friction = bool(lam * control_dt < 0.5 or desired)
-    space = make_parameter_space(nominal, uncertain, include_friction=include_friction)
-    uses_model = PARTS[_check_name(controller)]["compensation"] != "none"
-    if uncertain == "payload" and "theta0" not in gains and uses_model:
-        gains["theta0"] = np.zeros(1)
-    ctrl = make_controller(controller, nominal, traj, space, control_dt=control_dt, **gains)
+    box = {"lower": 0.0, "upper": bound, "nominal": 0.0} if uncertain == "payload" else {}
+    space = make_parameter_space(nominal, uncertain, include_friction=include_friction, **box)
+    ctrl = make_controller(controller, nominal, traj, space, control_dt=control_dt, force=force, **gains)
     if progress:
         print(
             f"run: {controller} on {nominal.name} (nv={nominal.nv}), uncertain={uncertain} (p={ctrl.p}), "
-            f"true payload {payload_mass} kg, {t_final} s ...",
+            f"true payload {payload_mass} kg in [0, {bound}] kg, {t_final} s ...",
             flush=True,
         )
-    res = simulate(plant, ctrl, t_final, control_dt=control_dt, physics_dt=control_dt / n_sub)
-    ix = tracking_indexes(res, t_final_window=min(3.0, 0.3 * t_final))
     data = {
         "robot": nominal.name,
+        "nv": nominal.nv,
         "controller": controller,
         "uncertain": uncertain,
         "t_final": t_final,
         "payload_true": payload_mass,
+        "payload_bound": bound,
+        "trajectory": {k: v for k, v in traj.info.items() if k != "payload_box"},
         "physics_substeps": n_sub,
         "friction_compensated": include_friction,
     }
-    for k in ("eM", "eF", "Lef", "L2e", "cu"):
-        data[k] = float(ix[k])
-    data["Lu"] = [float(x) for x in np.atleast_1d(ix["Lu"])]
-    e = res.q - res.qd
-    data["e_max_per_joint"] = np.abs(e).max(axis=0).tolist()
-    lines = [
+    head = (
         f"{controller} on {nominal.name} ({nominal.nv} joints), uncertain = {uncertain}, "
-        f"true payload {payload_mass} kg, Tf = {t_final} s",
-        f"  eM = {ix['eM']:.5f} rad, eF = {ix['eF']:.5f} rad, L[ef] = {ix['Lef']:.5f} rad, "
-        f"L2[e] = {ix['L2e']:.5f} rad, cu = {ix['cu']:.3f}",
-        "  L[u] = " + ", ".join(f"{x:.2f}" for x in data["Lu"]) + " N·m",
-    ]
+        f"true payload {payload_mass} kg in [0, {bound}] kg, Tf = {t_final} s"
+    )
+    try:
+        res = simulate(plant, ctrl, t_final, control_dt=control_dt, physics_dt=control_dt / n_sub)
+    except DivergenceError as exc:
+        v = diverged(exc.t, str(exc))
+        data["verdict"] = v.to_dict()
+        data["wall_s"] = time.perf_counter() - wall
+        return Report(name=NAME, text=head + "\n  FAILED: " + "; ".join(v.reasons), data=data, results={})
+    lines = [head, *_index_lines(res, t_final, data)]
     if ctrl.p:
         th = res.theta_hat[-1]
         if uncertain == "payload":
@@ -156,6 +193,16 @@ def run(
             data["mass_sum_final"] = total
             lines.append(f"  sum of estimated link masses at Tf: {total:.3f} kg")
         data["theta_final"] = th.tolist()
+    adapts = ctrl.p and PARTS[controller]["adaptation"] != "off" and "adaptation" not in gains
+    v = judge(
+        res,
+        joint_names=nominal.joint_names,
+        lower=space.lower if adapts else None,
+        upper=space.upper if adapts else None,
+        effort_limit=nominal.effort_limit,
+    )
+    data["verdict"] = v.to_dict()
+    lines.append("  verdict: ok" if v.ok else "  verdict: FAILED: " + "; ".join(v.reasons))
     data["wall_s"] = time.perf_counter() - wall
     figures = []
     if out_dir is not None:
@@ -171,3 +218,19 @@ def run(
     return Report(
         name=NAME, text="\n".join(lines), data=data, figures=figures, results={controller: res}, robot=plant
     )
+
+
+def _index_lines(res, t_final: float, data: dict) -> list[str]:
+    """The §7.4.1 indexes into ``data`` and as two text lines."""
+    from arc_pin.metrics import tracking_indexes
+
+    ix = tracking_indexes(res, t_final_window=min(3.0, 0.3 * t_final))
+    for k in ("eM", "eF", "Lef", "L2e", "cu"):
+        data[k] = float(ix[k])
+    data["Lu"] = [float(x) for x in np.atleast_1d(ix["Lu"])]
+    data["e_max_per_joint"] = np.abs(res.q - res.qd).max(axis=0).tolist()
+    return [
+        f"  eM = {ix['eM']:.5f} rad, eF = {ix['eF']:.5f} rad, L[ef] = {ix['Lef']:.5f} rad, "
+        f"L2[e] = {ix['L2e']:.5f} rad, cu = {ix['cu']:.3f}",
+        "  L[u] = " + ", ".join(f"{x:.2f}" for x in data["Lu"]) + " N·m",
+    ]

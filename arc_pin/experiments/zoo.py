@@ -1,0 +1,152 @@
+r"""The robot zoo: every name example-robot-data's loaders know, loaded and run, or refused with a reason.
+
+``arc-pin zoo`` (or ``python benchmarks/zoo.py``) calls :func:`reproduce`. For each name of
+``example_robot_data.ROBOTS`` (listed programmatically, :func:`robot_names`):
+
+1. :func:`~arc_pin.robots.load_robot` loads it (lenient inertia repair, mimic joints locked, a
+   gripper's fingers locked). A named error (:class:`~arc_pin.errors.ArcPinError`) is a
+   *refusal*: the table gives the class and the first line of its message (a floating base, no
+   moving joint, ...);
+2. :func:`~arc_pin.experiments.run_arm.arm_setup` finds its payload bound and exciting trajectory
+   (an :class:`~arc_pin.errors.InfeasibleError` here is a refusal too: "cannot carry 0.2 kg");
+3. DCARC, ASMC and DCRC(I) run for ``t_final`` (10 s) with an unknown payload within the bound
+   and default gains (:func:`~arc_pin.experiments.run_arm.run`). The **acceptance** of issue 8:
+   eF ≤ 0.01 rad for all three and DCARC's payload estimate at Tf within 10 % of the truth.
+
+:data:`VERIFIED` lists the arms that met the acceptance when the table in docs/robots.md was
+measured; ``tests/zoo`` checks them again (shorter) and ``arc-pin list`` offers only those.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from arc_pin.experiments.report import Report
+
+NAME = "zoo"
+DESCRIPTION = "every example-robot-data robot: loaded and run with DCARC, ASMC, DCRC(I), or refused"
+
+#: the controllers of the acceptance
+CONTROLLERS = ("DCARC", "ASMC", "DCRC(I)")
+#: acceptance: eF [rad] and the relative payload-estimate error of DCARC at Tf
+EF_MAX, ESTIMATE_TOL = 0.01, 0.10
+
+#: example-robot-data arms that met the acceptance in the measured table (docs/robots.md)
+VERIFIED = ("panda", "ur3", "ur5", "ur10")
+
+
+def robot_names() -> list[str]:
+    """Every robot name example-robot-data's loaders know (``example_robot_data.ROBOTS``), sorted."""
+    import example_robot_data as erd
+
+    return sorted(erd.ROBOTS)
+
+
+def survey(name: str, *, t_final: float = 10.0, controllers=CONTROLLERS) -> dict:
+    """Load ``name`` and run ``controllers``; or the named error that refused it.
+
+    Returns:
+        ``{"name", "status": "ran" | "refused", "error", "reason", "nv", "payload_bound",
+        "payload_true", "runs": {controller: {"eF", "payload_final", "verdict_ok", "reasons"}},
+        "accepted"}``.
+    """
+    from arc_pin.errors import ArcPinError
+    from arc_pin.experiments.run_arm import arm_setup, run
+    from arc_pin.robot import load_robot
+
+    row: dict = {"name": name, "status": "refused"}
+    try:
+        robot = load_robot(name, strict=False)
+        row["nv"] = robot.nv
+        _, bound = arm_setup(robot)
+    except ArcPinError as exc:
+        row.update(error=type(exc).__name__, reason=str(exc).strip().splitlines()[0][:300])
+        return row
+    row.update(status="ran", payload_bound=bound, runs={})
+    for c in controllers:
+        try:
+            rep = run(robot, c, "payload", t_final=t_final, progress=False)
+        except ArcPinError as exc:
+            row["runs"][c] = {"error": type(exc).__name__, "reason": str(exc).splitlines()[0][:200]}
+            continue
+        d = rep.data
+        row["payload_true"] = d["payload_true"]
+        row["runs"][c] = {
+            "eF": d.get("eF"),
+            "payload_final": d.get("payload_final"),
+            "verdict_ok": d["verdict"]["ok"],
+            "reasons": d["verdict"]["reasons"],
+        }
+    row["accepted"] = accepted(row)
+    return row
+
+
+def accepted(row: dict) -> bool:
+    """The acceptance of issue 8 on one surveyed row (see the module docstring)."""
+    runs = row.get("runs") or {}
+    if any(runs.get(c, {}).get("eF") is None for c in CONTROLLERS):
+        return False
+    if any(runs[c]["eF"] > EF_MAX for c in CONTROLLERS):
+        return False
+    est, true = runs["DCARC"].get("payload_final"), row.get("payload_true")
+    return est is not None and true and abs(est - true) <= ESTIMATE_TOL * true
+
+
+def table(rows: list[dict]) -> str:
+    """The Markdown table of :func:`survey` rows (arm, DoF, eF per controller, estimate, outcome)."""
+    lines = [
+        "| robot | DoF | payload bound / true [kg] | eF DCARC | eF ASMC | eF DCRC(I) "
+        "| DCARC estimate [kg] | outcome |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        if r["status"] == "refused":
+            lines.append(
+                f"| {r['name']} | {r.get('nv', '–')} | – | – | – | – | – | refused: `{r['error']}`: "
+                f"{r['reason'].replace('|', '/')} |"
+            )
+            continue
+        runs = r["runs"]
+
+        def ef(c, runs=runs):
+            v = runs.get(c, {}).get("eF")
+            return f"{v:.4f}" if v is not None else runs.get(c, {}).get("error", "–")
+
+        est = runs.get("DCARC", {}).get("payload_final")
+        outcome = "**accepted**" if r["accepted"] else "fails the acceptance"
+        lines.append(
+            f"| {r['name']} | {r['nv']} | {r['payload_bound']:g} / {r.get('payload_true', 0):g} | "
+            f"{ef('DCARC')} | {ef('ASMC')} | {ef('DCRC(I)')} | "
+            f"{'–' if est is None else f'{est:.3f}'} | {outcome} |"
+        )
+    return "\n".join(lines)
+
+
+def reproduce(
+    out: Path | None = None,
+    *,
+    t_final: float = 10.0,
+    names: list[str] | None = None,
+    progress: bool = True,
+    quick: bool = False,
+) -> Report:
+    """Survey every name (or ``names``) and return the table as a report (``out``: writes zoo.md)."""
+    todo = list(names or robot_names())
+    rows = []
+    wall = time.perf_counter()
+    for n in todo:
+        t0 = time.perf_counter()
+        rows.append(survey(n, t_final=2.0 if quick else t_final))
+        if progress:
+            r = rows[-1]
+            what = "accepted" if r.get("accepted") else r.get("error", "fails")
+            print(f"zoo: {n}: {r['status']} ({what}) in {time.perf_counter() - t0:.1f} s", flush=True)
+    text = table(rows)
+    figures = []
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "zoo.md").write_text(text + "\n")
+    data = {"t_final": t_final, "rows": rows, "wall_s": time.perf_counter() - wall}
+    return Report(name=NAME, text=text, data=data, figures=figures, results={})
