@@ -232,14 +232,23 @@ def mesh_files(gm: Any) -> list[Path]:
 
 
 def tinted(gm: Any, rgba: tuple[float, float, float, float]) -> Any:
-    """A copy of ``gm`` whose every object has the colour ``rgba``, meshes' own materials overridden."""
+    """A copy of ``gm`` whose every object has the colour ``rgba``, meshes' own materials overridden.
+
+    A Collada file keeps its own (opaque) materials in Meshcat whatever the object's colour, so a
+    Collada mesh is drawn here from the triangles Pinocchio loaded (its BVH, already scaled by the
+    mesh scale), which take the colour.
+    """
+    import coal
     import pinocchio as pin
 
     out = pin.GeometryModel()
     for go in gm.geometryObjects:
         c = go.copy()
         c.meshColor = np.array(rgba, dtype=float)
-        c.overrideMaterial = True  # a Collada mesh keeps its own opaque material otherwise
+        c.overrideMaterial = True
+        g = c.geometry
+        if Path(c.meshPath).suffix.lower() == ".dae" and isinstance(g, coal.BVHModelBase) and g.num_vertices:
+            c.meshPath, c.meshScale = "", np.ones(3)
         out.addGeometryObject(c)
     return out
 

@@ -79,13 +79,16 @@ def test_erd_arm_loaded_by_path_is_drawn_from_its_meshes(chromium, probe, tmp_pa
     )
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # every mesh found: no substitution warning
-        meshed = Viewer(ur5, ghost=False)
+        meshed = Viewer(ur5)
     with meshed as v:
         files = mesh_files(v.visual_model)
         assert len(files) == v.visual_model.ngeoms == 7 and {f.suffix for f in files} == {".dae"}
         assert all(path.parents[1] in f.parents for f in files)  # ur_description/meshes/ur5/visual/*.dae
         with v.browser(width=640, height=620, chromium=chromium):
             img, empty = _with_and_without_robot(v, q, path=tmp_path / "ur5_meshes.png")
+            v.set_visible("robot", False)
+            v.display_ghost(q)  # the translucent copy, alone
+            ghost = v.screenshot(tmp_path / "ur5_ghost.png")
     with pytest.warns(UserWarning, match="no visual geometry"), Viewer(bare, ghost=False) as v:
         with v.browser(width=640, height=620, chromium=chromium):
             sticks, empty2 = _with_and_without_robot(v, q, path=tmp_path / "ur5_shapes.png")
@@ -96,6 +99,9 @@ def test_erd_arm_loaded_by_path_is_drawn_from_its_meshes(chromium, probe, tmp_pa
     region = mesh_px | stick_px
     assert (mesh_px ^ stick_px)[region].mean() > 0.25, (mesh_px ^ stick_px)[region].mean()
     assert probe.changed(img, sticks)[region].mean() > 0.3
+    # the ghost covers the arm's place in other colours than the opaque meshes (not the Collada materials)
+    ghost_px = probe.changed(ghost, empty)
+    assert ghost_px.sum() > 0.5 * mesh_px.sum() and probe.changed(ghost, img)[mesh_px].mean() > 0.5
     assert probe.servers() == []
 
 

@@ -115,9 +115,9 @@ def test_tinted_copy_overrides_every_material(panda):
     assert gm.ngeoms == panda.visual_model.ngeoms
     assert all(g.overrideMaterial for g in gm.geometryObjects)
     np.testing.assert_allclose([g.meshColor for g in gm.geometryObjects], [geo.GHOST_RGBA] * gm.ngeoms)
-    assert not all(
-        g.overrideMaterial for g in panda.visual_model.geometryObjects
-    )  # the original is untouched
+    # the Panda's Collada files (which keep their own materials in Meshcat) become triangle meshes
+    assert geo.mesh_files(gm) == [] and all(g.geometry.num_vertices > 0 for g in gm.geometryObjects)
+    assert len(geo.mesh_files(panda.visual_model)) == gm.ngeoms  # the original is untouched
 
 
 def test_arrow_points_along_the_force_with_its_length():
