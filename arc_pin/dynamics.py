@@ -18,12 +18,11 @@ builds it from two standard regressor calls.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
-from arc_pin.errors import NonFiniteError, ShapeError
+from arc_pin._checks import as_vector, symmetric
+from arc_pin.errors import ShapeError
 
 __all__ = [
     "check_state",
@@ -32,6 +31,8 @@ __all__ = [
     "dynamic_parameters",
     "full_regressor",
     "gravity",
+    "gravity_free_model",
+    "SlotineLiRegressor",
     "mass_matrix",
     "n_phi",
     "slotine_li_regressor",
@@ -66,13 +67,6 @@ def dynamic_parameters(model: pin.Model) -> np.ndarray:
 _NAMES = ("q", "dq", "dqr", "ddqr")
 
 
-def _as_vector(x, n: int, name: str) -> np.ndarray:
-    a = x if type(x) is np.ndarray and x.dtype == np.float64 else np.asarray(x, dtype=float)
-    if a.shape != (n,):
-        raise ShapeError(f"{name} must have shape ({n},), got {a.shape}")
-    return a
-
-
 def check_state(model: pin.Model, q, dq, dqr, ddqr) -> tuple[np.ndarray, ...]:
     """Validate shapes and finiteness of a state/reference tuple; return float arrays.
 
@@ -80,71 +74,83 @@ def check_state(model: pin.Model, q, dq, dqr, ddqr) -> tuple[np.ndarray, ...]:
         ShapeError: a vector does not have shape (nq,) or (nv,).
         NonFiniteError: a vector contains NaN or infinity.
     """
-    nv = model.nv
-    out = (
-        _as_vector(q, model.nq, "q"),
-        _as_vector(dq, nv, "dq"),
-        _as_vector(dqr, nv, "dqr"),
-        _as_vector(ddqr, nv, "ddqr"),
-    )
-    # one cheap test (a NaN or inf makes the sum of squares non-finite); the exact per-vector test
-    # only when it fails (non-finite input, or finite but huge values that overflow the squares)
-    if not math.isfinite(out[0].dot(out[0]) + out[1].dot(out[1]) + out[2].dot(out[2]) + out[3].dot(out[3])):
-        for name, a in zip(_NAMES, out, strict=True):
-            if not np.isfinite(a).all():
-                raise NonFiniteError(f"{name} must be finite, got {a}")
-    return out
+    nq, nv = model.nq, model.nv
+    sizes = (nq, nv, nv, nv)
+    return tuple(as_vector(x, m, k) for x, m, k in zip((q, dq, dqr, ddqr), sizes, _NAMES, strict=True))
 
 
-_CACHE_ATTR = "_arc_pin_gravity_free"
+# --- the gravity-free copy: immutable, shared; its Data and buffers: per caller's Data ----------
+_MODEL0_ATTR = "_arc_pin_gravity_free"  # on a pin.Model: its gravity-free copy (never mutated)
+_DATA0_ATTR = "_arc_pin_gravity_free_data"  # on a pin.Data: (model0, data0 of model0, u, w)
 _torque_regressor = pin.computeJointTorqueRegressor
 
 
-def _gravity_free(model: pin.Model) -> tuple:
-    """A gravity-free copy of ``model`` and its helpers, cached on the model.
+def gravity_free_model(model: pin.Model) -> pin.Model:
+    """A copy of ``model`` with gravity switched off, made once and cached on ``model``.
 
-    The entry is (model copy, its Data, zeros (nv,), halves (nv,), the optional compiled
-    polarization or None, and its two (nv,) buffers).
-
-    A torque regressor depends on the kinematics only (not on the inertias), so the copy stays valid
-    while the joint placements and joint types of ``model`` are not edited in place.
+    The copy is never modified after it is made, so threads may share it (Pinocchio's functions take
+    the model by const reference); every user pairs it with its own ``pin.Data``. A torque regressor
+    depends on the kinematics only, so the copy stays valid while the joint placements and joint
+    types of ``model`` are not edited in place (then call :func:`clear_cache`).
     """
     try:
-        return getattr(model, _CACHE_ATTR)
+        return getattr(model, _MODEL0_ATTR)
     except AttributeError:
         pass
     m0 = model.copy()
     m0.gravity = pin.Motion.Zero()
-    zeros = np.zeros(model.nv)
-    zeros.setflags(write=False)
-    halves = np.full(model.nv, 0.5)  # array * array is cheaper than array * Python float in numpy
-    halves.setflags(write=False)
-    entry = (m0, m0.createData(), zeros, halves, _polarizer(), np.zeros(model.nv), np.zeros(model.nv))
-    setattr(model, _CACHE_ATTR, entry)
-    return entry
+    setattr(model, _MODEL0_ATTR, m0)
+    return m0
 
 
-def _polarizer():
-    """The compiled polarization (u, w) of the optional numba kernels, or None (NumPy expressions).
+def _companion(model: pin.Model, data: pin.Data) -> tuple:
+    """(model0, data0, u, w, zeros) for ``data``: the gravity-free Data and buffers live on the caller's Data.
 
-    None when numba is not installed or ``ARC_PIN_NO_NUMBA`` is set (read when a model's cache entry
-    is made). Saves two of the three small NumPy operations per call (≈ 0.4 µs).
+    Pinocchio's contract is one ``pin.Data`` per thread; keeping the mutable companions on it (not on
+    the shared model) makes :func:`slotine_li_regressor` safe under that same contract.
     """
-    import os
-
-    if os.environ.get("ARC_PIN_NO_NUMBA", "").strip() not in ("", "0"):
-        return None
-    try:
-        from arc_pin.control._kernels import polarize
-    except ImportError:
-        return None
-    return polarize
+    m0 = gravity_free_model(model)
+    entry = getattr(data, _DATA0_ATTR, None)
+    if entry is None or entry[0] is not m0:
+        zeros = np.zeros(model.nv)
+        zeros.setflags(write=False)
+        entry = (m0, m0.createData(), np.zeros(model.nv), np.zeros(model.nv), zeros)
+        setattr(data, _DATA0_ATTR, entry)
+    return entry
 
 
 def clear_cache(model: pin.Model) -> None:
     """Forget the cached gravity-free copy of ``model`` (call after editing its kinematics in place)."""
-    if hasattr(model, _CACHE_ATTR):
-        delattr(model, _CACHE_ATTR)
+    if hasattr(model, _MODEL0_ATTR):
+        delattr(model, _MODEL0_ATTR)
+
+
+class SlotineLiRegressor:
+    r"""The Slotine–Li regressor of one model with its own ``pin.Data`` objects and buffers.
+
+    ``SlotineLiRegressor(model)(q, dq, dqr, ddqr)`` is :func:`slotine_li_regressor` with Data owned by
+    the object: build one per thread (nothing mutable is shared with other regressors of the same
+    model). The attributes ``model``, ``data`` (of ``model``), ``model0`` (its gravity-free copy) and
+    ``data0`` are the two Pinocchio calls :math:`Y = Y(q, u, \ddot q_r) - Y^0(q, w, 0)` for callers
+    that make them themselves (the compiled controller step).
+    """
+
+    def __init__(self, model: pin.Model):
+        self.model = model
+        self.data = model.createData()
+        self.model0 = gravity_free_model(model)
+        self.data0 = self.model0.createData()
+        self.zeros = np.zeros(model.nv)
+        self.zeros.setflags(write=False)
+
+    def __call__(self, q, dq, dqr, ddqr, *, check: bool = True) -> np.ndarray:
+        r""":math:`Y(q, \dot q, \dot q_r, \ddot q_r)` (nv, 10 nb), see :func:`slotine_li_regressor`."""
+        if check:
+            q, dq, dqr, ddqr = check_state(self.model, q, dq, dqr, ddqr)
+        u = (dq + dqr) * 0.5
+        Y = _torque_regressor(self.model, self.data, q, u, ddqr)
+        Y -= _torque_regressor(self.model0, self.data0, q, u - dqr, self.zeros)
+        return Y
 
 
 def slotine_li_regressor(
@@ -184,8 +190,10 @@ def slotine_li_regressor(
 
     For :math:`\dot q_r = \dot q` this is :math:`Y(q, \dot q, \ddot q_r)` exactly (w = 0).
     The gravity-free model :math:`Y^0` uses is a copy of ``model`` cached on the model object (a
-    regressor depends on the kinematics only); after editing a model's joint placements in place
-    call :func:`clear_cache`. Not thread-safe for one model shared between threads.
+    regressor depends on the kinematics only; see :func:`gravity_free_model`); after editing a
+    model's joint placements in place call :func:`clear_cache`. Its ``pin.Data`` and buffers are
+    kept on ``data``, so the function is thread-safe when each thread passes its own ``data``
+    (Pinocchio's own rule); :class:`SlotineLiRegressor` owns its Data.
 
     Args:
         model: the Pinocchio model (only its kinematics and gravity are used).
@@ -201,24 +209,15 @@ def slotine_li_regressor(
     """
     if check:
         q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
-    try:
-        m0, d0, zeros, halves, pol, u, w = getattr(model, _CACHE_ATTR)
-    except AttributeError:
-        m0, d0, zeros, halves, pol, u, w = _gravity_free(model)
-    if pol is not None:
-        try:
-            pol(dq, dqr, u, w)  # u = (dq + dqr) / 2, w = u - dqr, into the cached buffers
-        except TypeError:  # not float64 C-contiguous vectors: the NumPy expressions
-            pol = None
-        else:
-            Y = _torque_regressor(model, data, q, u, ddqr)
-            Y -= _torque_regressor(m0, d0, q, w, zeros)
-            return Y
-    u = dq + dqr
-    u *= halves
+    entry = getattr(data, _DATA0_ATTR, None)
+    if entry is None or entry[0] is not getattr(model, _MODEL0_ATTR, None):
+        entry = _companion(model, data)
+    m0, d0, u, w, zeros = entry
+    np.add(dq, dqr, out=u)
+    u *= 0.5  # u = (dq + dqr) / 2
+    np.subtract(u, dqr, out=w)  # w = (dq - dqr) / 2
     Y = _torque_regressor(model, data, q, u, ddqr)
-    u -= dqr  # now w = (dq - dqr) / 2
-    Y -= _torque_regressor(m0, d0, q, u, zeros)
+    Y -= _torque_regressor(m0, d0, q, w, zeros)
     return Y
 
 
@@ -270,8 +269,7 @@ def full_regressor(
 
 def mass_matrix(model: pin.Model, data: pin.Data, q) -> np.ndarray:
     """Joint-space inertia matrix :math:`M(q)` (nv, nv) [kg·m²], armature included, symmetric."""
-    M = pin.crba(model, data, np.asarray(q, float))
-    return np.triu(M) + np.triu(M, 1).T
+    return symmetric(pin.crba(model, data, np.asarray(q, float)))
 
 
 def coriolis_matrix(model: pin.Model, data: pin.Data, q, dq) -> np.ndarray:

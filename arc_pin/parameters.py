@@ -22,16 +22,33 @@ the linear parametrization (7.2) of Yao (1996) (:math:`f_0 = W\phi_0`, :math:`Y 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from arc_pin.dynamics import check_state, dynamic_parameters, n_phi, slotine_li_regressor
+from arc_pin._checks import as_vector
+from arc_pin._jit import jit
+from arc_pin.dynamics import (
+    SlotineLiRegressor,
+    check_state,
+    dynamic_parameters,
+    n_phi,
+    slotine_li_regressor,
+)
 from arc_pin.errors import BoundsError, NonFiniteError, ParameterError, ShapeError
 
-__all__ = ["PRESETS", "PARAM_NAMES", "ParameterSpace", "make_parameter_space"]
+__all__ = [
+    "PRESETS",
+    "PARAM_NAMES",
+    "ParameterSpace",
+    "RegressorLayout",
+    "SpaceRegressor",
+    "make_parameter_space",
+    "map_columns",
+]
 
 #: Pinocchio's order of the 10 dynamic parameters of a body.
 PARAM_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
@@ -41,15 +58,153 @@ PRESETS = ("payload", "payload_inertial", "scara_p", "links", "base", "friction"
 DEFAULT_PAYLOAD_BOUNDS = (-1e-5, 10.0 + 1e-5)
 
 
-def _vector(x, n: int, what: str) -> np.ndarray:
-    a = np.array(x, dtype=float)
-    if a.ndim == 0 and n == 1:
-        a = a.reshape(1)
-    if a.shape != (n,):
-        raise ShapeError(f"{what} must have shape ({n},), got {a.shape}")
-    if not np.isfinite(a).all():
-        raise NonFiniteError(f"{what} must be finite, got {a}")
-    return a
+_vector = as_vector
+
+
+@jit
+def map_columns(Ysl, dq, ddqr, identity, rows, P_rows, phi0_rb, nominal, tail_kind, tail_joint, P_tail):
+    r"""The linear parametrization (7.2) :math:`(f_0, Y)` from the Slotine–Li regressor :math:`Y_{SL}`.
+
+    .. math::
+        Y = Y_{SL}[:, r]\,P_r + (\text{friction/armature columns}),\qquad
+        f_0 = Y_{SL}\,\phi_{0,rb} + J_{a0}\circ\ddot q_r + F_{v0}\circ\dot q
+            + F_{c0}\circ\mathrm{sign}(\dot q)
+
+    with the arrays of a :class:`RegressorLayout` (its :meth:`~RegressorLayout.args`): ``identity``
+    (:math:`Y = Y_{SL}`), ``rows`` :math:`r` and ``P_rows`` :math:`P_r` (the rigid-body rows of
+    :math:`P` that are non-zero), ``phi0_rb`` (empty when zero), ``nominal`` (3, nv) = the nominal
+    armature, viscous and Coulomb coefficients, and one entry per uncertain friction/armature row of
+    :math:`P` (``tail_kind`` 0 armature, 1 viscous, 2 Coulomb; ``tail_joint``; ``P_tail``).
+    Returns new arrays ``f0`` (nv,) and ``Y`` (nv, p).
+    """
+    n = dq.shape[0]
+    p = P_rows.shape[1]
+    if identity:
+        Y = Ysl.copy() if tail_kind.shape[0] else Ysl
+    elif rows.shape[0]:
+        Y = Ysl[:, rows] @ P_rows
+    else:
+        Y = np.zeros((n, p))
+    f0 = Ysl @ phi0_rb if phi0_rb.shape[0] else np.zeros(n)
+    f0 = f0 + nominal[0] * ddqr
+    f0 = f0 + nominal[1] * dq
+    f0 = f0 + nominal[2] * np.sign(dq)
+    for t in range(tail_kind.shape[0]):
+        j = tail_joint[t]
+        k = tail_kind[t]
+        s = ddqr[j] if k == 0 else (dq[j] if k == 1 else np.sign(dq[j]))
+        Y[j] += s * P_tail[t]
+    return f0, Y
+
+
+@dataclass(frozen=True)
+class RegressorLayout:
+    r"""How a :class:`ParameterSpace` maps the regressor columns: the arguments of :func:`map_columns`.
+
+    The public contract between a parameter space and the code that forms :math:`(f_0, Y)` from
+    Pinocchio's regressor itself (the compiled controller step). Arrays are read-only.
+
+    Attributes:
+        nb, nv, p: bodies, joints, parameters.
+        identity: :math:`Y = Y_{SL}` (θ is every link parameter, ``"links"``).
+        rows: the rigid-body rows of :math:`P` that are non-zero (int64, columns of :math:`Y_{SL}`).
+        P_rows: those rows of :math:`P`, (len(rows), p).
+        phi0_rb: :math:`\phi_0` of the links (10 nb,), or empty when it is zero.
+        nominal: (3, nv) nominal armature, viscous and Coulomb coefficients (rows of :math:`\phi_0`).
+        tail_kind, tail_joint, P_tail: the uncertain armature/friction rows of :math:`P`.
+        needs_rigid_body: whether :math:`Y_{SL}` is needed at all.
+    """
+
+    nb: int
+    nv: int
+    p: int
+    identity: bool
+    rows: np.ndarray
+    P_rows: np.ndarray
+    phi0_rb: np.ndarray
+    nominal: np.ndarray
+    tail_kind: np.ndarray
+    tail_joint: np.ndarray
+    P_tail: np.ndarray
+    needs_rigid_body: bool
+
+    @classmethod
+    def of(cls, phi0: np.ndarray, P: np.ndarray, nb: int, nv: int) -> RegressorLayout:
+        r"""The layout of :math:`\phi = \phi_0 + P\theta` for ``nb`` bodies and ``nv`` joints."""
+        k = 10 * nb
+        p = P.shape[1]
+        nz = np.nonzero(np.any(P != 0.0, axis=1))[0]
+        rows = nz[nz < k].astype(np.int64)
+        tail = nz[nz >= k]
+        Prb = P[:k]
+        identity = bool(p == k and np.array_equal(Prb, np.eye(k)))
+        phi0_rb = phi0[:k] if np.any(phi0[:k] != 0.0) else np.zeros(0)
+
+        def ro(a, dtype=float):
+            a = np.ascontiguousarray(a, dtype=dtype)
+            a.setflags(write=False)
+            return a
+
+        return cls(
+            nb=nb,
+            nv=nv,
+            p=p,
+            identity=identity,
+            rows=ro(rows, np.int64),
+            P_rows=ro(P[rows].reshape(rows.size, p)),
+            phi0_rb=ro(phi0_rb),
+            nominal=ro(phi0[k:].reshape(3, nv)),
+            tail_kind=ro((tail - k) // nv, np.int64),
+            tail_joint=ro((tail - k) % nv, np.int64),
+            P_tail=ro(P[tail].reshape(tail.size, p)),
+            needs_rigid_body=bool(rows.size) or bool(phi0_rb.size),
+        )
+
+    def args(self) -> tuple:
+        """The arguments of :func:`map_columns` after ``(Ysl, dq, ddqr)``, in its order."""
+        return (
+            self.identity,
+            self.rows,
+            self.P_rows,
+            self.phi0_rb,
+            self.nominal,
+            self.tail_kind,
+            self.tail_joint,
+            self.P_tail,
+        )
+
+
+class SpaceRegressor:
+    r"""The (f0, Y) callable (7.2) of a :class:`ParameterSpace` on one model, owning its buffers.
+
+    ``reg = space.bind(model)``; ``f0, Y = reg(q, dq, dqr, ddqr)``. It owns a
+    :class:`~arc_pin.dynamics.SlotineLiRegressor` (its ``pin.Data`` objects), so two regressors of one
+    model can run in two threads; one regressor must not be called from two threads at once.
+
+    Attributes:
+        space: the parameter space; model: the ``pin.Model``; layout: ``space.layout``;
+        slotine_li: the :class:`~arc_pin.dynamics.SlotineLiRegressor`.
+    """
+
+    def __init__(self, space: ParameterSpace, model: pin.Model):
+        if model.nv != space.nv or model.njoints - 1 != space.nb:
+            raise ShapeError(
+                f"model has nv={model.nv}, nb={model.njoints - 1}; this parameter space "
+                f"expects nv={space.nv}, nb={space.nb}"
+            )
+        self.space = space
+        self.model = model
+        self.layout = space.layout
+        self.slotine_li = SlotineLiRegressor(model)
+        self._args = space.layout.args()
+        self._empty = np.zeros((model.nv, 0))
+
+    def __call__(self, q, dq, dqr, ddqr, *, check: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """``(f0 (nv,), Y (nv, p))`` at the state; ``check=True`` validates shapes and finiteness."""
+        if check:
+            q, dq, dqr, ddqr = check_state(self.model, q, dq, dqr, ddqr)
+        Ysl = self.slotine_li(q, dq, dqr, ddqr, check=False) if self.layout.needs_rigid_body else self._empty
+        return map_columns(Ysl, dq, ddqr, *self._args)
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -128,48 +283,12 @@ class ParameterSpace:
         self._precompute()
 
     def _precompute(self) -> None:
-        k = 10 * self.nb
-        nv = self.nv
-        rows = np.nonzero(np.any(self.P != 0.0, axis=1))[0]
-        rr = rows[rows < k]  # rigid-body rows of P
-        if rr.size and rr[-1] - rr[0] + 1 == rr.size:  # contiguous: a view, no copy per call
-            self._rr = slice(int(rr[0]), int(rr[-1]) + 1)
-        else:
-            self._rr = rr
-        self._n_rr = rr.size
-        self._P_rr = np.ascontiguousarray(self.P[rr])
-        tail = rows[rows >= k]
-        self._n_tail = tail.size
-        self._tail_joint = (tail - k) % nv
-        self._tail_kind = (tail - k) // nv  # 0 armature, 1 viscous, 2 Coulomb
-        self._P_tail = np.ascontiguousarray(self.P[tail])
-        self._E = np.zeros((nv, tail.size))
-        self._E[self._tail_joint, np.arange(tail.size)] = 1.0
-        self._phi0_rb = np.ascontiguousarray(self.phi0[:k])
-        self._phi0_rb_nz = bool(np.any(self._phi0_rb != 0.0))
-        self._need_rb = bool(rr.size) or self._phi0_rb_nz
-        # selection matrices (links, base): Y is a column selection of Y_SL, no product needed
-        Prb = self.P[:k]
-        nnz = np.count_nonzero(Prb, axis=0)
-        self._identity = False
-        self._sel = None
-        if (
-            rr.size
-            and np.all(nnz <= 1)
-            and np.all(Prb[Prb != 0.0] == 1.0)
-            and len(set(np.argmax(Prb != 0, axis=0)[nnz == 1])) == int(np.sum(nnz == 1))
-        ):
-            cols = np.nonzero(nnz == 1)[0]
-            rows_of = np.argmax(Prb[:, cols] != 0, axis=0)
-            if cols.size == self.p == k and np.array_equal(rows_of, np.arange(k)):
-                self._identity = True
-            else:
-                self._sel = (cols, rows_of)
-        arm0, visc0, coul0 = (self.phi0[k + i * nv : k + (i + 1) * nv].copy() for i in range(3))
-        self._arm0 = arm0 if np.any(arm0 != 0.0) else None
-        self._visc0 = visc0 if np.any(visc0 != 0.0) else None
-        self._coul0 = coul0 if np.any(coul0 != 0.0) else None
-        self._need_sign = self._coul0 is not None or bool(np.any(self._tail_kind == 2))
+        #: the public column layout (what :func:`map_columns` and the compiled controller read)
+        self.layout = RegressorLayout.of(self.phi0, self.P, self.nb, self.nv)
+
+    def bind(self, model: pin.Model) -> SpaceRegressor:
+        """The (f0, Y) callable of this space on ``model``, owning its ``pin.Data`` (one per thread)."""
+        return SpaceRegressor(self, model)
 
     # --- value-object API -------------------------------------------------------------------
     @property
@@ -254,36 +373,12 @@ class ParameterSpace:
                     f"expects nv={self.nv}, nb={self.nb}"
                 )
             q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
-        if self._need_rb:
+        L = self.layout
+        if L.needs_rigid_body:
             Ysl = slotine_li_regressor(model, data, q, dq, dqr, ddqr, check=False)
-            # ndarray.dot: less call overhead than @ on small arrays; skipped when phi0_rb = 0 ("links")
-            f0 = Ysl.dot(self._phi0_rb) if self._phi0_rb_nz else None
-            if self._identity:
-                Y = Ysl
-            elif self._sel is not None:
-                Y = np.zeros((self.nv, self.p))
-                Y[:, self._sel[0]] = Ysl[:, self._sel[1]]
-            elif self._n_rr:
-                Y = Ysl[:, self._rr].dot(self._P_rr)
-            else:
-                Y = np.zeros((self.nv, self.p))
         else:
-            f0 = None
-            Y = np.zeros((self.nv, self.p))
-        sgn = np.sign(dq) if self._need_sign else None
-        # f0 = W phi0: the terms that are not identically zero (the first one allocates f0)
-        if self._arm0 is not None:
-            f0 = self._arm0 * ddqr if f0 is None else np.add(f0, self._arm0 * ddqr, out=f0)
-        if self._visc0 is not None:
-            f0 = self._visc0 * dq if f0 is None else np.add(f0, self._visc0 * dq, out=f0)
-        if self._coul0 is not None:
-            f0 = self._coul0 * sgn if f0 is None else np.add(f0, self._coul0 * sgn, out=f0)
-        if f0 is None:
-            f0 = np.zeros(self.nv)
-        if self._n_tail:
-            s = np.stack((ddqr, dq, sgn if sgn is not None else dq))[self._tail_kind, self._tail_joint]
-            Y += (self._E * s) @ self._P_tail
-        return f0, Y
+            Ysl = np.zeros((self.nv, 0))
+        return map_columns(Ysl, dq, ddqr, *L.args())
 
 
 # --------------------------------------------------------------------------------------------
@@ -629,7 +724,7 @@ def _no_more(options: dict, kind: str) -> None:
         raise ParameterError(f"unknown option(s) {sorted(options)} for parameter space {kind!r}")
 
 
-_BUILDERS = {
+_BUILDERS: dict[str, Callable[..., ParameterSpace]] = {
     "payload": _payload,
     "payload_inertial": _payload_inertial,
     "scara_p": _scara_p,

@@ -11,9 +11,8 @@ interleaved batch by batch (so that machine load hits every candidate alike):
 
 ``ratio`` is the median over batches of (time of the candidate) / (time of the standard call in the
 neighbouring batch). Goal (issue 2): Slotine–Li on the Panda ≤ 2.5× one standard call. Nothing here
-is asserted in tests. With numba installed (the ``fast`` extra) the polarization
-:math:`u = (\dot q + \dot q_r)/2, w = u - \dot q_r` is one compiled call (the note says
-``polarize=numba``); ``ARC_PIN_NO_NUMBA=1`` times the NumPy expressions.
+is asserted in tests. The polarization :math:`u = (\dot q + \dot q_r)/2, w = u - \dot q_r` is three
+in-place NumPy operations into buffers kept on the caller's ``pin.Data``.
 """
 
 from __future__ import annotations
@@ -108,10 +107,6 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
                 t_ref = _batch_us(std, states, batch)
                 times[k][r] = _batch_us(fn, states, batch)
                 ratios[k][r] = times[k][r] / t_ref
-        from arc_pin.dynamics import _CACHE_ATTR
-
-        entry = getattr(model, _CACHE_ATTR, None)
-        pol = "numba" if entry is not None and entry[4] is not None else "numpy"
         for k in cands:
             row = {
                 "name": k,
@@ -123,8 +118,7 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
             }
             if k == "slotine_li_regressor":
                 row["goal"] = SL_GOAL
-                row["note"] = f"polarize={pol}"
                 if name == "panda":
-                    row["note"] += f"; goal <= {SL_GOAL}x: {'met' if row['ratio'] <= SL_GOAL else 'NOT met'}"
+                    row["note"] = f"goal <= {SL_GOAL}x: {'met' if row['ratio'] <= SL_GOAL else 'NOT met'}"
             rows.append(row)
     return rows

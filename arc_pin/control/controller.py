@@ -47,91 +47,114 @@ step followed by the clip onto :math:`\bar\Omega_\theta` (the discrete (7.28),
 :meth:`~arc_pin.control.projection.BoxProjection.step`), the gains by forward Euler. At
 :meth:`ARCController.reset` the compensator starts from (7.12), so :math:`\sigma(t_0) = 0`.
 
-Speed. With numba installed (``pip install arc_pin[fast]``) :meth:`ARCController.step` runs the
-arithmetic of one period in a compiled kernel (:mod:`arc_pin.control._kernels`, compiled or loaded
-from numba's on-disk cache when the controller is built, never in ``step``); with ``"actual"``
-compensation on a :class:`~arc_pin.parameters.ParameterSpace` regressor the step makes the two
-Pinocchio calls of :func:`~arc_pin.dynamics.slotine_li_regressor` itself and the kernel forms
-:math:`Y`, :math:`f_0`. Without numba, or with the environment variable ``ARC_PIN_NO_NUMBA=1`` at
-construction, the NumPy code below runs; both give the same torques and estimates to rounding
-(:attr:`ARCController.uses_kernel` tells which). Parameters are read at construction: change gains
-by building a new controller.
+The law is written once (:mod:`arc_pin.control.law`: an immutable :class:`~arc_pin.control.law.LawSpec`,
+an explicit :class:`~arc_pin.control.law.LawState` and the step functions composed of the parts'
+array functions). With numba installed (``pip install arc_pin[fast]``) those functions are
+compiled (or loaded from numba's on-disk cache) when the first controller is built, never in
+``step``; without numba, or with ``ARC_PIN_NO_NUMBA=1`` set before ``import arc_pin``, Python runs
+the same source (:attr:`ARCController.uses_kernel` tells which). With ``"actual"`` compensation on
+a :class:`~arc_pin.parameters.SpaceRegressor` (what ``make_controller`` builds) the step makes the
+two Pinocchio calls of :func:`~arc_pin.dynamics.slotine_li_regressor` itself and forms :math:`Y`,
+:math:`f_0` by :func:`~arc_pin.parameters.map_columns` with the space's public
+:class:`~arc_pin.parameters.RegressorLayout`. Parameters are read at construction: change gains by
+building a new controller.
+
+Threading: a controller owns every mutable buffer it uses (its state, its cache, its own
+``pin.Data``); two controllers may run in two threads, one controller must not.
 """
 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
+from arc_pin._checks import as_gain_matrix
+from arc_pin._jit import NUMBA, compiled_entry
+from arc_pin.control import law
 from arc_pin.control.gains import GainAdaptation
 from arc_pin.control.projection import BoxProjection, SmoothProjection
-from arc_pin.control.robust import ModifiedBoundaryLayer, NoRobust
+from arc_pin.control.robust import BoundaryLayer, ModifiedBoundaryLayer, NoRobust, TanhRobust
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError, ShapeError, TrajectoryError
+from arc_pin.parameters import ParameterSpace, SpaceRegressor
+
+__all__ = ["ARCController", "as_gain_matrix", "COMPENSATIONS", "ADAPTATIONS", "Regressor"]
 
 #: A regressor callable ``(q, dq, dqr, ddqr) -> (f0 (n,), Y (n, p))`` with
 #: ``f0 + Y θ = M(q) q̈r + C(q, q̇) q̇r + G(q) (+ armature, friction at q̇)`` (7.2).
 Regressor = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
-COMPENSATIONS = ("none", "actual", "desired")
-ADAPTATIONS = ("off", "projection", "smooth", "gradient")
+COMPENSATIONS = law.COMPENSATIONS
+ADAPTATIONS = law.ADAPTATIONS
 
-_F64 = np.dtype(np.float64)
+_pin_regressor = pin.computeJointTorqueRegressor
 _ND = np.ndarray
+_F64 = np.dtype(np.float64)
 _S8 = (8,)
-_KERNELS: list = []
+_ROBUST_CODES = {NoRobust: law.R_NONE, ModifiedBoundaryLayer: law.R_MODIFIED}
+_ROBUST_CODES.update({BoundaryLayer: law.R_BOUNDARY_LAYER, TanhRobust: law.R_TANH})
 
 
-def kernels_module():
-    """:mod:`arc_pin.control._kernels` if numba is importable and ``ARC_PIN_NO_NUMBA`` is not set, else None.
-
-    ``ARC_PIN_NO_NUMBA`` is read at every controller construction (``1``, ``true``, ...: NumPy path;
-    unset, empty or ``0``: the kernel when numba is installed).
-    """
-    if os.environ.get("ARC_PIN_NO_NUMBA", "").strip() not in ("", "0"):
-        return None
-    if not _KERNELS:
-        try:
-            from arc_pin.control import _kernels
-        except ImportError:
-            _kernels = None
-        _KERNELS.append(_kernels)
-    return _KERNELS[0]
-
-
-def as_gain_matrix(name: str, value, n: int, *, allow_zero: bool = False) -> np.ndarray:
-    """A symmetric positive (semi-)definite (n, n) gain from a scalar, a diagonal (n,) or a matrix.
-
-    Raises:
-        GainError: wrong shape, non-finite, not symmetric, or not positive definite (semi-definite
-            when ``allow_zero``).
-    """
-    a = np.asarray(value, dtype=float)
-    if a.ndim == 0:
-        a = float(a) * np.eye(n)
-    elif a.ndim == 1:
-        if a.shape != (n,):
+def _gamma(Gamma, p: int) -> np.ndarray:
+    """The diagonal adaptation rate Γ (p,) from a scalar, (p,) or a diagonal (p, p); GainError else."""
+    g = np.asarray(Gamma if Gamma is not None else 1.0, dtype=float)
+    if g.ndim == 2:
+        if g.shape != (p, p) or np.count_nonzero(g - np.diag(np.diag(g))):
             raise GainError(
-                f"{name} must be a scalar, a diagonal of length {n} or an ({n},{n}) matrix; "
-                f"got shape {a.shape}"
+                f"Gamma must be diagonal ({p},{p}) (the box projection (7.28) is componentwise); "
+                f"got {g.shape}"
             )
-        a = np.diag(a)
-    if a.shape != (n, n):
-        raise GainError(
-            f"{name} must be a scalar, a diagonal of length {n} or an ({n},{n}) matrix; got shape {a.shape}"
+        g = np.diag(g)
+    g = np.broadcast_to(g, (p,)).copy() if g.ndim == 0 or g.shape == (p,) else g
+    if g.shape != (p,):
+        raise GainError(f"Gamma must be a scalar, ({p},) or diagonal ({p},{p}); got shape {g.shape}")
+    if not np.all(np.isfinite(g)) or np.any(g <= 0):
+        raise GainError(f"Gamma must be finite and > 0; got {g}")
+    return g
+
+
+def _theta0(theta0, proj: BoxProjection) -> np.ndarray:
+    p = proj.lower.size
+    th0 = np.atleast_1d(np.asarray(theta0, dtype=float)).reshape(-1)
+    if th0.shape != (p,):
+        raise ShapeError(f"theta0 must have shape ({p},); got {th0.shape}")
+    if not np.all(np.isfinite(th0)):
+        raise NonFiniteError(f"theta0 must be finite; got {th0}")
+    if not proj.contains(th0):
+        raise BoundsError(
+            f"theta0 must lie in Omega_theta = [lower, upper]; got {th0} with "
+            f"lower={proj.lower}, upper={proj.upper}"
         )
-    if not np.all(np.isfinite(a)):
-        raise GainError(f"{name} must be finite; got {a}")
-    if not np.allclose(a, a.T, rtol=1e-10, atol=1e-12):
-        raise GainError(f"{name} must be symmetric; got {a}")
-    lam = np.linalg.eigvalsh(0.5 * (a + a.T)).min()
-    if (lam < 0) if allow_zero else (lam <= 0):
-        kind = "positive semi-definite" if allow_zero else "positive definite"
-        raise GainError(f"{name} must be {kind}; smallest eigenvalue is {lam}")
-    return a
+    return th0
+
+
+def _fused_regressor(reg) -> SpaceRegressor | None:
+    """The :class:`SpaceRegressor` behind ``reg`` (itself, or a callable exposing ``space`` and ``model``)."""
+    if isinstance(reg, SpaceRegressor):
+        return reg
+    space, model = getattr(reg, "space", None), getattr(reg, "model", None)
+    if not isinstance(space, ParameterSpace) or model is None:
+        return None
+    try:
+        own = space.bind(model)
+    except (ShapeError, AttributeError, TypeError):
+        return None
+    # the callable must be that space's regressor: compare once at a seeded random state
+    rng = np.random.default_rng(12345)
+    q = rng.uniform(-1.0, 1.0, model.nq)
+    dq, dqr, ddqr = rng.standard_normal((3, model.nv))
+    f0_ref, Y_ref = (np.asarray(a, dtype=float) for a in reg(q, dq, dqr, ddqr))
+    f0, Y = own(q, dq, dqr, ddqr)
+    scale = 1.0 + max(float(np.max(np.abs(Y_ref), initial=0.0)), float(np.max(np.abs(f0_ref), initial=0.0)))
+    if Y.shape != Y_ref.shape or f0.shape != f0_ref.shape:
+        return None
+    if np.max(np.abs(Y - Y_ref), initial=0.0) > 1e-10 * scale or np.max(np.abs(f0 - f0_ref)) > 1e-10 * scale:
+        return None
+    return own
 
 
 class ARCController:
@@ -216,30 +239,26 @@ class ARCController:
         else:
             self.K_sigma = as_gain_matrix("K_sigma", K_sigma, n)
         m = comp.nc + n
-        if K_x is None:
-            self.K_x = np.zeros((n, m))
-        else:
-            kx = np.asarray(K_x, dtype=float)
-            if kx.shape != (n, m):
-                raise GainError(f"K_x must have shape ({n}, {m}) = (n, n_c + n); got {kx.shape}")
-            if not np.all(np.isfinite(kx)):
-                raise GainError(f"K_x must be finite; got {kx}")
-            self.K_x = kx
+        self.K_x = np.zeros((n, m)) if K_x is None else np.asarray(K_x, dtype=float)
+        if self.K_x.shape != (n, m):
+            raise GainError(f"K_x must have shape ({n}, {m}) = (n, n_c + n); got {self.K_x.shape}")
+        if not np.all(np.isfinite(self.K_x)):
+            raise GainError(f"K_x must be finite; got {self.K_x}")
         if not (math.isfinite(gamma5) and gamma5 >= 0):
             raise GainError(f"gamma5 must be finite and >= 0; got {gamma5}")
         self.gamma5 = float(gamma5)
-        if f_c is None:
-            self.f_c = None
-        else:
-            fc = np.asarray(f_c, dtype=float)
-            if fc.shape != (n,) or not np.all(np.isfinite(fc)):
-                raise GainError(f"f_c must be a finite vector of shape ({n},); got {fc!r}")
-            self.f_c = fc
+        self.f_c = None if f_c is None else np.asarray(f_c, dtype=float)
+        if self.f_c is not None and (self.f_c.shape != (n,) or not np.all(np.isfinite(self.f_c))):
+            raise GainError(f"f_c must be a finite vector of shape ({n},); got {f_c!r}")
         if not (math.isfinite(h_f) and h_f >= 0):
             raise GainError(f"h_f must be finite and >= 0 [N·m]; got {h_f}")
         self.h_f = float(h_f)
         self.robust = NoRobust() if robust is None else robust
-        self._has_robust = not isinstance(self.robust, NoRobust)
+        if type(self.robust) not in _ROBUST_CODES:
+            raise GainError(
+                f"robust must be one of {[c.__name__ for c in _ROBUST_CODES]} (arc_pin.control.robust); "
+                f"got {type(self.robust).__name__}"
+            )
 
         # --- model and parameters ----------------------------------------------------------------
         if compensation != "none" and regressor is None:
@@ -248,55 +267,22 @@ class ARCController:
         if compensation == "none":
             if adaptation != "off":
                 raise GainError("parameter adaptation needs model compensation ('actual' or 'desired')")
-            self.p = 0
-            self.theta0 = np.zeros(0)
-            self.lower = self.upper = np.zeros(0)
+            self.theta0 = self.lower = self.upper = np.zeros(0)
         else:
             if theta0 is None or lower is None or upper is None:
                 raise BoundsError("model compensation needs theta0, lower and upper (the set Omega_theta)")
             proj = BoxProjection(lower, upper)  # checks lower < upper (BoundsError)
             self.lower, self.upper = proj.lower, proj.upper
-            self.p = self.lower.size
-            th0 = np.atleast_1d(np.asarray(theta0, dtype=float)).reshape(-1)
-            if th0.shape != (self.p,):
-                raise ShapeError(f"theta0 must have shape ({self.p},); got {th0.shape}")
-            if not np.all(np.isfinite(th0)):
-                raise NonFiniteError(f"theta0 must be finite; got {th0}")
-            if np.any(th0 < self.lower) or np.any(th0 > self.upper):
-                raise BoundsError(
-                    f"theta0 must lie in Omega_theta = [lower, upper]; got {th0} with "
-                    f"lower={self.lower}, upper={self.upper}"
-                )
-            self.theta0 = th0
-            self._box = proj
-        eps = np.broadcast_to(np.asarray(eps_theta, dtype=float), (self.p,)).copy()
+            self.theta0 = _theta0(theta0, proj)
+        self.p = p = self.lower.size
+        eps = np.broadcast_to(np.asarray(eps_theta, dtype=float), (p,)).copy()
         if np.any(eps <= 0) or not np.all(np.isfinite(eps)):
             raise BoundsError(f"eps_theta must be finite and > 0; got {eps}")
         self.eps_theta = eps
         #: θ_M,j = θ_j,max − θ_j,min + ε_θj (7.15)
         self.theta_M = (self.upper - self.lower) + eps
         self._smooth = SmoothProjection(self.lower, self.upper, eps) if adaptation == "smooth" else None
-        if adaptation != "off":
-            g = np.asarray(Gamma if Gamma is not None else 1.0, dtype=float)
-            if g.ndim == 2:
-                if g.shape != (self.p, self.p) or np.count_nonzero(g - np.diag(np.diag(g))):
-                    raise GainError(
-                        f"Gamma must be diagonal ({self.p},{self.p}) (the box projection (7.28) "
-                        f"is componentwise); got {g.shape}"
-                    )
-                g = np.diag(g)
-            g = np.broadcast_to(g, (self.p,)).copy() if g.ndim == 0 or g.shape == (self.p,) else g
-            if g.shape != (self.p,):
-                raise GainError(
-                    f"Gamma must be a scalar, ({self.p},) or diagonal ({self.p},{self.p}); "
-                    f"got shape {g.shape}"
-                )
-            if not np.all(np.isfinite(g)) or np.any(g <= 0):
-                raise GainError(f"Gamma must be finite and > 0; got {g}")
-            self.Gamma = g
-        else:
-            self.Gamma = np.zeros(self.p)
-
+        self.Gamma = _gamma(Gamma, p) if adaptation != "off" else np.zeros(p)
         if torque_limit is None:
             self.torque_limit = None
         else:
@@ -305,282 +291,124 @@ class ARCController:
                 raise GainError(f"torque_limit must be > 0 (inf allowed) [N·m]; got {lim}")
             self.torque_limit = None if np.all(np.isinf(lim)) else lim
 
-        # --- fused forms for the step -------------------------------------------------------------
-        # w = [e' (n); z (nc); e (n)], so that x_sigma = w[n:] and every linear signal is one product
-        # y = H w with the row blocks: sigma = [I | Cz | Dz] w; the linear feedback
-        # K_sigma sigma + K_x x_sigma (+ K_s sigma, the inner zone of (7.22)); and, for "actual"
-        # compensation, y_z = [0 | Cz | Dz] w and [Dz | Cz Az | Cz Bz] w (qr' = qd' - y_z,
-        # qr'' = qd'' - that).
-        nc = comp.nc
-        m = 2 * n + nc
-        S = np.hstack([np.eye(n), comp.Cz, comp.Dz])
-        Kx_w = np.hstack([np.zeros((n, n)), self.K_x])
-        self._fuse_ks = isinstance(self.robust, ModifiedBoundaryLayer)
-        L = Kx_w.copy()
-        if gain_adaptation is None:
-            L += self.K_sigma @ S
-        if self._fuse_ks:
-            L += self.robust.Ks @ S
-        blocks = [S, L]
-        if compensation == "actual":
-            blocks += [
-                np.hstack([np.zeros((n, n)), comp.Cz, comp.Dz]),
-                np.hstack([comp.Dz, comp.Cz @ comp.Az, comp.Cz @ comp.Bz]),
-            ]
-        self._H = np.ascontiguousarray(np.vstack(blocks))
-        Ad, Bd = comp.discretize(self.control_dt)
-        self._ABd = np.ascontiguousarray(np.hstack([Ad, Bd])) if nc else None  # z+ = [Ad | Bd] x_sigma
-        self._w = np.zeros(m)
-        self._theta_a = np.zeros(self.p + 1)  # [theta_hat; 1] for [Y | f0] @ theta_a
-        self._theta_a[-1] = 1.0
-        self._fc = self.f_c if (self.f_c is not None and np.any(self.f_c)) else None
-        self._dtGamma = self.control_dt * self.Gamma
-        # the torque is always checked before any state advances (one dot product): besides unbounded
-        # estimates (unprojected parameters, adapted gains), a user's regressor or an overflow can make
-        # it non-finite, and a NaN must never reach the plant or the estimates
-        self._check_out = True
-        self._cache: dict[int, tuple] = {}
+        #: the immutable law (which parts, which gains) and the explicit state
+        self.spec = self._law_spec()
+        self.law_state = law.LawState.zeros(self.spec)
+        self._cache: dict[int, np.ndarray] = {}
         #: memory bound of the desired-trajectory cache [MB]
         self.cache_mb = 64.0
         self._cache_cap: int | None = None
         self._t0: float | None = None
-        self._sigma = np.zeros(n)
-        self._h_s = 0.0
-        self._kern = self._fused = self._fz = None
-        self._shape = (n,)
-        try:
-            self._setup_kernel()
-        except Exception as exc:  # a numba/LLVM problem must not take the controller down
-            import warnings
+        self._setup_step()
 
-            self._kern = self._fused = self._fz = None
-            warnings.warn(
-                f"{name}: the compiled kernel is not used ({type(exc).__name__}: {exc}); "
-                "running the NumPy path",
-                RuntimeWarning,
-                stacklevel=2,
+    # --- construction -------------------------------------------------------------------------------
+    def _law_spec(self) -> law.LawSpec:
+        r"""The :class:`~arc_pin.control.law.LawSpec` of the configured parts.
+
+        ``H`` stacks :math:`\sigma = Sw`, the linear feedback :math:`(K_\sigma S + [0 | K_x])w`
+        (without :math:`K_\sigma` when the gains are adapted) and, for ``"actual"``, :math:`y_z` and
+        :math:`\dot y_z` (see :meth:`DynamicCompensator.signal_rows`).
+        """
+        n, p, comp, dt = self.nv, self.p, self.compensator, self.control_dt
+        S, Yz, dYz = comp.signal_rows()
+        L = np.hstack([np.zeros((n, n)), self.K_x])
+        if self.gain_adaptation is None:
+            L = L + self.K_sigma @ S
+        H = np.vstack([S, L, Yz, dYz] if self.compensation == "actual" else [S, L])
+        Ad, Bd = comp.discretize(dt)
+        rb, ga = self.robust, self.gain_adaptation
+        codes = np.zeros(5, dtype=np.int64)
+        codes[law.C_COMP] = COMPENSATIONS.index(self.compensation)
+        codes[law.C_ADAPT] = ADAPTATIONS.index(self.adaptation)
+        codes[law.C_ROBUST] = _ROBUST_CODES[type(rb)]
+        codes[law.C_GAINS] = ga is not None
+        codes[law.C_FC_HAT] = ga is not None and ga.adapt_fc
+        box = np.vstack([self.lower, self.upper, self.eps_theta, self.theta_M, dt * self.Gamma]).reshape(5, p)
+        joint = np.zeros((9, n))
+        joint[law.F_C] = 0.0 if self.f_c is None else self.f_c
+        joint[law.TORQUE_LIMIT] = np.inf if self.torque_limit is None else self.torque_limit
+        joint[law.TANH_EPS] = np.broadcast_to(rb.eps, (n,)) if isinstance(rb, TanhRobust) else 1.0
+        sc = np.zeros(10)
+        sc[law.H_F], sc[law.GAMMA5], sc[law.DT] = self.h_f, self.gamma5, dt
+        if isinstance(rb, ModifiedBoundaryLayer):
+            sc[law.DELTA], sc[law.EPS1], sc[law.EPS2] = rb.delta, rb.eps1, rb.eps2
+        elif isinstance(rb, BoundaryLayer):
+            sc[law.DELTA], sc[law.BETA1] = rb.delta, rb.beta1
+        T = np.zeros((0, 0))
+        if ga is not None:
+            T, K0, rK, lK, g5, fc0, rfc, lfc = ga.law_arrays()
+            joint[law.K0], joint[law.RATE_K], joint[law.LEAK_K] = K0, rK, lK
+            if ga.adapt_fc:
+                joint[law.FC0], joint[law.RATE_FC], joint[law.LEAK_FC] = fc0, rfc, lfc
+            sc[law.GAMMA5_0 : law.LEAK_GAMMA5 + 1] = g5
+        c = np.ascontiguousarray
+        return law.LawSpec(
+            n=n,
+            nc=comp.nc,
+            p=p,
+            codes=codes,
+            H=c(H),
+            ABd=c(np.hstack([Ad, Bd])) if comp.nc else np.zeros((0, 2 * n)),
+            box=c(box),
+            joint=joint,
+            Ks=c(rb.Ks) if isinstance(rb, ModifiedBoundaryLayer) else np.zeros((n, n)),
+            T=c(T),
+            scalars=sc,
+        )
+
+    def _setup_step(self) -> None:
+        """The step's argument tuples and its compiled entry points (compiled or loaded now, not in step)."""
+        n, p = self.nv, self.p
+        spec, st = self.spec, self.law_state
+        self._targs = (*spec.args(), *st.args())
+        self._rargs = (spec.H, st.w, st.y, st.ref, st.scalars)
+        self._Y0, self._f00 = np.zeros((n, p)), np.zeros(n)
+        self._sl = _fused_regressor(self.regressor) if self.compensation == "actual" else None
+        o = law.sample_layout(n, p, self.compensation == "desired")[3]
+        tr = np.zeros(o + (p * n if self.compensation == "desired" else 0))
+        z = np.zeros(n)
+        scratch = law.LawState.zeros(spec)  # the compile runs change no real state
+        sargs = (*spec.args(), *scratch.args())
+        self._step_fn: Any = None
+        self._ref_fn: Any = None
+        self._torque_fn: Any = None
+        if self.compensation != "actual":
+            self._step_fn = compiled_entry(
+                law.step, spec.H, *sargs, z, z, tr, self._Y0, self._f00, np.empty(n)
             )
+            return
+        rargs = (spec.H, scratch.w, scratch.y, scratch.ref, scratch.scalars)
+        self._ref_fn = compiled_entry(law.reference, *rargs, z, z, tr)
+        if self._sl is None:
+            self._torque_fn = law.torque  # a user's regressor: types vary, use the dispatcher
+            self._torque_fn(*sargs, z, tr, self._Y0, self._f00, np.empty(n))
+            return
+        sl = self._sl.slotine_li
+        self._pin = (sl.model, sl.data, sl.model0, sl.data0, sl.zeros)
+        self._L = self._sl.layout.args()
+        q0 = np.zeros(sl.model.nq)
+        Ya = _pin_regressor(sl.model, sl.data, q0, z, z)
+        Yb = _pin_regressor(sl.model0, sl.data0, q0, z, z)
+        self._torque_fn = compiled_entry(law.torque_sl, *sargs, z, tr, Ya, Yb, self._L, np.empty(n))
 
-    # --- optional compiled kernel ------------------------------------------------------------------
     @property
     def uses_kernel(self) -> bool:
-        """Whether :meth:`step` runs the compiled numba kernel (:mod:`arc_pin.control._kernels`).
+        """Whether :meth:`step` runs the law compiled by numba (numba installed, ``ARC_PIN_NO_NUMBA`` unset).
 
-        True when numba is installed (the ``fast`` extra), the environment variable
-        ``ARC_PIN_NO_NUMBA`` is unset, empty or ``0`` at construction, and every part of the law
-        has a kernel (the robust terms of ``robust.py``; any regressor). Both paths give the same
-        torques and estimates to rounding.
+        Both paths run the same source (:mod:`arc_pin.control.law`).
         """
-        return self._kern is not None
+        return NUMBA
 
-    def _setup_kernel(self) -> None:
-        """Build the flat buffers of the compiled kernel and compile (or load) it now, not in ``step``."""
-        K = kernels_module()
-        if K is None or (self._has_robust and K.robust_kind(self.robust) is None):
-            return
-        fused = self._fused_regressor(K) if self.compensation == "actual" else None
-        ws, ic = K.build(self, fused["kernel"] if fused else None)
-        n, nc, p = self.nv, self.compensator.nc, self.p
-
-        def view(slot, size):
-            return ws[ic[slot] : ic[slot] + size]
-
-        # the states live in ws: the properties (z, theta_hat, state()) read them there
-        view(K.OW, self._w.size)[:] = self._w
-        self._w = view(K.OW, 2 * n + nc)
-        view(K.OTH, p + 1)[:] = self._theta_a
-        self._theta_a = view(K.OTH, p + 1)
-        self._ws, self._ic = ws, ic
-        self._ws_sigma = view(K.OY, n)
-        self._o_hs = int(ic[K.OSC]) + K.S_HS
-        self._dqr, self._ddqr = view(K.ODQR, n), view(K.ODDQR, n)
-        self._uh, self._wh = view(K.OUH, n), view(K.OWH, n)
-        ga = self.gain_adaptation
-        if ga is not None:  # the gain law's state now lives in ws (its properties read it there)
-            ga._x = view(K.OGX, ga._x.size)
-        # compile (or load from numba's cache) with the real types, on copies: no state changes;
-        # then call the compiled entry points directly (skips the dispatcher's type resolution)
-        nk = fused["kernel"]["nk"] if fused else p
-        tr = np.zeros(3 * n + (n * (p + 1) + 1 + p * n if self.compensation == "desired" else 0))
-        z = tr[:n].copy()
-        if self.compensation == "actual":
-            self._k_pro = K.compiled(K.prologue, ws.copy(), z, z, tr)
-            if fused:
-                self._k_fin = K.compiled(
-                    K.finish_fused, ws.copy(), z, np.zeros((n, nk)), np.zeros((n, nk)), np.empty(n)
-                )
-            else:
-                self._k_fin = K.compiled(
-                    K.finish_generic, ws.copy(), z, np.zeros(n), np.zeros((n, p)), np.empty(n)
-                )
-        else:
-            self._k_step = K.compiled(K.step, ws.copy(), z, z, tr, np.empty(n))
-        if fused:
-            import pinocchio as pin
-
-            model, data, m0, d0, zeros = fused["pin"]
-            self._fused = (
-                ws,
-                self._k_pro,
-                self._k_fin,
-                pin.computeJointTorqueRegressor,
-                model,
-                data,
-                m0,
-                d0,
-                zeros,
-                self._uh,
-                self._ddqr,
-                self._wh,
-            )
-        self._kern = K
-
-    def _fused_regressor(self, K) -> dict | None:
-        r"""The Pinocchio calls of a :class:`~arc_pin.parameters.ParameterSpace` regressor, for the kernel.
-
-        ``make_controller``'s regressor is ``space.regressor(model, data, ...)``; when the space maps
-        θ onto the rigid-body columns of the Slotine–Li regressor (``"links"``: identity;
-        ``"payload"``: some columns times P) and its friction/armature parts are fixed, the
-        step calls the two Pinocchio regressors of :func:`~arc_pin.dynamics.slotine_li_regressor`
-        itself and the kernel forms :math:`Y_{SL}`, :math:`Y` and :math:`f_0` (no Python in
-        between). Checked once here against the regressor at a seeded random state.
-        """
-        import pinocchio as pin
-
-        from arc_pin.dynamics import _gravity_free
-        from arc_pin.parameters import ParameterSpace
-
-        reg = self.regressor
-        space = getattr(reg, "space", None)
-        model = getattr(reg, "model", None)  # make_regressor attaches its space and model
-        if not isinstance(space, ParameterSpace) or not isinstance(model, pin.Model):
-            return None
-        n, p = self.nv, self.p
-        if (
-            model.nv != n
-            or model.nq != n
-            or space.nv != n
-            or space.p != p
-            or space._n_tail
-            or not space._need_rb
-            or model.njoints - 1 != space.nb
-        ):
-            return None
-        if space._identity:
-            mode, rr, P_rr = K.REG_IDENTITY, None, None
-        elif space._sel is None and space._n_rr:
-            rr = np.arange(10 * space.nb)[space._rr]
-            mode, P_rr = K.REG_PRODUCT, space._P_rr
-        else:
-            return None
-        phi0 = space._phi0_rb if np.any(space._phi0_rb != 0.0) else None
-        kern = {
-            "mode": mode,
-            "nk": 10 * space.nb,
-            "phi0": phi0,
-            "arm": space._arm0,
-            "visc": space._visc0,
-            "coul": space._coul0,
-            "rr": rr,
-            "P_rr": P_rr,
-        }
-        m0 = _gravity_free(model)[0]
-        data, d0 = model.createData(), m0.createData()
-        zeros = np.zeros(n)
-        # the same (f0, Y) as the regressor, at a seeded random state
-        rng = np.random.default_rng(12345)
-        q = (
-            pin.randomConfiguration(model)
-            if np.all(np.isfinite(model.upperPositionLimit))
-            else rng.uniform(-np.pi, np.pi, n)
-        )
-        dq, dqr, ddqr = rng.standard_normal((3, n))
-        f0_ref, Y_ref = self._call_regressor(q, dq, dqr, ddqr)
-        uh = (dq + dqr) * 0.5
-        Ya = pin.computeJointTorqueRegressor(model, data, q, uh, ddqr)
-        Yb = pin.computeJointTorqueRegressor(m0, d0, q, uh - dqr, zeros)
-        if not all(isinstance(a, np.ndarray) and a.dtype == _F64 and a.flags.c_contiguous for a in (Ya, Yb)):
-            return None  # the kernel's compiled signature expects this layout
-        Ysl = Ya - Yb
-        Y = Ysl if mode == K.REG_IDENTITY else Ysl[:, rr] @ P_rr
-        f0 = Ysl @ phi0 if phi0 is not None else np.zeros(n)
-        for v, a in ((kern["arm"], ddqr), (kern["visc"], dq), (kern["coul"], np.sign(dq))):
-            if v is not None:
-                f0 = f0 + v * a
-        scale = 1.0 + max(float(np.max(np.abs(Y_ref), initial=0.0)), float(np.max(np.abs(f0_ref))))
-        if (
-            Y_ref.shape != Y.shape
-            or np.max(np.abs(Y - Y_ref), initial=0.0) > 1e-10 * scale
-            or np.max(np.abs(f0 - f0_ref)) > 1e-10 * scale
-        ):
-            return None
-        return {"kernel": kern, "pin": (model, data, m0, d0, zeros)}
-
-    def _step_kernel(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """:meth:`step` through the compiled kernel (same law; sums accumulated in another order)."""
-        kf = (t - self._t0) / self.control_dt  # the grid lookup of _at, inlined
-        k = round(kf)
-        if abs(kf - k) < 1e-6:
-            try:
-                tr = self._cache[k][6]
-            except KeyError:
-                tr = self._at(t)[6]
-        else:
-            tr = self._eval_traj(t)[6]
-        u = np.empty(self.nv)
-        ws = self._ws
-        if self.compensation == "actual":
-            st = self._k_pro(ws, q, dq, tr)
-            if not st:
-                f0, Y = self._call_regressor(q, dq, self._dqr.copy(), self._ddqr.copy())
-                n = self.nv
-                if Y.shape != (n, self.p) or f0.shape != (n,):
-                    raise ShapeError(
-                        f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got {f0.shape}, {Y.shape}"
-                    )
-                st = self._k_fin(ws, dq, np.ascontiguousarray(f0), np.ascontiguousarray(Y), u)
-        else:
-            st = self._k_step(ws, q, dq, tr, u)
-        if st == 1:
-            raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
-        if st:
-            self._raise_nonfinite_torque(t)
-        return u
-
-    def _vectors(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
-        """q, dq as float64 C-contiguous (n,) arrays; ShapeError otherwise (finiteness: the kernel)."""
-        q = np.ascontiguousarray(q, dtype=float)
-        dq = np.ascontiguousarray(dq, dtype=float)
-        n = self.nv
-        if q.shape != (n,) or dq.shape != (n,):
-            raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")
-        return q, dq
-
-    def _raise_nonfinite_torque(self, t: float):
-        raise NonFiniteError(
-            f"{self.name}: the control law produced a non-finite torque at t={t} "
-            f"(sigma={self._ws_sigma}, theta_hat={self._theta_a[: self.p]}); check "
-            f"gains and bounds"
-        )
-
-    @property
-    def z(self) -> np.ndarray:
-        """Compensator state :math:`z` (n_c,) (a copy)."""
-        n = self.nv
-        return self._w[n : n + self.compensator.nc].copy()
-
-    # --- trajectory and desired regressor ------------------------------------------------------------
-    def _eval_traj(self, t: float) -> tuple:
+    # --- trajectory samples on the control grid ------------------------------------------------------
+    def _sample(self, t: float) -> np.ndarray:
+        r"""One sample of the desired trajectory at ``t`` (see :func:`~arc_pin.control.law.sample_layout`)."""
         out = self.trajectory(t)
         try:
-            qd, dqd, ddqd = out
+            qd, dqd, ddqd = (np.asarray(a, dtype=float) for a in out)
         except (TypeError, ValueError):
             raise TrajectoryError(
                 f"trajectory({t}) must return (qd, dqd, ddqd); got {type(out).__name__}"
             ) from None
-        qd = np.asarray(qd, dtype=float)
-        dqd = np.asarray(dqd, dtype=float)
-        ddqd = np.asarray(ddqd, dtype=float)
         n = self.nv
         if qd.shape != (n,) or dqd.shape != (n,) or ddqd.shape != (n,):
             raise TrajectoryError(
@@ -591,60 +419,47 @@ class ARCController:
             raise TrajectoryError(
                 f"trajectory({t}) returned non-finite values: qd={qd}, dqd={dqd}, ddqd={ddqd}"
             )
-        # one packed array per grid point, tr = [qd, dqd, ddqd (, [Y | f0] (n, p+1), h_theta,
-        # dt Gamma Y^T (p, n))], read by the compiled kernel; the NumPy path uses views of it
-        p = self.p
-        if self.compensation == "desired":
-            f0, Y = self._call_regressor(qd, dqd, dqd, ddqd)
-            if Y.shape != (n, p) or f0.shape != (n,):
-                raise ShapeError(
-                    f"regressor must return f0 ({n},) and Y ({n}, {p}); got {f0.shape}, {Y.shape}"
-                )
-            if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(f0))):
-                raise NonFiniteError(f"the regressor returned non-finite values at the desired state t={t}")
-            h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M)) if self._has_robust else 0.0
-            o = 3 * n + n * (p + 1)
-            tr = np.empty(o + 1 + p * n)
-            Yf = tr[3 * n : o].reshape(n, p + 1)
-            Yf[:, :p] = Y  # [Y | f0]
-            Yf[:, p] = f0
-            tr[o] = h_th
-            YG = tr[o + 1 :].reshape(p, n)
-            np.multiply(self._dtGamma[:, None], Y.T, out=YG)  # dt Gamma Y^T (7.36)
-        else:
-            tr = np.empty(3 * n)
-            Yf = YG = None
-            h_th = 0.0
-        tr[:n] = qd
-        tr[n : 2 * n] = dqd
-        tr[2 * n : 3 * n] = ddqd
-        return tr[:n], tr[n : 2 * n], tr[2 * n : 3 * n], Yf, h_th, YG, tr
+        if self.compensation != "desired":
+            return np.concatenate([qd, dqd, ddqd])
+        f0, Y = self._call_regressor(qd, dqd, dqd, ddqd)
+        if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(f0))):
+            raise NonFiniteError(f"the regressor returned non-finite values at the desired state t={t}")
+        rob = self.spec.codes[law.C_ROBUST] != law.R_NONE
+        h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M)) if rob else 0.0
+        YG = (self.control_dt * self.Gamma)[:, None] * Y.T  # dt Gamma Y^T (7.36)
+        return np.concatenate([qd, dqd, ddqd, Y.reshape(-1), f0, [h_th], YG.reshape(-1)])
 
-    def _call_regressor(self, q, dq, dqr, ddqr):
-        f0, Y = self.regressor(q, dq, dqr, ddqr)
-        return np.asarray(f0, dtype=float), np.asarray(Y, dtype=float)
+    def _call_regressor(self, q, dq, dqr, ddqr) -> tuple[np.ndarray, np.ndarray]:
+        reg: Any = self.regressor
+        f0, Y = reg(q, dq, dqr, ddqr)
+        f0, Y = np.ascontiguousarray(f0, dtype=float), np.ascontiguousarray(Y, dtype=float)
+        n, p = self.nv, self.p
+        if Y.shape != (n, p) or f0.shape != (n,):
+            raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {p}); got {f0.shape}, {Y.shape}")
+        return f0, Y
 
-    def _at(self, t: float) -> tuple:
-        kf = (t - self._t0) / self.control_dt
-        k = int(round(kf))
-        if abs(kf - k) < 1e-6:
-            try:
-                return self._cache[k]
-            except KeyError:
-                val = self._eval_traj(self._t0 + k * self.control_dt)
-                self._store(k, val)
-                return val
-        return self._eval_traj(t)
+    def _at(self, t: float) -> np.ndarray:
+        t0 = self._t0
+        if t0 is None:
+            raise NotResetError(f"{self.name}: call reset(t0, q, dq) first")
+        kf = (t - t0) / self.control_dt
+        k = round(kf)
+        if abs(kf - k) >= 1e-6:
+            return self._sample(t)
+        tr = self._cache.get(k)
+        if tr is None:
+            tr = self._sample(t0 + k * self.control_dt)
+            self._store(k, tr)
+        return tr
 
-    def _store(self, k: int, val: tuple) -> None:
+    def _store(self, k: int, tr: np.ndarray) -> None:
         """Insert grid point ``k``; beyond :attr:`cache_mb` the oldest entries are dropped."""
         cache = self._cache
         if self._cache_cap is None:
-            nbytes = val[6].nbytes + 200
-            self._cache_cap = max(1000, int(self.cache_mb * 1e6 / nbytes))
+            self._cache_cap = max(1000, int(self.cache_mb * 1e6 / (tr.nbytes + 200)))
         if len(cache) >= self._cache_cap:
             del cache[next(iter(cache))]
-        cache[k] = val
+        cache[k] = tr
 
     def precompute(self, t_final: float) -> None:
         r"""Fill the cache of the desired trajectory on the control grid up to ``t_final`` [s].
@@ -659,271 +474,159 @@ class ARCController:
         """
         if self._t0 is None:
             raise NotResetError("precompute needs reset(t0, q, dq) first (the grid starts at t0)")
-        N = int(math.floor((t_final - self._t0) / self.control_dt + 1e-9))
+        t0 = self._t0
+        N = int(math.floor((t_final - t0) / self.control_dt + 1e-9))
         for k in range(N + 1):
             if k not in self._cache:
-                self._store(k, self._eval_traj(self._t0 + k * self.control_dt))
+                self._store(k, self._sample(t0 + k * self.control_dt))
 
-    # --- public interface -------------------------------------------------------------------------
-    def reset(self, t0: float, q, dq) -> None:
-        r"""Start at time ``t0`` [s] from the measured state.
+    # --- the Controller protocol (arc_pin.protocols) ---------------------------------------------------
+    def reset(self, t0: float, q, dq=None) -> None:
+        r"""Start at time ``t0`` [s] from the measurement ``y`` (a :class:`~arc_pin.protocols.Measurement`).
 
-        :math:`\hat\theta = \hat\theta(0)`, gains at their initial estimates, :math:`z(0)` from (7.12)
-        so that :math:`\sigma(t_0) = 0`.
+        ``reset(t0, q, dq)`` is the same with the two vectors. :math:`\hat\theta = \hat\theta(0)`,
+        gains at their initial estimates, :math:`z(0)` from (7.12) so that :math:`\sigma(t_0) = 0`.
         """
-        q, dq = self._check_state(q, dq)
+        if dq is None:  # a Measurement (q, dq, force)
+            q, dq = q[0], q[1]
+        q, dq = self._vectors(q, dq)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+            raise NonFiniteError(f"q and dq must be finite; got q={q}, dq={dq}")
         if not math.isfinite(t0):
             raise NonFiniteError(f"t0 must be finite; got {t0}")
         if self._t0 is None or float(t0) != self._t0:
             self._cache = {}
         self._t0 = float(t0)
-        qd, dqd = self._at(self._t0)[:2]
-        e0, de0 = q - qd, dq - dqd
+        tr = self._at(float(t0))
         n, nc = self.nv, self.compensator.nc
-        self._w[:] = 0.0
-        self._w[n : n + nc] = self.compensator.initial_state(e0, de0)
-        self._theta_a[: self.p] = self.theta0
-        if self.gain_adaptation is not None:
-            self.gain_adaptation.reset()
-        self._sigma = np.zeros(n)
-        self._h_s = 0.0
-        if self._kern is not None:
-            self._ws_sigma[:] = 0.0
-            self._ws[self._o_hs] = 0.0
-            self._sigma = self._ws_sigma
-        if self._fused is not None:
-            self._fz = self._fused + (
-                self._shape,
-                self._t0,
-                self.control_dt,
-                self._cache,
-                np.empty,
-                _ND,
-                _F64,
-                _S8,
-            )
+        st = self.law_state
+        st.w[:] = 0.0
+        st.w[n : n + nc] = self.compensator.initial_state(q - tr[:n], dq - tr[n : 2 * n])
+        st.theta[:] = self.theta0
+        st.gains[:] = 0.0 if self.gain_adaptation is None else self.gain_adaptation.initial_state()
+        st.y[:] = 0.0
+        st.scalars[:] = 0.0
 
-    def _check_state(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
-        q = np.asarray(q, dtype=float)
-        dq = np.asarray(dq, dtype=float)
+    def step(self, t: float, q, dq=None) -> np.ndarray:
+        r"""The torque :math:`u(t_k)` [N·m], shape (n,), from the measurement ``y`` (or ``q, dq``).
+
+        Then the controller's states (:math:`z`, :math:`\hat\theta`, gains) advance by one control period.
+
+        Raises:
+            NotResetError: before :meth:`reset`.
+            ShapeError, NonFiniteError: for a q or q̇ of the wrong shape or with NaN/inf, or a NaN t.
+            TrajectoryError: if the trajectory returns a wrong shape or non-finite values.
+        """
+        if dq is None:  # a Measurement (q, dq, force)
+            q, dq = q[0], q[1]
+        t0 = self._t0
+        if t0 is None:
+            raise NotResetError(f"{self.name}: call reset(t0, q, dq) before step")
+        if (  # float64 C-contiguous (n,) vectors (the compiled signature), else converted and checked
+            type(q) is not _ND
+            or type(dq) is not _ND
+            or q.dtype is not _F64
+            or dq.dtype is not _F64
+            or q.strides != _S8
+            or dq.strides != _S8
+            or q.shape != dq.shape
+            or q.shape[0] != self.nv
+        ):
+            q, dq = self._vectors(q, dq)
+        kf = (t - t0) / self.control_dt  # the grid lookup of _at, inlined
+        k = round(kf) if kf == kf else 0
+        tr = self._cache.get(k) if abs(kf - k) < 1e-6 else None
+        if tr is None:
+            if not math.isfinite(t):
+                raise NonFiniteError(f"{self.name}: t must be finite; got {t}")
+            tr = self._at(t)
+        u = np.empty(self.nv)
+        if self._step_fn is not None:
+            status = self._step_fn(self.spec.H, *self._targs, q, dq, tr, self._Y0, self._f00, u)
+        else:
+            status = self._ref_fn(*self._rargs, q, dq, tr)
+            if not status:
+                ref = self.law_state.ref
+                if self._sl is not None:  # the two Pinocchio calls of slotine_li_regressor
+                    model, data, m0, d0, zeros = self._pin
+                    Ya = _pin_regressor(model, data, q, ref[law.U_POL], ref[law.DDQR])
+                    Yb = _pin_regressor(m0, d0, q, ref[law.W_POL], zeros)
+                    status = self._torque_fn(*self._targs, dq, tr, Ya, Yb, self._L, u)
+                else:
+                    f0, Y = self._call_regressor(q, dq, ref[law.DQR].copy(), ref[law.DDQR].copy())
+                    status = self._torque_fn(*self._targs, dq, tr, Y, f0, u)
+        if status:
+            self._raise_status(status, t, q, dq)
+        return u
+
+    def _raise_status(self, status: int, t: float, q, dq):
+        if status == 1:
+            raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
+        raise NonFiniteError(
+            f"{self.name}: the control law produced a non-finite torque at t={t} "
+            f"(sigma={self.law_state.y[: self.nv]}, theta_hat={self.law_state.theta}); check gains and bounds"
+        )
+
+    def _vectors(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
+        """q, dq as float64 C-contiguous (n,) arrays; ShapeError otherwise (finiteness: the step)."""
+        q = np.ascontiguousarray(q, dtype=float)
+        dq = np.ascontiguousarray(dq, dtype=float)
         n = self.nv
         if q.shape != (n,) or dq.shape != (n,):
             raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
-            raise NonFiniteError(f"q and dq must be finite; got q={q}, dq={dq}")
         return q, dq
+
+    def signals(self) -> dict[str, np.ndarray]:
+        r"""``theta_hat`` (:attr:`theta_hat`) and the internal states of :meth:`state` (copies)."""
+        out = {"theta_hat": self.theta_hat} if self.p else {}
+        out.update(self.state())
+        return out
+
+    # --- estimates and states -----------------------------------------------------------------------
+    @property
+    def z(self) -> np.ndarray:
+        """Compensator state :math:`z` (n_c,) (a copy)."""
+        n = self.nv
+        return self.law_state.w[n : n + self.compensator.nc].copy()
 
     @property
     def theta_hat(self) -> np.ndarray:
         r"""The estimate used by the law, :math:`\hat\theta_\pi` [units of θ], shape (p,) (a copy)."""
         if self._t0 is None:
             return self.theta0.copy()
-        th = self._theta_a[: self.p]
-        if self._smooth is not None:
-            return self._smooth(th)
-        return th.copy()
+        th = self.law_state.theta
+        return self._smooth(th) if self._smooth is not None else th.copy()
 
     @property
     def gain_hat(self) -> dict[str, np.ndarray]:
         r"""Current gain estimates of (7.55)/(7.66).
 
-        ``K_hat`` (diagonal of :math:`\hat K_\sigma`),
-        ``gamma5_hat`` and ``fc_hat``; empty without gain adaptation.
+        ``K_hat`` (diagonal of :math:`\hat K_\sigma`), ``gamma5_hat`` and ``fc_hat``; with a gain
+        shape also ``theta_K``; empty without gain adaptation.
         """
         ga = self.gain_adaptation
         if ga is None:
             return {}
-        out = {
-            "K_hat": ga.K_hat.copy() if ga.T is None else np.diag(ga.K_matrix()).copy(),
-            "gamma5_hat": np.array([ga.gamma5_hat]),
-        }
-        if ga.T is not None:
-            out["theta_K"] = ga.K_hat.copy()
+        n, x = self.nv, self.law_state.gains
+        if self._t0 is None:
+            x = ga.initial_state()
+        K = x[:n]
+        T = ga.T
+        out = {"K_hat": K.copy() if T is None else np.diag(T @ np.diag(K) @ T).copy()}
+        out["gamma5_hat"] = np.array([x[n]])
+        if T is not None:
+            out["theta_K"] = K.copy()
         if ga.adapt_fc:
-            out["fc_hat"] = ga.fc_hat.copy()
+            out["fc_hat"] = x[n + 1 :].copy()
         return out
 
     def state(self) -> dict[str, np.ndarray]:
         r"""Internal states after the last step: ``z``, ``sigma``, ``h_s`` and the gain estimates."""
         if self._t0 is None:
             return {}
-        h_s = self._ws[self._o_hs] if self._kern is not None else self._h_s
-        out = {"z": self.z, "sigma": np.array(self._sigma, dtype=float), "h_s": np.array([h_s])}
+        st = self.law_state
+        out = {"z": self.z, "sigma": st.y[: self.nv].copy(), "h_s": np.array([st.scalars[law.H_S]])}
         out.update(self.gain_hat)
         if self._smooth is not None:
-            out["theta_raw"] = self._theta_a[: self.p].copy()
+            out["theta_raw"] = st.theta.copy()
         return out
-
-    def step(self, t: float, q, dq) -> np.ndarray:
-        r"""The torque :math:`u(t_k)` [N·m], shape (n,), from the measured :math:`q, \dot q`.
-
-        Then the controller's states (:math:`z`, :math:`\hat\theta`, gains) advance by one control period.
-
-        Raises:
-            NotResetError: before :meth:`reset`.
-            ShapeError, NonFiniteError: for a q or q̇ of the wrong shape or with NaN/inf.
-            TrajectoryError: if the trajectory returns a wrong shape or non-finite values.
-        """
-        fz = self._fz
-        if fz is not None:  # compiled kernel + the Slotine-Li regressor's two Pinocchio calls
-            (
-                ws,
-                pro,
-                fin,
-                reg,
-                model,
-                data,
-                m0,
-                d0,
-                zeros,
-                uh,
-                ddqr,
-                wh,
-                shp,
-                t0,
-                dt,
-                cache,
-                empty,
-                nd,
-                f64,
-                s8,
-            ) = fz  # everything as locals (set at reset)
-            # float64 C-contiguous (n,) vectors (the compiled signature), else converted and checked
-            if (
-                type(q) is not nd
-                or type(dq) is not nd
-                or q.dtype is not f64
-                or dq.dtype is not f64
-                or q.strides != s8
-                or dq.strides != s8
-                or q.shape != shp
-                or dq.shape != shp
-            ):
-                q, dq = self._vectors(q, dq)
-            kf = (t - t0) / dt  # the grid lookup of _at, inlined
-            k = round(kf)
-            tr = cache.get(k) if abs(kf - k) < 1e-6 else None
-            tr = tr[6] if tr is not None else self._at(t)[6]
-            u = empty(shp)
-            if pro(ws, q, dq, tr):
-                raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
-            if fin(ws, dq, reg(model, data, q, uh, ddqr), reg(m0, d0, q, wh, zeros), u):
-                self._raise_nonfinite_torque(t)
-            return u
-        if self._t0 is None:
-            raise NotResetError(f"{self.name}: call reset(t0, q, dq) before step")
-        if self._kern is not None:
-            # float64 C-contiguous (n,) vectors (the compiled signature), else converted and checked
-            shp = self._shape
-            if (
-                type(q) is not _ND
-                or type(dq) is not _ND
-                or q.dtype is not _F64
-                or dq.dtype is not _F64
-                or q.strides != _S8
-                or dq.strides != _S8
-                or q.shape != shp
-                or dq.shape != shp
-            ):
-                q, dq = self._vectors(q, dq)
-            return self._step_kernel(t, q, dq)
-        if (
-            type(q) is not np.ndarray
-            or type(dq) is not np.ndarray
-            or q.dtype != np.float64
-            or dq.dtype != np.float64
-        ):
-            q = np.asarray(q, dtype=float)
-            dq = np.asarray(dq, dtype=float)
-        n = self.nv
-        if q.shape != (n,) or dq.shape != (n,):
-            raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")
-        qd, dqd, ddqd, Yf, h_th, YG, _ = self._at(t)
-        w = self._w
-        nc = self.compensator.nc
-        np.subtract(dq, dqd, out=w[:n])
-        np.subtract(q, qd, out=w[n + nc :])
-        x = w[n:]  # x_sigma = [z; e]
-        xs2 = float(x @ x)
-        de = w[:n]
-        if not math.isfinite(xs2 + float(de @ de)):  # NaN/inf in q or dq (z is finite)
-            raise NonFiniteError(f"{self.name}: q and dq must be finite at t={t}; got q={q}, dq={dq}")
-        y = self._H @ w
-        sigma = y[:n]
-
-        # model compensation: f0 + Y theta_pi, (7.17) / (7.34)
-        comp_mode = self.compensation
-        ta = self._theta_a
-        Y = None
-        if comp_mode == "desired":
-            if self._smooth is None:
-                u = Yf @ ta
-            else:
-                u = Yf[:, : self.p] @ self._smooth(ta[: self.p]) + Yf[:, self.p]
-            u -= y[n : 2 * n]
-        elif comp_mode == "actual":
-            f0, Y = self._call_regressor(q, dq, dqd - y[2 * n : 3 * n], ddqd - y[3 * n : 4 * n])
-            if Y.shape != (n, self.p) or f0.shape != (n,):
-                raise ShapeError(
-                    f"regressor must return f0 ({n},) and Y ({n}, {self.p}); got {f0.shape}, {Y.shape}"
-                )
-            th = ta[: self.p] if self._smooth is None else self._smooth(ta[: self.p])
-            u = Y @ th
-            u += f0
-            u -= y[n : 2 * n]
-            if self._has_robust:
-                h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M))
-        else:
-            u = -y[n : 2 * n]
-        # feedback -K_sigma sigma - K_x x_sigma (in y) - gamma5 ||x_sigma||^2 sigma, f_c (7.48)
-        ga = self.gain_adaptation
-        if ga is not None:
-            u -= ga.feedback(sigma)
-            g5 = ga.gamma5_hat
-            if ga.adapt_fc:
-                u += ga.fc_hat
-        else:
-            g5 = self.gamma5
-        if g5:
-            u -= (g5 * xs2) * sigma
-        if self._fc is not None:
-            u += self._fc
-        # robust term (7.19)/(7.20)/(7.22) with h_s = h_f + h_theta (7.16)/(7.33)
-        h_s = self.h_f + h_th
-        if self._has_robust:
-            rb = self.robust
-            if self._fuse_ks:
-                # -K_s sigma is already in y; outside ||sigma|| <= Delta_h use the full (7.22)
-                if math.sqrt(float(sigma @ sigma)) > rb.delta / (h_s + rb.eps1):
-                    u += rb.Ks @ sigma
-                    u += rb(sigma, h_s)
-            else:
-                u += rb(sigma, h_s)
-
-        if self._check_out and not math.isfinite(float(u @ u)):
-            raise NonFiniteError(
-                f"{self.name}: the control law produced a non-finite torque at t={t} "
-                f"(sigma={sigma}, theta_hat={ta[: self.p]}); check gains and bounds"
-            )
-        lim = self.torque_limit
-        if lim is not None:
-            np.minimum(u, lim, out=u)
-            np.maximum(u, -lim, out=u)
-
-        # --- advance the states to t + dt ------------------------------------------------------
-        if nc:
-            w[n : n + nc] = self._ABd @ x  # exact ZOH of (7.5)
-        if self.adaptation != "off":
-            th = ta[: self.p]
-            if YG is None:  # dt Gamma tau, tau = Y^T sigma (7.24)
-                th -= self._dtGamma * (Y.T @ sigma)
-            else:  # tau = Y^T(qd, ...) sigma (7.36), cached
-                th -= YG @ sigma
-            if self.adaptation == "projection":  # discrete (7.28): clip onto the closed box
-                np.maximum(th, self.lower, out=th)
-                np.minimum(th, self.upper, out=th)
-        if ga is not None:
-            ga.update(sigma, xs2, self.control_dt)
-        self._sigma = sigma
-        self._h_s = h_s
-        return u

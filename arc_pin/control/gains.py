@@ -34,7 +34,60 @@ from __future__ import annotations
 
 import numpy as np
 
+from arc_pin._jit import jit
 from arc_pin.errors import GainError
+
+__all__ = ["GainAdaptation", "gain_feedback", "gain_step"]
+
+
+# --- the per-step arithmetic, once (compiled by numba when installed) -----------------------------
+@jit
+def gain_feedback(x, sigma, T):
+    r""":math:`\hat K_\sigma\sigma = Y_K(\sigma)\hat\theta_K` (7.54) (a new (n,) array).
+
+    ``x = [\hat\theta_K (n); \hat\gamma_5; \hat f_c (n)]`` is the packed gain state; ``T`` is the
+    (n, n) square root of the gain shape, or a (0, 0) array for the diagonal :math:`T = I`.
+    """
+    n = sigma.shape[0]
+    if T.shape[0] == 0:
+        return x[:n] * sigma
+    return T @ (x[:n] * (T @ sigma))
+
+
+@jit
+def gain_step(x, sigma, xs2, dt, T, K0, rate_K, leak_K, g5, fc0, rate_fc, leak_fc):
+    r"""One forward-Euler step of (7.55) (``fc0`` of size n) or (7.66) (``fc0`` empty), in place on ``x``.
+
+    .. math::
+        \hat\theta_K^+ = \hat\theta_K + \Delta T\,\Gamma'_{\theta K}[(T\sigma)\circ(T\sigma)
+            - \Gamma''_{\theta K}(\hat\theta_K - \theta_{K0})],\quad
+        \hat\gamma_5^+ = \hat\gamma_5 + \Delta T\,\Gamma'_\gamma[\lVert x_\sigma\rVert^2\lVert\sigma\rVert^2
+            - \Gamma''_\gamma(\hat\gamma_5 - \gamma_{50})],\quad
+        \hat f_c^+ = \hat f_c + \Delta T\,\Gamma'_f[-\Gamma''_f(\hat f_c - f_{c0}) - \sigma]
+
+    Args:
+        x: the packed state ``[theta_K (n); gamma5_hat; f_c hat (n)]`` (updated in place).
+        sigma: :math:`\sigma` (n,).
+        xs2: :math:`\lVert x_\sigma\rVert^2`.
+        dt: :math:`\Delta T` [s].
+        T: as in :func:`gain_feedback`.
+        K0: :math:`\theta_{K0}` (n,).
+        rate_K: :math:`\Gamma'_{\theta K}` (n,).
+        leak_K: :math:`\Gamma''_{\theta K}` (n,).
+        g5: ``[gamma5_0, rate_gamma5, leak_gamma5]``.
+        fc0: :math:`f_{c0}` (n,), or empty for (7.66).
+        rate_fc: :math:`\Gamma'_f` (n,) or empty.
+        leak_fc: :math:`\Gamma''_f` (n,) or empty.
+    """
+    n = sigma.shape[0]
+    ts = sigma if T.shape[0] == 0 else T @ sigma
+    K = x[:n]
+    x[:n] = K + (dt * rate_K) * (ts * ts - leak_K * (K - K0))
+    g5h = x[n]
+    x[n] = g5h + dt * g5[1] * (xs2 * (sigma @ sigma) - g5[2] * (g5h - g5[0]))
+    if fc0.shape[0] != 0:
+        f = x[n + 1 :]
+        x[n + 1 :] = f + (dt * rate_fc) * (-leak_fc * (f - fc0) - sigma)
 
 
 def _vec(name: str, value, n: int, *, positive: bool = True) -> np.ndarray:
@@ -113,6 +166,18 @@ class GainAdaptation:
             self.fc0 = _vec("f_c0", fc0, n, positive=False)
             self.rate_fc = _vec("Gamma'_f", rate_fc, n)
             self.leak_fc = _vec("Gamma''_f", leak_fc, n)
+        empty = np.zeros(0)
+        self._T = np.zeros((0, 0)) if self.T is None else np.ascontiguousarray(self.T)
+        self._law = (
+            self._T,
+            self.K0,
+            self.rate_K,
+            self.leak_K,
+            np.array([self.gamma5_0, self.rate_gamma5, self.leak_gamma5]),
+            self.fc0 if self.adapt_fc else empty,
+            self.rate_fc if self.adapt_fc else empty,
+            self.leak_fc if self.adapt_fc else empty,
+        )
         self.reset()
 
     def check_step(self, dt: float) -> None:
@@ -131,8 +196,7 @@ class GainAdaptation:
     def reset(self) -> None:
         r"""Start from the initial estimates :math:`\theta_{K0}, \gamma_{50}, f_{c0}`."""
         n = self.nv
-        # one packed state [theta_K (n), gamma5_hat, f_c hat (n)] (read and written in place by
-        # the compiled kernel of the controller, arc_pin.control._kernels)
+        # one packed state [theta_K (n), gamma5_hat, f_c hat (n)], the layout of gain_step
         x = self.__dict__.get("_x")
         if x is None:
             x = self._x = np.zeros(2 * n + 1)
@@ -171,9 +235,7 @@ class GainAdaptation:
 
     def feedback(self, sigma: np.ndarray) -> np.ndarray:
         r""":math:`\hat K_\sigma\sigma = Y_K(\sigma)\hat\theta_K` (7.54)."""
-        if self.T is None:
-            return self.K_hat * sigma
-        return self.T @ (self.K_hat * (self.T @ sigma))
+        return gain_feedback(self._x, np.ascontiguousarray(sigma, dtype=float), self.T_matrix)
 
     def K_matrix(self) -> np.ndarray:
         r"""The current :math:`\hat K_\sigma` (n, n)."""
@@ -183,12 +245,25 @@ class GainAdaptation:
 
     def update(self, sigma: np.ndarray, xs2: float, dt: float) -> None:
         r"""One forward-Euler step of (7.55)/(7.66); ``xs2`` is :math:`\lVert x_\sigma\rVert^2`."""
-        K = self.K_hat
-        ts = sigma if self.T is None else self.T @ sigma
-        K += dt * self.rate_K * (ts * ts - self.leak_K * (K - self.K0))
-        s2 = float(sigma @ sigma)
-        leak = self.leak_gamma5 * (self.gamma5_hat - self.gamma5_0)
-        self.gamma5_hat += dt * self.rate_gamma5 * (xs2 * s2 - leak)
+        gain_step(
+            self._x, np.ascontiguousarray(sigma, dtype=float), float(xs2), float(dt), *self.law_arrays()
+        )
+
+    @property
+    def T_matrix(self) -> np.ndarray:
+        """:math:`T = S^{1/2}` (n, n), or a (0, 0) array for the diagonal law (:math:`T = I`)."""
+        return self._T
+
+    def law_arrays(self) -> tuple[np.ndarray, ...]:
+        """``(T, K0, rate_K, leak_K, g5, fc0, rate_fc, leak_fc)``: the constants of :func:`gain_step`."""
+        return self._law
+
+    def initial_state(self) -> np.ndarray:
+        r"""The packed initial state ``[theta_K0 (n); gamma5_0; f_c0 (n) or 0]`` (a new array)."""
+        n = self.nv
+        x = np.zeros(2 * n + 1)
+        x[:n] = self.K0
+        x[n] = self.gamma5_0
         if self.adapt_fc:
-            f = self.fc_hat
-            f += dt * self.rate_fc * (-self.leak_fc * (f - self.fc0) - sigma)
+            x[n + 1 :] = self.fc0
+        return x

@@ -36,7 +36,48 @@ from __future__ import annotations
 
 import numpy as np
 
+from arc_pin._jit import jit
 from arc_pin.errors import BoundsError, NonFiniteError, ParameterError, ShapeError
+
+__all__ = [
+    "smooth_project",
+    "box_clip",
+    "box_rate",
+    "SmoothProjection",
+    "BoxProjection",
+    "SmoothProjectionCk",
+]
+
+
+# --- the per-step arithmetic (plain array functions; compiled by numba when installed) ----------
+@jit
+def smooth_project(theta_hat, lower, upper, eps):
+    r""":math:`\hat\theta_\pi = \pi(\hat\theta)` of (3.54), componentwise; a new (p,) array.
+
+    ``expm1`` keeps :math:`\pi(x) \le x` just outside a bound (``1 - exp(-u)`` loses the last bits for
+    small u); its argument is clipped at 0 so that the branch not taken cannot overflow.
+    """
+    above = upper - eps * np.expm1(np.minimum(-(theta_hat - upper) / eps, 0.0))
+    below = lower + eps * np.expm1(np.minimum((theta_hat - lower) / eps, 0.0))
+    return np.where(theta_hat > upper, above, np.where(theta_hat < lower, below, theta_hat))
+
+
+@jit
+def box_clip(theta, lower, upper):
+    r"""The clip of :math:`\theta` onto the closed box :math:`[\theta_{min}, \theta_{max}]` (a new array).
+
+    After a forward-Euler step this is the discrete (7.28): a component at its bound with an outward
+    rate stays at the bound.
+    """
+    return np.minimum(np.maximum(theta, lower), upper)
+
+
+@jit
+def box_rate(theta_hat, raw_rate, lower, upper):
+    r""":math:`\mathrm{Proj}(\bullet)` of (4.24)/(7.28): zero the outward components at a bound."""
+    out_up = (theta_hat >= upper) & (raw_rate > 0.0)
+    out_lo = (theta_hat <= lower) & (raw_rate < 0.0)
+    return np.where(out_up | out_lo, 0.0, raw_rate)
 
 
 def _as_bounds(lower, upper) -> tuple[np.ndarray, np.ndarray]:
@@ -77,22 +118,14 @@ class SmoothProjection:
             a.setflags(write=False)
 
     def _check(self, theta_hat) -> np.ndarray:
-        th = np.asarray(theta_hat, dtype=float)
+        th = np.ascontiguousarray(theta_hat, dtype=float)
         if th.shape != self.lower.shape:
             raise ShapeError(f"theta_hat must have shape {self.lower.shape}; got {th.shape}")
         return th
 
     def __call__(self, theta_hat) -> np.ndarray:
         r""":math:`\hat\theta_\pi = \pi(\hat\theta)` (3.54)."""
-        th = self._check(theta_hat)
-        out = th.copy()
-        hi = th > self.upper
-        lo = th < self.lower
-        e = self.eps
-        # expm1 keeps pi(x) <= x just outside a bound (1 - exp(-u) loses the last bits for small u)
-        out[hi] = self.upper[hi] - e[hi] * np.expm1(-(th[hi] - self.upper[hi]) / e[hi])
-        out[lo] = self.lower[lo] + e[lo] * np.expm1((th[lo] - self.lower[lo]) / e[lo])
-        return out
+        return smooth_project(self._check(theta_hat), self.lower, self.upper, self.eps)
 
     def derivative(self, theta_hat, order: int = 1) -> np.ndarray:
         r"""Componentwise derivative :math:`\pi^{(j)}(\hat\theta)` of order ``order`` (1 or 2) (3.4).
@@ -175,17 +208,16 @@ class BoxProjection:
 
     def rate(self, theta_hat: np.ndarray, raw_rate: np.ndarray) -> np.ndarray:
         r"""The projected rate :math:`\mathrm{Proj}(\text{raw\_rate})` at :math:`\hat\theta` (7.28)."""
-        out = np.array(raw_rate, dtype=float, copy=True)
-        out[(theta_hat >= self.upper) & (out > 0)] = 0.0
-        out[(theta_hat <= self.lower) & (out < 0)] = 0.0
-        return out
+        th = np.ascontiguousarray(theta_hat, dtype=float)
+        return box_rate(th, np.ascontiguousarray(raw_rate, dtype=float), self.lower, self.upper)
 
     def step(self, theta_hat: np.ndarray, raw_rate: np.ndarray, dt: float) -> np.ndarray:
         r"""One sampled update, which never leaves :math:`\bar\Omega_\theta`.
 
         :math:`\hat\theta_{k+1} = \mathrm{clip}(\hat\theta_k + \Delta t\,\mathrm{Proj}(\text{raw\_rate}))`.
         """
-        return np.minimum(np.maximum(theta_hat + dt * raw_rate, self.lower), self.upper)
+        th = np.asarray(theta_hat, dtype=float) + dt * np.asarray(raw_rate, dtype=float)
+        return box_clip(th, self.lower, self.upper)
 
     def contains(self, theta_hat, tol: float = 0.0) -> bool:
         """True when ``theta_hat`` lies in the closed box (up to ``tol``)."""

@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from arc_pin._jit import jit
 from arc_pin.errors import GainError
 
 #: The constant of :math:`0 \le |u| - u\tanh(u/\varepsilon) \le \kappa\varepsilon` (2.22).
@@ -50,7 +51,37 @@ def smooth_modification(z, h, eps):
     return h * np.tanh(KAPPA * h * z / eps)
 
 
-# --- vector forms (chapter 7) -------------------------------------------------------------------
+# --- vector forms (chapter 7): the per-step arithmetic, once --------------------------------------
+@jit
+def boundary_layer(sigma, h_s, delta, beta1):
+    r""":math:`\bar h = -(1+\beta_1 h_s)\,h_s\,\sigma/(\lVert\sigma\rVert + \Delta)` (7.19) (a new array)."""
+    ns = math.sqrt(sigma @ sigma)
+    return -(1.0 + beta1 * h_s) * h_s / (ns + delta) * sigma
+
+
+@jit
+def tanh_robust(sigma, h_s, eps):
+    r""":math:`\bar h_i = -h_s\tanh(h_s\sigma_i/\varepsilon_i)` (7.20); ``eps`` (n,) or (1,)."""
+    return -h_s * np.tanh(h_s * sigma / eps)
+
+
+@jit
+def modified_boundary_layer(sigma, h_s, Ks, delta, eps1, eps2):
+    r""":math:`\bar h` of (7.22) with :math:`\Delta_h = \Delta/(h_s + \varepsilon_1)` (a new array)."""
+    ns = math.sqrt(sigma @ sigma)
+    dh = delta / (h_s + eps1)
+    if ns <= dh:
+        return -(Ks @ sigma)
+    if ns <= (1.0 + eps2) * dh:
+        c1 = (ns - dh) / (eps2 * dh)
+        return -(1.0 - c1) * (Ks @ sigma) - (c1 * h_s / ns) * sigma
+    return -(h_s / ns) * sigma
+
+
+def _vec(sigma) -> np.ndarray:
+    return np.ascontiguousarray(sigma, dtype=float)
+
+
 class NoRobust:
     r"""No robust term (:math:`\bar h = 0`): SLAC, DCAL, NPID, PIDAC."""
 
@@ -86,8 +117,7 @@ class BoundaryLayer:
 
     def __call__(self, sigma: np.ndarray, h_s: float) -> np.ndarray:
         r""":math:`\bar h` of (7.19) for the bound ``h_s`` [N·m]."""
-        n = math.sqrt(float(sigma @ sigma))
-        return -(1.0 + self.beta1 * h_s) * h_s / (n + self.delta) * sigma
+        return boundary_layer(_vec(sigma), float(h_s), self.delta, self.beta1)
 
     def epsilon(self, h_s: float = 0.0) -> float:
         r""":math:`\varepsilon = \Delta/(4\beta_1)`."""
@@ -106,14 +136,14 @@ class TanhRobust:
     name = "tanh"
 
     def __init__(self, eps):
-        e = np.atleast_1d(np.asarray(eps, dtype=float))
+        e = np.ascontiguousarray(np.atleast_1d(np.asarray(eps, dtype=float)))
         if np.any(e <= 0) or not np.all(np.isfinite(e)):
             raise GainError(f"TanhRobust needs eps_i > 0; got {e}")
         self.eps = e
 
     def __call__(self, sigma: np.ndarray, h_s: float) -> np.ndarray:
         r""":math:`\bar h_i = -h_s\tanh(h_s\sigma_i/\varepsilon_i)` (7.20)."""
-        return -h_s * np.tanh(h_s * sigma / self.eps)
+        return tanh_robust(_vec(sigma), float(h_s), self.eps)
 
     def epsilon(self, h_s: float = 0.0, n: int | None = None) -> float:
         r""":math:`\varepsilon = \kappa\sum_i\varepsilon_i` (7.21); ``n`` joints when one scalar is shared."""
@@ -150,21 +180,14 @@ class ModifiedBoundaryLayer:
 
     def __init__(self, Ks, delta: float, eps1: float = 1.0, eps2: float = 0.5):
         K = np.asarray(Ks, dtype=float)
-        self.Ks = np.diag(K) if K.ndim == 1 else K
+        self.Ks = np.ascontiguousarray(np.diag(K) if K.ndim == 1 else K)
         if not (delta > 0 and eps1 > 0 and eps2 > 0):
             raise GainError(f"ModifiedBoundaryLayer needs delta, eps1, eps2 > 0; got {delta}, {eps1}, {eps2}")
         self.delta, self.eps1, self.eps2 = float(delta), float(eps1), float(eps2)
 
     def __call__(self, sigma: np.ndarray, h_s: float) -> np.ndarray:
         r""":math:`\bar h` of (7.22) for the bound ``h_s`` [N·m]."""
-        n = math.sqrt(float(sigma @ sigma))
-        dh = self.delta / (h_s + self.eps1)
-        if n <= dh:
-            return -(self.Ks @ sigma)
-        if n <= (1.0 + self.eps2) * dh:
-            c1 = (n - dh) / (self.eps2 * dh)
-            return -(1.0 - c1) * (self.Ks @ sigma) - (c1 * h_s / n) * sigma
-        return -(h_s / n) * sigma
+        return modified_boundary_layer(_vec(sigma), float(h_s), self.Ks, self.delta, self.eps1, self.eps2)
 
     def epsilon(self, h_s: float = 0.0) -> float:
         r""":math:`\varepsilon = (1+\varepsilon_2)\Delta`."""

@@ -48,7 +48,42 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from arc_pin._jit import jit
 from arc_pin.errors import GainError, NonFiniteError, ShapeError
+
+__all__ = ["DynamicCompensator", "solve_lyapunov", "sliding_errors", "sliding_signals", "zoh_advance"]
+
+
+# --- the per-step arithmetic, once (compiled by numba when installed) -----------------------------
+@jit
+def sliding_errors(w, q, dq, qd, dqd):
+    r"""Write :math:`\dot e = \dot q - \dot q_d` and :math:`e = q - q_d` into :math:`w = [\dot e; z; e]`.
+
+    :math:`z` (the middle block) is left as it is. Returns
+    :math:`(\lVert x_\sigma\rVert^2, \lVert\dot e\rVert^2)` with :math:`x_\sigma = [z; e]` (7.9).
+    """
+    n = q.shape[0]
+    m = w.shape[0]
+    w[:n] = dq - dqd
+    w[m - n :] = q - qd
+    x = w[n:]
+    de = w[:n]
+    return x @ x, de @ de
+
+
+@jit
+def sliding_signals(S, w):
+    r"""The linear signals :math:`S w` of the dynamic sliding mode (the rows of ``signal_rows``)."""
+    return S @ w
+
+
+@jit
+def zoh_advance(w, ABd):
+    r""":math:`z_{k+1} = A_d z_k + B_d e_k = [A_d | B_d]\,x_\sigma`, in place in :math:`w` (7.5)."""
+    nc = ABd.shape[0]
+    if nc:
+        n = (w.shape[0] - nc) // 2
+        w[n : n + nc] = ABd @ w[n:]
 
 
 def _matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
@@ -198,16 +233,26 @@ class DynamicCompensator:
         E = scipy.linalg.expm(big * dt)
         return E[:nc, :nc].copy(), E[:nc, nc:].copy()
 
-    # --- evaluation (used by tests and slow paths; the controller fuses these) ----------------------
+    # --- evaluation: the rows the controller's law uses, y = S w with w = [e'; z; e] ------------------
+    def signal_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r"""The (n, 2n + n_c) rows of :math:`\sigma, y_z, \dot y_z` in :math:`w = [\dot e; z; e]`.
+
+        :math:`\sigma = [I | C_z | D_z]w`, :math:`y_z = C_z z + D_z e = [0 | C_z | D_z]w` and
+        :math:`\dot y_z = C_z(A_z z + B_z e) + D_z\dot e = [D_z | C_zA_z | C_zB_z]w`, so that (7.6)
+        :math:`\dot q_r = \dot q_d - y_z` and :math:`\ddot q_r = \ddot q_d - \dot y_z`.
+        """
+        n = self.nv
+        S = np.hstack([np.eye(n), self.Cz, self.Dz])
+        Yz = np.hstack([np.zeros((n, n)), self.Cz, self.Dz])
+        dYz = np.hstack([self.Dz, self.Cz @ self.Az, self.Cz @ self.Bz])
+        return S, Yz, dYz
+
     def reference(self, z, e, de, dqd, ddqd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r"""(:math:`\sigma`, :math:`\dot q_r`, :math:`\ddot q_r`) of (7.6) at one instant."""
-        yz = self.Dz @ e + (self.Cz @ z if self.nc else 0.0)
-        sigma = de + yz
-        dqr = dqd - yz
-        ddqr = ddqd - self.Dz @ de
-        if self.nc:
-            ddqr = ddqr - self.Cz @ (self.Az @ z + self.Bz @ e)
-        return sigma, dqr, ddqr
+        w = np.concatenate([np.asarray(de, float), np.asarray(z, float).reshape(-1), np.asarray(e, float)])
+        y = sliding_signals(np.ascontiguousarray(np.vstack(self.signal_rows())), w)
+        n = self.nv
+        return y[:n], np.asarray(dqd, float) - y[n : 2 * n], np.asarray(ddqd, float) - y[2 * n :]
 
     def z_dot(self, z, e) -> np.ndarray:
         r""":math:`\dot z = A_z z + B_z e` (7.5)."""

@@ -13,7 +13,7 @@ from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError, ShapeError, TrajectoryError
 from arc_pin.robot import load_robot
 from arc_pin.simulation.sensors import Sensor
-from arc_pin.simulation.simulation import simulate
+from arc_pin.simulation import simulate
 from arc_pin.trajectories import chapter7_trajectory
 
 C780 = np.array([0.194, 0.0644, 0.0864])  # payload coefficients of (7.80)
@@ -236,16 +236,22 @@ def test_slac_with_compensator_off_equals_direct_slotine_li():
 
 
 def test_desired_compensation_is_cached_and_equals_direct_evaluation():
+    """DCRC-like law (no adaptation, no robust term, K_x = gamma5 = 0): u = f0(qd..) + Y(qd..) theta0 - K sigma."""
     traj = chapter7_trajectory()
-    ctrl = _law("desired", adaptation="off", theta0=1.0)
-    ctrl.reset(0.0, *traj(0.0)[:2])
+    K = np.diag([100.0, 8.0])
+    ctrl = _law("desired", adaptation="off", theta0=1.0, robust=False, K_x=None, gamma5=0.0, h_f=0.0)
+    qd, dqd, ddqd = traj(0.0)
+    ctrl.reset(0.0, qd, dqd)
     ctrl.precompute(0.05)
-    assert len(ctrl._cache) == 51
-    qd, dqd, ddqd = traj(0.02)
-    f0, Y = scara_regressor(qd, dqd, dqd, ddqd)
-    cached = ctrl._at(0.02)
-    np.testing.assert_allclose(cached[3][:, 0], Y[:, 0])  # [Y | f0]
-    np.testing.assert_allclose(cached[3][:, 1], f0)
+    for k in (0, 20, 50):  # grid points from the cache (each is computed once)
+        t = 0.001 * k
+        qd, dqd, ddqd = traj(t)
+        q, dq = qd + 0.01, dqd - 0.02
+        z = ctrl.z  # before this step's advance
+        u = ctrl.step(t, q, dq)
+        f0, Y = scara_regressor(qd, dqd, dqd, ddqd)
+        sigma = (dq - dqd) + 400.0 * z + 40.0 * (q - qd)  # (7.6) with Cz = ki I, Dz = kp I
+        np.testing.assert_allclose(u, f0 + Y[:, 0] * 1.0 - K @ sigma, rtol=1e-12, atol=1e-9)
 
 
 # --- bad input --------------------------------------------------------------------------------------

@@ -1,0 +1,296 @@
+r"""The chapter-7 law, once: an immutable :class:`LawSpec`, an explicit :class:`LawState`, one step.
+
+One control period of :class:`~arc_pin.control.controller.ARCController` (see its module docstring
+for the math) is
+
+1. :func:`reference`: the errors :math:`\dot e, e`, :math:`x_\sigma = [z; e]` and every linear
+   signal :math:`y = H w` of the dynamic sliding mode (7.5)–(7.12) with :math:`w = [\dot e; z; e]`:
+   :math:`\sigma`, the linear feedback :math:`K_\sigma\sigma + K_x x_\sigma` and, for ``"actual"``
+   compensation, :math:`\dot q_r, \ddot q_r` (7.6) and the polarization of the Slotine–Li regressor;
+2. the regressor (Python: Pinocchio, or any user callable) for ``"actual"`` compensation;
+3. :func:`torque`: the model compensation :math:`f_0 + Y\hat\theta_\pi` (7.17)/(7.34) with
+   :math:`\hat\theta_\pi` of (3.54) when selected, the bound :math:`h_s = h_f + \lVert|Y|\theta_M\rVert`
+   (7.16)/(7.33), the feedback (with the gain law (7.54)), :math:`-\gamma_5\lVert x_\sigma\rVert^2\sigma`,
+   :math:`f_c` (7.48), the robust term (7.19)/(7.20)/(7.22), the torque check and limit; then the
+   advance of the states to :math:`t_{k+1}`: the exact ZOH of the compensator, the forward-Euler
+   step of :math:`\hat\theta` clipped onto :math:`\bar\Omega_\theta` (the discrete (7.28)), the
+   forward-Euler step of the gains (7.55)/(7.66).
+
+Every formula is a plain array function of the part's module (:mod:`~arc_pin.control.projection`,
+:mod:`~arc_pin.control.robust`, :mod:`~arc_pin.control.gains`, :mod:`~arc_pin.control.sliding`,
+:func:`arc_pin.parameters.map_columns`); the functions here only compose them.
+:func:`arc_pin._jit.jit` compiles all of them with numba when it is installed, and Python runs the
+same source otherwise. The part classes (``BoxProjection``, ``ModifiedBoundaryLayer``,
+``GainAdaptation``, ...) call the same functions.
+
+Arrays are grouped so that a compiled call unboxes few of them: the rows of :attr:`LawSpec.box`
+(:math:`p`-vectors), of :attr:`LawSpec.joint` (:math:`n`-vectors) and the entries of
+:attr:`LawSpec.scalars` are named by the constants below.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from arc_pin._jit import jit
+from arc_pin.control.gains import gain_feedback, gain_step
+from arc_pin.control.projection import box_clip, smooth_project
+from arc_pin.control.robust import boundary_layer, modified_boundary_layer, tanh_robust
+from arc_pin.control.sliding import sliding_errors, sliding_signals, zoh_advance
+from arc_pin.parameters import map_columns
+
+__all__ = ["LawSpec", "LawState", "reference", "torque", "torque_sl", "step", "sample_layout"]
+
+# --- codes --------------------------------------------------------------------------------------------
+COMPENSATIONS = ("none", "actual", "desired")
+ADAPTATIONS = ("off", "projection", "smooth", "gradient")
+ROBUST_TERMS = ("none", "modified", "boundary_layer", "tanh")
+NONE, ACTUAL, DESIRED = 0, 1, 2
+OFF, PROJECTION, SMOOTH, GRADIENT = 0, 1, 2, 3
+R_NONE, R_MODIFIED, R_BOUNDARY_LAYER, R_TANH = 0, 1, 2, 3
+#: entries of LawSpec.codes
+C_COMP, C_ADAPT, C_ROBUST, C_GAINS, C_FC_HAT = range(5)
+#: rows of LawSpec.box, each (p,)
+LOWER, UPPER, EPS_THETA, THETA_M, DT_GAMMA = range(5)
+#: rows of LawSpec.joint, each (n,)
+F_C, TORQUE_LIMIT, TANH_EPS, K0, RATE_K, LEAK_K, FC0, RATE_FC, LEAK_FC = range(9)
+#: entries of LawSpec.scalars (GAMMA5_0 .. LEAK_GAMMA5 consecutive: the ``g5`` of gain_step)
+H_F, GAMMA5, DELTA, EPS1, EPS2, BETA1, DT, GAMMA5_0, RATE_GAMMA5, LEAK_GAMMA5 = range(10)
+#: entries of LawState.scalars
+XS2, H_S = 0, 1
+#: rows of LawState.ref, each (n,)
+DQR, DDQR, U_POL, W_POL = range(4)
+
+
+def sample_layout(n: int, p: int, desired: bool) -> tuple[int, int, int, int]:
+    r"""Offsets in one cached sample of the desired trajectory: ``(o_Y, o_f0, o_h, o_YG)``.
+
+    A sample is ``[q_d, \dot q_d, \ddot q_d]`` (3n,), followed for ``"desired"`` compensation by
+    :math:`Y(q_d, \dot q_d, \dot q_d, \ddot q_d)` (n·p, row-major), :math:`f_0` (n),
+    :math:`h_\theta` (1) and :math:`\Delta T\,\Gamma Y^T` (p·n, row-major) (7.36).
+    """
+    o = 3 * n
+    if not desired:
+        return o, o, o, o
+    return o, o + n * p, o + n * p + n, o + n * p + n + 1
+
+
+@dataclass(frozen=True, eq=False)
+class LawSpec:
+    r"""Which parts and which gains: everything constant of one chapter-7 law (arrays read-only).
+
+    Attributes:
+        n, nc, p: joints, compensator order, uncertain parameters.
+        codes: int64 ``[compensation, adaptation, robust, gains adapted (0/1), f_c adapted (0/1)]``
+            with the indices of :data:`COMPENSATIONS`, :data:`ADAPTATIONS`, :data:`ROBUST_TERMS`.
+        H: (2n or 4n, 2n + nc) rows :math:`\sigma = [I | C_z | D_z]w`; the linear feedback
+            :math:`K_\sigma\sigma + K_x x_\sigma` (without :math:`K_\sigma` when the gains are
+            adapted); for ``"actual"``: :math:`y_z = [0 | C_z | D_z]w` and
+            :math:`[D_z | C_zA_z | C_zB_z]w` (so :math:`\dot q_r = \dot q_d - y_z`,
+            :math:`\ddot q_r = \ddot q_d - \ldots`).
+        ABd: (nc, nc + n) :math:`[A_d | B_d]`, the exact ZOH of (7.5) over :math:`\Delta T`.
+        box: (5, p) rows :data:`LOWER`, :data:`UPPER`, :data:`EPS_THETA`, :data:`THETA_M`
+            (:math:`\theta_{max} - \theta_{min} + \varepsilon_\theta`, (7.15)), :data:`DT_GAMMA`.
+        joint: (9, n) rows :data:`F_C` (7.48), :data:`TORQUE_LIMIT` (inf = none), :data:`TANH_EPS`
+            (7.20), and the gain law's :data:`K0`, :data:`RATE_K`, :data:`LEAK_K`, :data:`FC0`,
+            :data:`RATE_FC`, :data:`LEAK_FC` (7.55)/(7.66).
+        Ks: (n, n) :math:`K_s` of (7.22) (zeros otherwise).
+        T: the gain shape's square root (n, n), or (0, 0) for diagonal gains.
+        scalars: :data:`H_F` [N·m], :data:`GAMMA5`, :data:`DELTA`, :data:`EPS1`, :data:`EPS2`,
+            :data:`BETA1`, :data:`DT` [s], :data:`GAMMA5_0`, :data:`RATE_GAMMA5`, :data:`LEAK_GAMMA5`.
+    """
+
+    n: int
+    nc: int
+    p: int
+    codes: np.ndarray
+    H: np.ndarray
+    ABd: np.ndarray
+    box: np.ndarray
+    joint: np.ndarray
+    Ks: np.ndarray
+    T: np.ndarray
+    scalars: np.ndarray
+
+    def __post_init__(self):
+        for a in (self.codes, self.H, self.ABd, self.box, self.joint, self.Ks, self.T, self.scalars):
+            a.setflags(write=False)
+
+    @property
+    def compensation(self) -> str:
+        """``"none"``, ``"actual"`` or ``"desired"``."""
+        return COMPENSATIONS[int(self.codes[C_COMP])]
+
+    @property
+    def adaptation(self) -> str:
+        """``"off"``, ``"projection"``, ``"smooth"`` or ``"gradient"``."""
+        return ADAPTATIONS[int(self.codes[C_ADAPT])]
+
+    def args(self) -> tuple:
+        """``(codes, ABd, box, joint, Ks, T, scalars)``: the constant arguments of :func:`torque`."""
+        return (self.codes, self.ABd, self.box, self.joint, self.Ks, self.T, self.scalars)
+
+
+@dataclass(eq=False)
+class LawState:
+    r"""The controller's mutable state, all arrays (written in place by the step).
+
+    Attributes:
+        w: :math:`[\dot e; z; e]` (2n + nc): after a step, :math:`z` is already :math:`z_{k+1}`.
+        theta: :math:`\hat\theta` (p) (raw, before the smooth projection).
+        gains: ``[theta_K (n); gamma5_hat; f_c hat (n)]`` (2n + 1) of (7.55)/(7.66).
+        y: :math:`H w` of the last step; ``y[:n]`` is its :math:`\sigma`.
+        ref: (4, n) rows :math:`\dot q_r`, :math:`\ddot q_r` and the polarization ``u, w``.
+        scalars: ``[||x_sigma||^2, h_s]`` of the last step.
+    """
+
+    w: np.ndarray
+    theta: np.ndarray
+    gains: np.ndarray
+    y: np.ndarray
+    ref: np.ndarray
+    scalars: np.ndarray
+
+    @classmethod
+    def zeros(cls, spec: LawSpec) -> LawState:
+        """An all-zero state of the sizes of ``spec``."""
+        n = spec.n
+        return cls(
+            w=np.zeros(2 * n + spec.nc),
+            theta=np.zeros(spec.p),
+            gains=np.zeros(2 * n + 1),
+            y=np.zeros(spec.H.shape[0]),
+            ref=np.zeros((4, n)),
+            scalars=np.zeros(2),
+        )
+
+    def args(self) -> tuple:
+        """``(w, theta, gains, y, ref, scalars)``."""
+        return (self.w, self.theta, self.gains, self.y, self.ref, self.scalars)
+
+
+# --- the step ------------------------------------------------------------------------------------------
+@jit
+def reference(H, w, y, ref, st, q, dq, tr):
+    r"""Part 1 of a step: errors into ``w``, :math:`y = Hw`, :math:`\dot q_r, \ddot q_r` (7.6) into ``ref``.
+
+    Returns 0, or 1 when q or q̇ is not finite (nothing else is touched then).
+    """
+    n = q.shape[0]
+    xs2, de2 = sliding_errors(w, q, dq, tr[:n], tr[n : 2 * n])
+    if not math.isfinite(xs2 + de2):  # NaN or inf in q or dq (z is finite)
+        return 1
+    st[XS2] = xs2
+    y[:] = sliding_signals(H, w)
+    if y.shape[0] > 2 * n:  # "actual" compensation: the reference and the regressor's polarization
+        dqr = tr[n : 2 * n] - y[2 * n : 3 * n]
+        ref[DQR, :] = dqr
+        ref[DDQR, :] = tr[2 * n : 3 * n] - y[3 * n : 4 * n]
+        ref[U_POL, :] = (dq + dqr) * 0.5
+        ref[W_POL, :] = ref[U_POL] - dqr
+    return 0
+
+
+@jit
+def torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, ref, st, dq, tr, Y, f0, u):
+    r"""Part 2 of a step: the torque ``u`` of the law, then the states advance by one period.
+
+    ``Y`` (n, p) and ``f0`` (n,) are the regressor at the actual state for ``"actual"``
+    compensation (ignored otherwise). Returns 0, or 2 when the torque is not finite (then no state
+    has advanced).
+    """
+    n = dq.shape[0]
+    p = th.shape[0]
+    comp = codes[C_COMP]
+    adapt = codes[C_ADAPT]
+    rob = codes[C_ROBUST]
+    sigma = y[:n]
+    xs2 = st[XS2]
+    th_pi = smooth_project(th, box[LOWER], box[UPPER], box[EPS_THETA]) if adapt == SMOOTH else th
+    # model compensation f0 + Y theta_pi (7.17) / (7.34), and h_theta >= ||Y theta_tilde|| (7.14)
+    h_th = 0.0
+    if comp == DESIRED:
+        oY, of0, oh, oG = 3 * n, 3 * n + n * p, 3 * n + n * p + n, 3 * n + n * p + n + 1
+        Yd = tr[oY:of0].reshape((n, p))
+        u[:] = Yd @ th_pi + tr[of0:oh] - y[n : 2 * n]
+        h_th = tr[oh]
+    elif comp == ACTUAL:
+        u[:] = Y @ th_pi + f0 - y[n : 2 * n]
+        if rob != R_NONE:
+            hv = np.abs(Y) @ box[THETA_M]
+            h_th = math.sqrt(hv @ hv)
+    else:
+        u[:] = -y[n : 2 * n]
+    # feedback: -K_sigma sigma (adapted (7.54)), -gamma5 ||x_sigma||^2 sigma, f_c (7.48)
+    g5 = sc[GAMMA5]
+    if codes[C_GAINS]:
+        u -= gain_feedback(gx, sigma, T)
+        g5 = gx[n]
+        if codes[C_FC_HAT]:
+            u += gx[n + 1 :]
+    if g5 != 0.0:
+        u -= (g5 * xs2) * sigma
+    u += joint[F_C]
+    # robust term (7.19)/(7.20)/(7.22) with h_s = h_f + h_theta (7.16)/(7.33)
+    h_s = sc[H_F] + h_th
+    if rob == R_MODIFIED:
+        u += modified_boundary_layer(sigma, h_s, Ks, sc[DELTA], sc[EPS1], sc[EPS2])
+    elif rob == R_BOUNDARY_LAYER:
+        u += boundary_layer(sigma, h_s, sc[DELTA], sc[BETA1])
+    elif rob == R_TANH:
+        u += tanh_robust(sigma, h_s, joint[TANH_EPS])
+    if not math.isfinite(u @ u):
+        return 2
+    lim = joint[TORQUE_LIMIT]
+    u[:] = np.maximum(np.minimum(u, lim), -lim)
+    # --- advance the states to t + dt ---
+    zoh_advance(w, ABd)
+    if adapt != OFF:
+        if comp == DESIRED:  # dt Gamma Y^T(qd, ...) sigma, cached (7.36)
+            oG = 3 * n + n * p + n + 1
+            th -= tr[oG : oG + p * n].reshape((p, n)) @ sigma
+        else:  # dt Gamma Y^T sigma (7.24)
+            th -= box[DT_GAMMA] * (Y.T @ sigma)
+        if adapt == PROJECTION:  # discrete (7.28): clip onto the closed box
+            th[:] = box_clip(th, box[LOWER], box[UPPER])
+    if codes[C_GAINS]:
+        fc_rows = n if codes[C_FC_HAT] else 0
+        gain_step(
+            gx,
+            sigma,
+            xs2,
+            sc[DT],
+            T,
+            joint[K0],
+            joint[RATE_K],
+            joint[LEAK_K],
+            sc[GAMMA5_0 : LEAK_GAMMA5 + 1],
+            joint[FC0, :fc_rows],
+            joint[RATE_FC, :fc_rows],
+            joint[LEAK_FC, :fc_rows],
+        )
+    st[H_S] = h_s
+    return 0
+
+
+@jit
+def torque_sl(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, ref, st, dq, tr, Ya, Yb, L, u):
+    r""":func:`torque` with :math:`(f_0, Y)` formed from Pinocchio's two regressors of the polarization.
+
+    :math:`Y_{SL} = Y(q, u, \ddot q_r) - Y^0(q, w, 0)` (:func:`arc_pin.dynamics.slotine_li_regressor`),
+    then :func:`arc_pin.parameters.map_columns` with the layout arguments ``L`` (a tuple).
+    """
+    f0, Y = map_columns(Ya - Yb, dq, ref[DDQR], L[0], L[1], L[2], L[3], L[4], L[5], L[6], L[7])
+    return torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, ref, st, dq, tr, Y, f0, u)
+
+
+@jit
+def step(H, codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, ref, st, q, dq, tr, Y, f0, u):
+    """A whole step when no regressor is called in it (``"none"`` or ``"desired"`` compensation)."""
+    status = reference(H, w, y, ref, st, q, dq, tr)
+    if status:
+        return status
+    return torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, ref, st, dq, tr, Y, f0, u)
