@@ -1,4 +1,4 @@
-r"""The performance indexes of §7.4.1 (Table 7.1), exactly as defined there (DIGEST §9.9).
+r"""The performance indexes of §7.4.1 (Table 7.1), exactly as defined there.
 
 With the tracking error :math:`e = q - q_d`, the run length :math:`T_f`, the final window
 :math:`T_w` = 3 s and the samples :math:`u(k\Delta T)`, k = 0..K (K = T_f/ΔT = 10000 in the text):

@@ -185,7 +185,7 @@ class ExpSmoothedCosine(Trajectory):
 
 
 def chapter7_trajectory(amplitude2: float = 1.0) -> ExpSmoothedCosine:
-    r"""The desired joint trajectories of the SCARA experiment, §7.4.1 (DIGEST §9.9).
+    r"""The desired joint trajectories of the SCARA experiment, §7.4.1.
 
     .. math::
 
@@ -196,7 +196,7 @@ def chapter7_trajectory(amplitude2: float = 1.0) -> ExpSmoothedCosine:
     joints start (to about 3e-4 rad) at rest at zero: φ = atan(ω/5), b = ω sin φ / 5,
     c = b + cos φ.
 
-    UNCLEAR-U9 (DIGEST §13): the printed q_d2 has an unmatched ")" that may hide an amplitude
+    Reading U9 (docs/readings.md): the printed q_d2 has an unmatched ")" that may hide an amplitude
     factor like q_d1's 1.5. Our reading: amplitude 1 for joint 2 (the constants are consistent
     for any factor); ``amplitude2`` lets a user try another reading.
 

@@ -61,7 +61,7 @@ class ConstrainedPlant:
         baumgarte: :math:`\omega_B > 0` [rad/s] of the constraint stabilization.
         friction_smoothing: :math:`v_s > 0` [m/s] (0 = exact sign; with RK4 keep it > 0).
         disturbance: ``None`` or a callable ``(t, q, dq) -> (n,)`` task-space force :math:`\tilde f_r`
-            [N] added to the left-hand side of (8.8) (read of UNCLEAR U13).
+            [N] added to the left-hand side of (8.8) (reading U13 of docs/readings.md).
         joint_friction: include the robot's joint friction (``model.damping``, ``model.friction``).
     """
 
@@ -173,7 +173,8 @@ class ConstrainedPlant:
 def static_preload(plant: ConstrainedPlant, q, lam: float) -> np.ndarray:
     r"""Torque :math:`u = G + J^T D\lambda` [N·m] holding the arm at rest on the surface with force ``lam``.
 
-    Used as the torque held before the first sample (the arm is "initially in contact", UNCLEAR U13).
+    Used as the torque held before the first sample (the arm is "initially in contact", U13 of
+    docs/readings.md).
     """
     s = plant.kin.evaluate(q, np.zeros(plant.nv))
     G = pin.computeGeneralizedGravity(plant.model, plant.data, s.q)

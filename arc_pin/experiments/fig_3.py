@@ -8,7 +8,7 @@ Set-up of the text [L2968-3030]: :math:`\dot x_1 = x_2 + \theta_1 x_1^2 + d_1\si
 :math:`y_d = 0.1\sin(0.5\pi t)` through the filter (3.43) with :math:`\beta_1 = 80`, :math:`\beta_2 = 1600`,
 initialized by (3.48); 1 ms sampling; cases :math:`d_1 = d_2 \in \{0, 0.02, 2\}`.
 
-Readings of values the text lost (DIGEST UNCLEAR U1, U2):
+Readings of values the text lost (U1, U2 of docs/readings.md):
 
 * :math:`\varepsilon_1 = 0.5\eta`, :math:`\varepsilon_2 = \eta` with the lost glyph read as
   :math:`\eta = \kappa = 0.2785` (U1). The report repeats the comparison with :math:`\eta = 0.4`
@@ -85,8 +85,8 @@ def chatter_index(t: np.ndarray, u: np.ndarray, t_from: float = 0.1) -> float:
 def metrics(r: SampledResult) -> dict:
     """The JSON entry of one run.
 
-    Keys: ``max_error`` (max |z1|), ``final_error`` (max |z1| over the last quarter), ``theta_final``,
-    ``theta_max_abs``, ``u_max_abs``, ``chatter`` (:func:`chatter_index`) and ``diverged_at``.
+    Keys: ``max_error`` (max :math:`|z_1|`), ``final_error`` (max :math:`|z_1|` over the last quarter),
+    ``theta_final``, ``theta_max_abs``, ``u_max_abs``, ``chatter`` (:func:`chatter_index`) and ``diverged_at``.
     """
     z1 = np.abs(r.z[:, 0])
     n = z1.size
@@ -231,7 +231,7 @@ def _table(data: dict) -> str:
 
 
 NOTE = (
-    "Readings (DIGEST U1/U2): eps1 = 0.5*kappa, eps2 = kappa (kappa = 0.2785); x(0) = 0; "
+    "Readings (U1, U2 of docs/readings.md): eps1 = 0.5*kappa, eps2 = kappa (kappa = 0.2785); x(0) = 0; "
     "RK4 plant, ZOH input, Euler adaptation at 1 ms."
 )
 

@@ -9,7 +9,7 @@ Set-up of the text [L6228-6286]: plant (6.40)-(6.41), :math:`\theta_1 \in [-1, 1
 (:math:`d_1 = d_2 = 0`), ``"2"`` (:math:`d_1 = d_2 = 2`) and ``"exp"``: the less rich
 :math:`y_d = [1 - e^{-4t};\ 0.5(1 - e^{-4t})]` without disturbance.
 
-Readings of values the text lost (DIGEST UNCLEAR U2, U5-U8), stated in the report and the figures:
+Readings of values the text lost (U2, U5-U8 of docs/readings.md), stated in the report and the figures:
 
 * :math:`d_{1M} = d_{2M} = 2`, :math:`\varepsilon_\theta = [1, 1]`, :math:`\hat\theta(0) = [0, 12.5]`
   (middle of the bounds), :math:`x(0) = 0` (U6, U2);
@@ -275,8 +275,8 @@ def _table(data: dict) -> str:
 
 
 NOTE = (
-    "Readings (DIGEST U2, U5-U7): d1M = d2M = 2, eps_theta = [1, 1], theta_hat(0) = [0, 12.5], x(0) = 0, "
-    "Delta with x2 -> x2,1, kz = 1/(4 eps_e); RK4 plant, ZOH input, Euler adaptation at 1 ms."
+    "Readings (U2, U5-U7 of docs/readings.md): d1M = d2M = 2, eps_theta = [1, 1], theta_hat(0) = [0, 12.5], "
+    "x(0) = 0, Delta with x2 -> x2,1, kz = 1/(4 eps_e); RK4 plant, ZOH input, Euler adaptation at 1 ms."
 )
 
 

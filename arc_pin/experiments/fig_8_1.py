@@ -1,6 +1,6 @@
 r"""Reproduction of §8.1.3 (Figs 8.2–8.9): ARC vs DRC, a 2-DOF SCARA sliding on a rigid semicircle.
 
-Set-up of the text [L9990-10110] (DIGEST §10.1.3): the chapter-7 SCARA (M of (7.80), G = 0), tip
+Set-up of the text [L9990-10110]: the chapter-7 SCARA (M of (7.80), G = 0), tip
 position :math:`x = (l_1 c_1 + l_2 c_{12} - d,\ l_1 s_1 + l_2 s_{12})` (8.54) with :math:`d = 0.5` m,
 i.e. the circle :math:`\Phi = \lVert x\rVert - R` (8.55), :math:`R = 0.2` m, centred at (0.5, 0) m
 in the base frame; :math:`r_p = R\vartheta_s`, :math:`\vartheta_s = \tan^{-1}(x/y)` (8.56); dry
@@ -13,7 +13,7 @@ K_f = 0.02`, :math:`G_f = 0`; smooth projection (3.54), :math:`\varepsilon_\thet
 :math:`l_\theta = 0`; :math:`r_{pd} = -(\pi R/6)(1 + \cos 0.5\pi t)`, :math:`f_{nd} = -15 + 5\cos\pi t`
 [N]; sampling 0.005 s; 8 s; second case :math:`\tilde f_r = [5\sin 0.25t;\ 2.5\sin 0.4t]`.
 
-Readings of what the text lost (DIGEST §13):
+Readings of what the text lost (docs/readings.md):
 
 * **U12** (parameter order): bounds :math:`\theta_{c,max} = [6, 0.6, 0.6, 0.4]` and
   :math:`\hat\theta(0) = [1.8, 0.18, 0.18]` for :math:`[p_1, p_2, p_3]` (the printed lists read in the
@@ -415,7 +415,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         + str(np.round(runs["disturbed"]["ARC"]["theta_hat_pi_final"], 3).tolist())
     )
     lines.append("")
-    lines.append("checks (DIGEST 14 item 5):")
+    lines.append("checks (the claims of §8.1.3 and the axes of Figs 8.2-8.9):")
     for ch in checks:
         lines.append(f"  [{VERDICT_LABEL[ch['status']]}] {ch['check']}: {ch['detail']}")
     lines.append("")

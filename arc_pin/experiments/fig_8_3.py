@@ -1,6 +1,6 @@
 r"""A demonstration of §8.3 (the text has no simulation): force tracking on a wall of unknown stiffness.
 
-Set-up (designed here; DIGEST §10.3): the UCB/NSK SCARA (planar, :math:`G = 0`, :math:`M(q)` exactly
+Set-up (designed here on the model of §8.3): the UCB/NSK SCARA (planar, :math:`G = 0`, :math:`M(q)` exactly
 (7.80), frame ``tip``) pushes on a compliant vertical wall :math:`x = 0.45` m (``Plane`` with outer
 normal :math:`(-1, 0)`, so :math:`r_f = 0.45 - x`, :math:`r_p = y`), equilibrium :math:`r_{fe} = 0`
 (unknown to the controller), true stiffness :math:`K_e = 2\cdot10^4` N/m, bounds

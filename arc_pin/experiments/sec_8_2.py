@@ -1,6 +1,6 @@
 r"""A demonstration of §8.2 (the text has no simulation): two SCARAs carrying an object, ARC vs DRC.
 
-Set-up (designed here; DIGEST §10.2): two UCB/NSK SCARAs (M exactly (7.80)), bases at (0, 0) and
+Set-up (designed here on the model of §8.2): two UCB/NSK SCARAs (M exactly (7.80)), bases at (0, 0) and
 (0.8, 0) m, hold a 2 kg point-mass object by rigid point grasps at their tips (:math:`n_0 = 2`,
 :math:`k = 2`, :math:`m = 2` internal-force channels, :math:`n_p = 2`). Unknown
 :math:`\theta = [p_{1..3}^{(1)}, p_{1..3}^{(2)}, m_0]`, true

@@ -12,7 +12,7 @@ unknown payload (about 1 kg, estimate starting at 9 kg). This module rebuilds it
   produces the error spikes at velocity reversals of Fig. 7.10. The plant is not tuned to the table;
 * **sensing**: encoder quantization 153,600 counts/rev (§7.3), velocity from the difference of
   two consecutive positions followed by a first-order filter (cut-off 100 Hz, core-sim's default;
-  the dissertation gives none, UNCLEAR-U11); sampling and ZOH control at :math:`\Delta T = 1` ms;
+  the dissertation gives none, U11 of docs/readings.md); sampling and ZOH control at :math:`\Delta T = 1` ms;
   torques saturated at 245 and 39.2 N·m;
 * **controllers**: :func:`controller` builds each one exactly as §7.4.2 on the *nominal* model
   (the SCARA without payload and without friction), :math:`\theta = m_p`,
@@ -71,7 +71,7 @@ KEYS = ("eM", "eF", "Lef", "L2e", "Lu1", "Lu2", "cu")
 ADAPTIVE = ("ASMC", "SLAC", "DCARC", "DCAL", "ARCAG")
 
 # --- §7.4.2 gains --------------------------------------------------------------------------------
-#: K_x printed for DCARC (UNCLEAR-U10); it is B_σᵀP_σ of the z = ∫e realization with
+#: K_x printed for DCARC (U10 of docs/readings.md); it is B_σᵀP_σ of the z = ∫e realization with
 #: Q_σ = diag{1e5, 1e4} per joint on (z, e) to within 4 % (the Lyapunov solution is [125, 1253.1]).
 KX_INTEGRATOR = np.array([[120.0, 0.0, 1250.0, 0.0], [0.0, 12.0, 0.0, 125.0]])
 #: K_x printed for DCAL / DCRC(NI) / NPID(NI): [0, 0, 2500, 0; 0, 0, 0, 250] — zero on the (unused)
@@ -175,7 +175,7 @@ def desired_trajectory():
         q_{d1} = 1.5\,(1.181 - 0.3343 e^{-5t} - \cos(\pi t - 0.561)), \quad
         q_{d2} = 1.3045 - 0.538 e^{-5t} - \cos(\tfrac43\pi t - 0.697)
 
-    (amplitude 1 for joint 2, UNCLEAR-U9.)
+    (amplitude 1 for joint 2, U9 of docs/readings.md.)
     """
     from arc_pin.trajectories import chapter7_trajectory
 
@@ -232,7 +232,7 @@ def controller(name: str, *, robot=None, trajectory=None, **overrides):
     return make_controller(name, robot, trajectory, "payload", control_dt=CONTROL_DT, **g)
 
 
-#: Cut-off of the first-order velocity filter [Hz] (not given in the dissertation, UNCLEAR-U11).
+#: Cut-off of the first-order velocity filter [Hz] (not given in the dissertation, U11 of docs/readings.md).
 VELOCITY_CUTOFF_HZ = 100.0
 
 

@@ -3,7 +3,7 @@ r"""Joint sensors of the sampled-data loop: encoder quantization, differenced + 
 The UCB/NSK SCARA of chapter 7 measured positions with resolver-to-digital converters giving
 153,600 counts per revolution (4.09e-5 rad) and obtained the velocity "by the difference of two
 consecutive position measurements with a first-order filter" (§7.3, [L8108-8110]). The filter's
-cut-off is not given (UNCLEAR-U11); :data:`DEFAULT_CUTOFF_HZ` is our documented choice.
+cut-off is not given (U11 of docs/readings.md); :data:`DEFAULT_CUTOFF_HZ` is our documented choice.
 
 At every control instant :math:`t_k` the :class:`Sensor` returns
 
@@ -32,7 +32,7 @@ __all__ = ["Sensor", "DEFAULT_CUTOFF_HZ", "NSK_COUNTS_PER_REV"]
 
 #: Encoder resolution of the NSK direct-drive motors of chapter 7 [counts/rev].
 NSK_COUNTS_PER_REV = 153_600
-#: Default cut-off of the first-order velocity filter [Hz] (UNCLEAR-U11: not given in the text).
+#: Default cut-off of the first-order velocity filter [Hz] (not given in the text, U11 of docs/readings.md).
 #: 100 Hz (τ ≈ 1.6 ms) keeps the filter lag well below the 20 rad/s sliding-mode corner of §7.4.2
 #: while averaging the 0.041 rad/s velocity quantum (one count per 1 ms) over ~1.6 samples.
 DEFAULT_CUTOFF_HZ = 100.0

@@ -13,8 +13,8 @@ with :math:`\theta \in \Omega_\theta = \{\theta_{min} < \theta < \theta_{max}\}`
 The law is built symbolically (SymPy) from the user's :math:`\varphi_i`, :math:`\beta`,
 :math:`\delta_i` and lambdified to plain floating-point code once. The library differentiates the
 virtual controls; nothing is hand-derived per example. The design is the tuning-function
-backstepping of (3.7)-(3.37) written in the original coordinates (DIGEST §5.3, which avoids the sign
-ambiguity of the printed p-terms, UNCLEAR U4; for :math:`n = 2` it is (3.8), (3.17), (3.23) exactly):
+backstepping of (3.7)-(3.37) written in the original coordinates (reading U4 of docs/readings.md, which
+avoids the sign ambiguity of the printed p-terms; for :math:`n = 2` it is (3.8), (3.17), (3.23) exactly):
 
 .. math::
     z_1 &= x_1 - x_{1d},\quad z_i = x_i - \alpha_{i-1}(\bar x_{i-1}, \hat\theta, t), \\

@@ -17,7 +17,7 @@ invertible (:math:`M = I`), :math:`\|\Delta_i\| \le \delta_i` (6.4). Notation:
 
 Design (6.5)-(6.37) for :math:`r = 2`, with :math:`\hat\theta_\pi = \pi(\hat\theta)` (3.54),
 :math:`\theta_M = \|\theta_{max} - \theta_{min} + \varepsilon_\theta\|` and
-:math:`k_{zi} = 1/(4\varepsilon_{ei})` (UNCLEAR U7):
+:math:`k_{zi} = 1/(4\varepsilon_{ei})` (U7 of docs/readings.md):
 
 * Step 1 (6.7)-(6.10): :math:`z_1 = x_1 - y_{t1}`, :math:`L_1 = B_1(x_1, \hat\theta_\pi, t)`,
 
@@ -706,7 +706,7 @@ def section_6_3_system(d1M: float = 2.0, d2M: float = 2.0) -> MimoSemiStrictSyst
 
 
 def section_6_3_disturbance(d1: float, d2: float, r1: float = 2.0, r2: float = 3.0) -> Callable:
-    r"""The disturbances (6.41), read with :math:`x_2 \to x_{2,1}` (UNCLEAR U5).
+    r"""The disturbances (6.41), read with :math:`x_2 \to x_{2,1}` (U5 of docs/readings.md).
 
     :math:`\Delta_1 = d_1\sin(r_1x_{2,1})`, :math:`\Delta_2 = d_2\cos(r_2x_1x_{2,1})`.
     """

@@ -48,7 +48,7 @@ def test_lyapunov_solution_and_kx():
 
 
 def test_printed_dcarc_kx_is_the_lyapunov_gain_of_the_int_e_realization():
-    # Q_sigma = diag{1e5, 1e4} per joint on (z, e) (section 7.4.2, UNCLEAR-U10)
+    # Q_sigma = diag{1e5, 1e4} per joint on (z, e) (section 7.4.2, U10 of docs/readings.md)
     c = DynamicCompensator.integrator(2, 40.0, 400.0)
     Kx = c.kx_from_lyapunov(np.array([1e5, 1e4, 1e5, 1e4]))
     printed = np.array([[120.0, 0.0, 1250.0, 0.0], [0.0, 12.0, 0.0, 125.0]])
