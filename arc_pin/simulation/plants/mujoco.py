@@ -52,6 +52,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from arc_pin._checks import effort_limits
 from arc_pin.errors import DivergenceError, NonFiniteError, ShapeError, SimulationError, TimingError
 from arc_pin.protocols import Measurement
 
@@ -176,7 +177,7 @@ def mujoco_spec(robot, *, physics_dt: float = 1e-3, friction: bool = True) -> mu
     _add_payload(spec, robot)
     viscous = robot.viscous if friction else np.zeros(robot.nv)
     coulomb = robot.coulomb if friction else np.zeros(robot.nv)
-    limit = robot.effort_limit
+    limit = effort_limits(robot.effort_limit)  # <= 0 or not finite: no limit
     for i, name in enumerate(robot.joint_names):
         joint = spec.joint(name)
         joint.armature = float(robot.armature[i])
@@ -188,7 +189,7 @@ def mujoco_spec(robot, *, physics_dt: float = 1e-3, friction: bool = True) -> mu
         act = spec.add_actuator(name=f"motor_{name}", target=name)
         act.trntype = mujoco.mjtTrn.mjTRN_JOINT
         act.set_to_motor()
-        if math.isfinite(limit[i]) and limit[i] > 0:  # the effort-limit rule: <= 0 or inf is unlimited
+        if math.isfinite(limit[i]):
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
             act.ctrlrange = [-float(limit[i]), float(limit[i])]
         else:
