@@ -44,7 +44,7 @@ ETA_ALTERNATIVE = 0.4
 def make_controllers(
     eta: float = ETA_DEFAULT, d1M: float = 2.0, d2M: float = 2.0, dt: float = 1e-3
 ) -> dict[str, BacksteppingController]:
-    r"""The three controllers of §3.5 with :math:`\\varepsilon = (0.5\\eta, \\eta)` (reading of U1)."""
+    r"""The three controllers of §3.5 with :math:`\varepsilon = (0.5\eta, \eta)` (reading of U1)."""
     S = section_3_5_system(d1M, d2M)
     yd = 0.1 * sp.sin(0.5 * sp.pi * S.ts)
     common = dict(
@@ -297,8 +297,8 @@ def reproduce(
         quick: 1 s horizon instead of 4 s; the claims about the final accuracy and the convergence
             of the estimates are then reported ``n/a`` (``"pass": None``, ``"status": "n/a"``).
         progress: print progress lines.
-        eta: reading of the lost factor of :math:`\\varepsilon_i` (U1).
-        sensitivity: repeat the claims with the alternative reading :math:`\\eta = 0.4` (default: on
+        eta: reading of the lost factor of :math:`\varepsilon_i` (U1).
+        sensitivity: repeat the claims with the alternative reading :math:`\eta = 0.4` (default: on
             for full runs, off with ``quick``).
     """
     if sensitivity is None:

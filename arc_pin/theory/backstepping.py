@@ -154,11 +154,11 @@ class SemiStrictFeedbackSystem:
         self._beta_num = sp.lambdify(args, self.beta, modules="numpy")
 
     def regressors(self, x, t: float) -> np.ndarray:
-        r""":math:`[\\varphi_1..\\varphi_n]` at (x, t), shape (n, p)."""
+        r""":math:`[\varphi_1 \ldots \varphi_n]` at (x, t), shape (n, p)."""
         return np.asarray(self._phi_num(list(x), t), dtype=float).reshape(self.n, self.p)
 
     def beta_value(self, x, t: float = 0.0) -> float:
-        r""":math:`\\beta(x)`."""
+        r""":math:`\beta(x)`."""
         return float(self._beta_num(list(x), t))
 
     def plant(self, theta, disturbance: Callable | None = None) -> Callable:
@@ -548,7 +548,7 @@ class BacksteppingController:
         }
 
     def step(self, t: float, x) -> np.ndarray:
-        r"""Input held on one period; advances :math:`\\hat\\theta` (Euler, (3.37)) and the filter (RK4)."""
+        r"""Input held on one period; advances :math:`\hat\theta` (Euler, (3.37)) and the filter (RK4)."""
         xv = np.asarray(x, dtype=float).reshape(-1)
         if xv.shape != (self.n,):
             raise ShapeError(f"state must have shape ({self.n},); got {xv.shape}")

@@ -111,7 +111,7 @@ class FirstOrderSystem:
         return self.theta_min.size
 
     def regressor(self, x: float, t: float) -> np.ndarray:
-        r""":math:`\\varphi(x, t)` as a float array of shape (p,)."""
+        r""":math:`\varphi(x, t)` as a float array of shape (p,)."""
         return np.atleast_1d(np.asarray(self.phi(x, t), dtype=float))
 
     def plant(self, theta, disturbance: Callable | None = None) -> Callable:
@@ -286,7 +286,7 @@ class FirstOrderController:
         return float(thM @ np.abs(self.system.regressor(x, t)) + self.system.delta(x, t))
 
     def epsilon(self, t: float) -> float:
-        r"""The accuracy :math:`\\varepsilon(t)` of the robust term."""
+        r"""The accuracy :math:`\varepsilon(t)` of the robust term."""
         return float(self._eps(t))
 
     def _phi_h(self, z: float, h: float, t: float) -> float:
@@ -300,7 +300,7 @@ class FirstOrderController:
 
     # -- controller protocol ----------------------------------------------------------------------
     def reset(self, t0: float, x0) -> None:
-        r"""Set :math:`\\hat\\theta(0)` and the compensator state (Corollary 1 if requested)."""
+        r"""Set :math:`\hat\theta(0)` and the compensator state (Corollary 1 if requested)."""
         x = float(np.atleast_1d(x0)[0])
         self.theta_hat = self.theta_hat0.copy()
         xd, _ = self.desired(t0)
