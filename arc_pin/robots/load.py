@@ -370,7 +370,8 @@ def load_robot(
     what = f"robot {src.name!r}"
     strict = src.kind == "path" if strict is None else bool(strict)
     desc = _urdf.read_description(src.path, xacro_args=xacro_args, package_dirs=package_dirs or ())
-    xml = _urdf.pinocchio_xml(desc)
+    xml = _urdf.pinocchio_xml(desc)  # continuous joints as revolute: what the model is built from
+    text = _urdf.pinocchio_xml(desc, continuous_as_revolute=False)  # the description, meshes resolved
     user = _user_locks(lock_joints)
     bolted = {}
     identity = pin.neutral(_free_flyer_model())
@@ -447,12 +448,12 @@ def load_robot(
         tip_frame=tip,
         bare_model=model.copy(),
         metadata=metadata,
-        geometry_factory=_geometry_factory(xml, list(desc.package_dirs), full, lock_ids, q_ref)
+        geometry_factory=_geometry_factory(text, list(desc.package_dirs), full, lock_ids, q_ref)
         if geometry
         else None,
         limits_given=given,
         locked_joints={**bolted, **locks},
-        urdf_text=xml,
+        urdf_text=text,
         missing_meshes=desc.missing_meshes,
     )
     if law_spec is not None:

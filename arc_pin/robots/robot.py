@@ -124,8 +124,9 @@ class Robot:
             the description (a URDF limit of 0 or none means "not given"; loaded as ``inf``).
         locked_joints: joints removed by ``pin.buildReducedModel`` -> the value they are locked at
             (``lock_joints=``, mimic joints and the joints they mimic).
-        urdf_text: the URDF text Pinocchio built ``model`` and the geometry from (xacro expanded,
-            continuous joints as revolute, mesh file names absolute), or ``None``.
+        urdf_text: the description as a URDF text (xacro expanded, mesh file names absolute,
+            meshes not found dropped; continuous joints kept as in the file, which ``model`` treats
+            as revolute joints without position limits), or ``None``. The geometry is built from it.
         missing_meshes: mesh names of the description that resolve to no file (not drawn).
     """
 

@@ -347,16 +347,18 @@ def mimic_joints(desc: Description) -> dict[str, tuple[str, float, float]]:
 # --------------------------------------------------------------------------------------------
 # the text Pinocchio parses
 # --------------------------------------------------------------------------------------------
-def pinocchio_xml(desc: Description) -> str:
+def pinocchio_xml(desc: Description, *, continuous_as_revolute: bool = True) -> str:
     r"""The URDF text for Pinocchio: continuous -> revolute, meshes absolute, missing meshes dropped.
 
     The placeholder position limits of former continuous joints are ``[0, 0]``; the loader sets them
     to :math:`\mp\infty` after parsing (urdfdom cannot read ``inf``). A continuous joint without
     ``<limit>`` gets ``effort="0" velocity="0"`` (URDF for "not given").
+    ``continuous_as_revolute=False`` keeps the continuous joints: the description as it is, with
+    meshes resolved, for other consumers (a viewer, MuJoCo).
     """
     root = etree.fromstring(desc.text.encode())
     for joint in root.iter("joint"):
-        if joint.get("type") != "continuous":
+        if joint.get("type") != "continuous" or not continuous_as_revolute:
             continue
         joint.set("type", "revolute")
         limit = joint.find("limit")

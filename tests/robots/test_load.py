@@ -70,6 +70,7 @@ def test_continuous_joints_load_as_unbounded_revolute_with_rubx_dynamics(tmp_pat
         r = load_robot(path, geometry=False)
     m = r.model
     assert m.nq == m.nv == 3
+    assert r.urdf_text.count('type="continuous"') == 2  # the description as it is, for other consumers
     np.testing.assert_array_equal(m.lowerPositionLimit, [-np.inf, -2, -np.inf])
     np.testing.assert_array_equal(m.upperPositionLimit, [np.inf, 2, np.inf])
     np.testing.assert_array_equal(r.effort_limit, [np.inf, 20, 7])
