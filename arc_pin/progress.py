@@ -1,19 +1,21 @@
-"""The one way arc_pin reports progress: a tqdm bar on stderr, shown only when stderr is a terminal.
+"""The one way arc_pin reports progress: a tqdm bar on stderr, by default only when stderr is a terminal.
 
-Every long run (``simulate``, the chapter-8 loops, ``reproduce``, ``bench``) takes ``progress: bool`` and
-calls :func:`bar` or :func:`track`. ``progress=False`` never draws; ``progress=True`` draws when stderr is
-attached to a terminal (tqdm's ``disable=None``), so logs, pipes, CI and notebooks run by a kernel get no
-control characters and no interleaved lines. Results never depend on it.
+Every long run (``simulate``, ``reproduce``, ``bench``) calls :func:`bar` or :func:`track`. Their
+``progress`` is ``True`` (always draw), ``False`` (never) or ``None`` (draw when stderr is attached to a
+terminal), so logs, pipes, CI and notebooks run by a kernel get no control characters. The
+experiments' ``reproduce(progress=True)`` passes ``None`` down: a bar on a terminal, nothing elsewhere.
+Results never depend on it. A disabled :func:`bar` is ``None``, so a per-step loop pays one ``is None``
+test and nothing else.
 
 Example:
     >>> from arc_pin.progress import track
-    >>> total = sum(k for k in track(range(4), "sum", progress=False))
-    >>> total
+    >>> sum(k for k in track(range(4), "sum", progress=False))
     6
 """
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterable, Iterator
 from typing import Any, TypeVar
 
@@ -25,24 +27,47 @@ T = TypeVar("T")
 MIN_INTERVAL = 0.5
 
 
-def bar(total: int | None, desc: str, *, progress: bool = True, unit: str = "it", **options: Any) -> tqdm:
-    """A progress bar of ``total`` steps named ``desc``, drawn only if ``progress`` and stderr is a terminal.
+def enabled(progress: bool | None) -> bool:
+    """Whether to draw: ``progress`` itself, or for ``None`` whether stderr is a terminal."""
+    if progress is None:
+        return bool(getattr(sys.stderr, "isatty", lambda: False)())
+    return bool(progress)
 
-    Call ``update(n)`` on it and ``close()`` at the end (or use it as a context manager); a disabled bar
-    accepts the same calls and does nothing. ``options`` go to :class:`tqdm.tqdm`.
+
+def bar(
+    total: int | None, desc: str, *, progress: bool | None = None, unit: str = "it", **options: Any
+) -> tqdm | None:
+    """A progress bar of ``total`` steps named ``desc`` on stderr, or ``None`` when not :func:`enabled`.
+
+    Call ``update(n)`` on it and ``close()`` at the end. ``options`` go to :class:`tqdm.tqdm` (e.g.
+    ``file``).
     """
+    if not enabled(progress):
+        return None
     options.setdefault("leave", False)
     options.setdefault("mininterval", MIN_INTERVAL)
-    return tqdm(total=total, desc=desc, unit=unit, disable=None if progress else True, **options)
+    return tqdm(total=total, desc=desc, unit=unit, **options)
 
 
 def track(
-    items: Iterable[T], desc: str, *, progress: bool = True, total: int | None = None, unit: str = "it"
+    items: Iterable[T],
+    desc: str,
+    *,
+    progress: bool | None = None,
+    total: int | None = None,
+    unit: str = "it",
+    **options: Any,
 ) -> Iterator[T]:
     """Iterate ``items`` with a :func:`bar` (``total`` defaults to ``len(items)`` when it has one)."""
     if total is None and hasattr(items, "__len__"):
         total = len(items)  # type: ignore[arg-type]
-    with bar(total, desc, progress=progress, unit=unit) as b:
+    b = bar(total, desc, progress=progress, unit=unit, **options)
+    if b is None:
+        yield from items
+        return
+    try:
         for item in items:
             yield item
             b.update(1)
+    finally:
+        b.close()

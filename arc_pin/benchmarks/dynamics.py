@@ -22,6 +22,8 @@ import time
 import numpy as np
 import pinocchio as pin
 
+from arc_pin.progress import track
+
 ROBOTS = ("ucb_nsk_scara", "ur5", "panda")
 SL_GOAL = 2.5
 
@@ -73,12 +75,7 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
 
     batch, repeats = (100, 30) if quick else (500, 100)
     rows: list[dict] = []
-    it = ROBOTS
-    if progress:
-        from tqdm.auto import tqdm
-
-        it = tqdm(ROBOTS, desc="bench dynamics", leave=False)
-    for name in it:
+    for name in track(ROBOTS, "bench dynamics", progress=None if progress else False):
         try:
             robot = load_robot(name, geometry=False, payload_mass=0.5)
         except Exception as exc:  # a missing robot is reported, not fatal

@@ -19,6 +19,8 @@ import time
 import numpy as np
 import pinocchio as pin
 
+from arc_pin.progress import track
+
 ROBOTS = ("ucb_nsk_scara", "ur5", "panda")
 RTF_GOAL = 40.0
 
@@ -62,12 +64,7 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
     batch, repeats = (200, 15) if quick else (1000, 40)
     rows: list[dict] = []
     names = ROBOTS
-    it = names
-    if progress:
-        from tqdm.auto import tqdm
-
-        it = tqdm(names, desc="bench plant", leave=False)
-    for name in it:
+    for name in track(names, "bench plant", progress=None if progress else False):
         try:
             robot = _load(name)
         except Exception as exc:  # a missing robot is reported, not fatal

@@ -46,6 +46,7 @@ from arc_pin.control.robust import ModifiedBoundaryLayer
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.experiments.report import VERDICT_LABEL, Report, not_judged
 from arc_pin.parameters import make_parameter_space
+from arc_pin.progress import track
 from arc_pin.robot import load_robot
 
 NAME = "fig-8.1"
@@ -258,7 +259,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         quick: 0.5 s horizon instead of 8 s (tests, notebooks). The checks about the long-horizon
             behaviour (ARC vs DRC over the second half, the jumps at the reversals, robustness to the
             slow disturbance) are then reported ``n/a`` (``"pass": None``, ``"status": "n/a"``).
-        progress: print one line per run.
+        progress: a progress bar over the runs (:mod:`arc_pin.progress`: only on a terminal).
 
     Returns:
         the :class:`Report` (``data["runs"][case][controller]`` metrics, ``data["checks"]``: a list of
@@ -266,18 +267,17 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     """
     t_final = 0.5 if quick else T_FINAL
     jobs = [(c, d, t_final, CONTROL_DT) for d in (False, True) for c in ("ARC", "DRC")]
+    bar = {"desc": f"fig-8.1 {t_final:g} s", "progress": None if progress else False, "total": len(jobs)}
     if quick:
-        outs = [_one(j) for j in jobs]
+        outs = list(track(map(_one, jobs), unit="run", **bar))
     else:
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(max_workers=2) as ex:
-            outs = list(ex.map(_one, jobs))
+            outs = list(track(ex.map(_one, jobs), unit="run", **bar))
     results = {}
     for (c, d, _, _), r in zip(jobs, outs, strict=True):
         results[f"{'disturbed' if d else 'nominal'}/{c}"] = r
-        if progress:
-            print(f"  {c} {'disturbed' if d else 'nominal'}: done", flush=True)
     runs = {
         case: {c: metrics(results[f"{case}/{c}"]) for c in ("ARC", "DRC")}
         for case in ("nominal", "disturbed")

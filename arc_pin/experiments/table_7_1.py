@@ -238,8 +238,8 @@ VELOCITY_CUTOFF_HZ = 100.0
 
 def _simulate_one(name: str, t_final: float, plant_options: dict | None = None) -> tuple[str, object, float]:
     from arc_pin.robot import load_robot
+    from arc_pin.simulation import simulate
     from arc_pin.simulation.sensors import Sensor
-    from arc_pin.simulation.simulation import simulate
 
     opts = dict(plant_options or {})
     cutoff = float(opts.pop("cutoff_hz", VELOCITY_CUTOFF_HZ))
@@ -285,13 +285,14 @@ def run_all(
     out = {}
     desc = f"table-7.1 {t_final:g} s"
     if workers <= 1:
-        for n in track(names, desc, progress=progress, unit="controller"):
+        for n in track(names, desc, progress=None if progress else False, unit="controller"):
             out[n] = _simulate_one(n, t_final, plant_options)[1]
         return out
     ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
         futs = [ex.submit(_simulate_one, n, t_final, plant_options) for n in names]
-        for f in track(cf.as_completed(futs), desc, progress=progress, total=len(futs), unit="controller"):
+        done = cf.as_completed(futs)
+        for f in track(done, desc, progress=None if progress else False, total=len(futs), unit="controller"):
             n, r, _ = f.result()
             out[n] = r
     return {n: out[n] for n in names}
