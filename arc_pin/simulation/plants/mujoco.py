@@ -250,7 +250,8 @@ class MujocoPlant:
         The input ``u`` is ``data.ctrl`` (the model's actuators, in their order; saturated to the
         limited ``ctrlrange`` entries); ``q``, ``dq`` are the 1-DoF joints ``joint_names`` (default:
         all joints of the model, which must then all be hinges or slides). The model's own options
-        (integrator, time step, contacts) are kept.
+        (integrator, time step, contacts) are kept; ``saturate=False`` sets ``mjDSBL_CLAMPCTRL``
+        on it.
         """
         names = joint_names
         if names is None:
