@@ -223,7 +223,7 @@ def _lock_values(
     return values
 
 
-def _check_joints(model: pin.Model, src: _Source) -> None:
+def _check_joints(model: pin.Model, src: _Source, locked: Sequence[str]) -> None:
     what = f"robot {src.name!r} ({src.path.name})"
     for i in range(1, model.njoints):
         j, name = model.joints[i], model.names[i]
@@ -239,8 +239,8 @@ def _check_joints(model: pin.Model, src: _Source) -> None:
             raise JointError(f"{what}: joint {name!r} ({short}, nq={j.nq}, nv={j.nv}) is not a 1-DoF joint")
     if model.njoints <= 1:
         raise NoMovingJointError(
-            f"{what} has no moving joint (every joint is fixed or locked); expected at least one revolute, "
-            "continuous or prismatic joint"
+            f"{what} has no moving joint (every joint is fixed or locked; locked: {sorted(locked)}); "
+            "expected at least one revolute, continuous or prismatic joint"
         )
 
 
@@ -400,7 +400,7 @@ def load_robot(
         model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
     except ValueError as exc:  # e.g. a joint and a link with the same name
         raise JointError(f"{what}: Pinocchio cannot lock {sorted(locks)}: {exc}") from None
-    _check_joints(model, src)
+    _check_joints(model, src, list(locks))
     nv = model.nv
 
     side = _sidecar(src.path)

@@ -24,6 +24,7 @@ import contextlib
 import io
 import math
 import os
+import re
 import tempfile
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
@@ -206,6 +207,23 @@ def resolve_mesh(filename: str, package_dirs: Sequence[str], base_dir: Path) -> 
     return None
 
 
+_PREFIX = re.compile(r"</?([A-Za-z_][\w.-]*):[A-Za-z_]|\s([A-Za-z_][\w.-]*):[A-Za-z_][\w.-]*\s*=")
+
+
+def _declare_prefixes(text: str) -> str:
+    """Declare the XML namespace prefixes a file uses without declaring them (e.g. ``drake:``).
+
+    urdfdom ignores such tool-specific tags; an XML parser refuses them. Each undeclared prefix gets
+    ``xmlns:prefix="urn:arc_pin:undeclared:prefix"`` on ``<robot>``; nothing else changes.
+    """
+    used = {a or b for a, b in _PREFIX.findall(text)} - {"xml", "xmlns"}
+    missing = sorted(pfx for pfx in used if f"xmlns:{pfx}=" not in text)
+    if not missing:
+        return text
+    decl = "".join(f' xmlns:{pfx}="urn:arc_pin:undeclared:{pfx}"' for pfx in missing)
+    return re.sub(r"<robot\b", "<robot" + decl, text, count=1)
+
+
 def read_description(
     path: str | os.PathLike,
     *,
@@ -228,7 +246,7 @@ def read_description(
         )
     raw = p.read_text(errors="replace")
     expanded = is_xacro(p, raw)
-    text = expand_xacro(p, xacro_args) if expanded else raw
+    text = _declare_prefixes(expand_xacro(p, xacro_args) if expanded else raw)
     try:
         root = etree.fromstring(text.encode())
     except etree.XMLSyntaxError as exc:

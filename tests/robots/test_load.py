@@ -226,6 +226,19 @@ def test_example_robot_data_floating_base_is_refused_and_bolted_by_locking_root_
     np.testing.assert_array_equal(r.locked_joints["root_joint"], [0, 0, 0, 0, 0, 0, 1])
 
 
+def test_tool_specific_namespace_prefixes_are_accepted(tmp_path):
+    # Drake's URDFs use drake: tags without declaring the namespace; urdfdom ignores them
+    lim = '<limit lower="-1" upper="1" effort="3" velocity="2"><drake:acceleration value="5"/></limit>'
+    text = robot(
+        link("base", m=None),
+        link("l0"),
+        joint("j0", "base", "l0", limit=lim),
+        '<drake:collision_filter_group name="g"/>',
+    )
+    r = load_robot(write(tmp_path, text), geometry=False)
+    assert r.joint_names == ["j0"] and r.effort_limit.tolist() == [3.0]
+
+
 def test_fixed_only_robot_is_a_named_error_naming_the_file(tmp_path):
     text = robot(
         link("a"), link("b"), '<joint name="f" type="fixed"><parent link="a"/><child link="b"/></joint>'
