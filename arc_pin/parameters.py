@@ -86,9 +86,12 @@ def map_columns(Ysl, dq, ddqr, identity, rows, P_rows, phi0_rb, nominal, tail_ki
     else:
         Y = np.zeros((n, p))
     f0 = Ysl @ phi0_rb if phi0_rb.shape[0] else np.zeros(n)
-    f0 = f0 + nominal[0] * ddqr
-    f0 = f0 + nominal[1] * dq
-    f0 = f0 + nominal[2] * np.sign(dq)
+    if nominal[0].any():  # the terms that are identically zero are skipped
+        f0 = f0 + nominal[0] * ddqr
+    if nominal[1].any():
+        f0 = f0 + nominal[1] * dq
+    if nominal[2].any():
+        f0 = f0 + nominal[2] * np.sign(dq)
     for t in range(tail_kind.shape[0]):
         j = tail_joint[t]
         k = tail_kind[t]

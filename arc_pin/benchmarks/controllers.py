@@ -14,10 +14,10 @@ load hits both alike.
 Goals on the Panda (issue 3): ASMC ≤ 3× one regressor call, DCARC ≤ 1.5×, p99 ≤ 250 µs (25 % of a
 1 ms period). Nothing here is asserted in tests.
 
-Each row says which path ran (``path``: ``"numba"`` — the compiled kernel of
-:mod:`arc_pin.control._kernels`, installed with the ``fast`` extra — or ``"numpy"``; set
-``ARC_PIN_NO_NUMBA=1`` to time the NumPy path). The kernel is compiled (or loaded from numba's
-on-disk cache) when the controller is built, before any timing.
+Each row says which path ran (``path``: ``"numba"`` — the law of :mod:`arc_pin.control.law`
+compiled by numba, installed with the ``fast`` extra — or ``"numpy"``, the same source run by
+Python; set ``ARC_PIN_NO_NUMBA=1`` before the run to time it). The law is compiled (or loaded from
+numba's on-disk cache) when the first controller is built, before any timing.
 """
 
 from __future__ import annotations

@@ -293,7 +293,7 @@ class ARCController:
 
         #: the immutable law (which parts, which gains) and the explicit state
         self.spec = self._law_spec()
-        self.law_state = law.LawState.zeros(self.spec)
+        self.law_state = law.LawState(self.spec)
         self._cache: dict[int, np.ndarray] = {}
         #: memory bound of the desired-trajectory cache [MB]
         self.cache_mb = 64.0
@@ -317,7 +317,7 @@ class ARCController:
         H = np.vstack([S, L, Yz, dYz] if self.compensation == "actual" else [S, L])
         Ad, Bd = comp.discretize(dt)
         rb, ga = self.robust, self.gain_adaptation
-        codes = np.zeros(5, dtype=np.int64)
+        codes = np.zeros(5, dtype=np.int64)  # the parts (law.C_COMP ... law.C_FC_HAT)
         codes[law.C_COMP] = COMPENSATIONS.index(self.compensation)
         codes[law.C_ADAPT] = ADAPTATIONS.index(self.adaptation)
         codes[law.C_ROBUST] = _ROBUST_CODES[type(rb)]
@@ -341,55 +341,57 @@ class ARCController:
             if ga.adapt_fc:
                 joint[law.FC0], joint[law.RATE_FC], joint[law.LEAK_FC] = fc0, rfc, lfc
             sc[law.GAMMA5_0 : law.LEAK_GAMMA5 + 1] = g5
-        c = np.ascontiguousarray
-        return law.LawSpec(
-            n=n,
-            nc=comp.nc,
-            p=p,
-            codes=codes,
-            H=c(H),
-            ABd=c(np.hstack([Ad, Bd])) if comp.nc else np.zeros((0, 2 * n)),
-            box=c(box),
-            joint=joint,
-            Ks=c(rb.Ks) if isinstance(rb, ModifiedBoundaryLayer) else np.zeros((n, n)),
-            T=c(T),
-            scalars=sc,
+        parts = tuple(int(v) for v in codes[:5])
+        return law.LawSpec.of(
+            parts,  # type: ignore[arg-type]
+            H,
+            np.hstack([Ad, Bd]) if comp.nc else np.zeros((0, n)),
+            box,
+            joint,
+            rb.Ks if isinstance(rb, ModifiedBoundaryLayer) else np.zeros((n, n)),
+            T,
+            sc,
         )
 
     def _setup_step(self) -> None:
-        """The step's argument tuples and its compiled entry points (compiled or loaded now, not in step)."""
+        """The step's compiled entry points (compiled or loaded now, not in ``step``)."""
         n, p = self.nv, self.p
-        spec, st = self.spec, self.law_state
-        self._targs = (*spec.args(), *st.args())
-        self._rargs = (spec.H, st.w, st.y, st.ref, st.scalars)
+        spec = self.spec
+        self._cx = (spec.codes, spec.blob, self.law_state.x)
         self._Y0, self._f00 = np.zeros((n, p)), np.zeros(n)
         self._sl = _fused_regressor(self.regressor) if self.compensation == "actual" else None
         o = law.sample_layout(n, p, self.compensation == "desired")[3]
         tr = np.zeros(o + (p * n if self.compensation == "desired" else 0))
         z = np.zeros(n)
-        scratch = law.LawState.zeros(spec)  # the compile runs change no real state
-        sargs = (*spec.args(), *scratch.args())
+        scratch = (spec.codes, spec.blob, law.LawState(spec).x)  # the compile runs change no real state
         self._step_fn: Any = None
         self._ref_fn: Any = None
         self._torque_fn: Any = None
         if self.compensation != "actual":
-            self._step_fn = compiled_entry(
-                law.step, spec.H, *sargs, z, z, tr, self._Y0, self._f00, np.empty(n)
-            )
+            self._step_fn = compiled_entry(law.step, *scratch, z, z, tr, self._Y0, self._f00, np.empty(n))
             return
-        rargs = (spec.H, scratch.w, scratch.y, scratch.ref, scratch.scalars)
-        self._ref_fn = compiled_entry(law.reference, *rargs, z, z, tr)
+        self._ref_fn = compiled_entry(law.reference, *scratch, z, z, tr)
         if self._sl is None:
             self._torque_fn = law.torque  # a user's regressor: types vary, use the dispatcher
-            self._torque_fn(*sargs, z, tr, self._Y0, self._f00, np.empty(n))
+            self._torque_fn(*scratch, z, tr, self._Y0, self._f00, np.empty(n))
             return
         sl = self._sl.slotine_li
-        self._pin = (sl.model, sl.data, sl.model0, sl.data0, sl.zeros)
+        ref = self.law_state.ref  # rows written by law.reference: the polarization u, w and ddqr
+        self._pin = (
+            sl.model,
+            sl.data,
+            sl.model0,
+            sl.data0,
+            sl.zeros,
+            ref[law.U_POL],
+            ref[law.DDQR],
+            ref[law.W_POL],
+        )
         self._L = self._sl.layout.args()
         q0 = np.zeros(sl.model.nq)
         Ya = _pin_regressor(sl.model, sl.data, q0, z, z)
         Yb = _pin_regressor(sl.model0, sl.data0, q0, z, z)
-        self._torque_fn = compiled_entry(law.torque_sl, *sargs, z, tr, Ya, Yb, self._L, np.empty(n))
+        self._torque_fn = compiled_entry(law.torque_sl, *scratch, z, tr, Ya, Yb, self._L, np.empty(n))
 
     @property
     def uses_kernel(self) -> bool:
@@ -541,20 +543,21 @@ class ARCController:
                 raise NonFiniteError(f"{self.name}: t must be finite; got {t}")
             tr = self._at(t)
         u = np.empty(self.nv)
+        codes, blob, x = self._cx
         if self._step_fn is not None:
-            status = self._step_fn(self.spec.H, *self._targs, q, dq, tr, self._Y0, self._f00, u)
+            status = self._step_fn(codes, blob, x, q, dq, tr, self._Y0, self._f00, u)
         else:
-            status = self._ref_fn(*self._rargs, q, dq, tr)
+            status = self._ref_fn(codes, blob, x, q, dq, tr)
             if not status:
-                ref = self.law_state.ref
                 if self._sl is not None:  # the two Pinocchio calls of slotine_li_regressor
-                    model, data, m0, d0, zeros = self._pin
-                    Ya = _pin_regressor(model, data, q, ref[law.U_POL], ref[law.DDQR])
-                    Yb = _pin_regressor(m0, d0, q, ref[law.W_POL], zeros)
-                    status = self._torque_fn(*self._targs, dq, tr, Ya, Yb, self._L, u)
+                    model, data, m0, d0, zeros, ru, rdd, rw = self._pin
+                    Ya = _pin_regressor(model, data, q, ru, rdd)
+                    Yb = _pin_regressor(m0, d0, q, rw, zeros)
+                    status = self._torque_fn(codes, blob, x, dq, tr, Ya, Yb, self._L, u)
                 else:
+                    ref = self.law_state.ref
                     f0, Y = self._call_regressor(q, dq, ref[law.DQR].copy(), ref[law.DDQR].copy())
-                    status = self._torque_fn(*self._targs, dq, tr, Y, f0, u)
+                    status = self._torque_fn(codes, blob, x, dq, tr, Y, f0, u)
         if status:
             self._raise_status(status, t, q, dq)
         return u

@@ -23,9 +23,12 @@ Every formula is a plain array function of the part's module (:mod:`~arc_pin.con
 same source otherwise. The part classes (``BoxProjection``, ``ModifiedBoundaryLayer``,
 ``GainAdaptation``, ...) call the same functions.
 
-Arrays are grouped so that a compiled call unboxes few of them: the rows of :attr:`LawSpec.box`
-(:math:`p`-vectors), of :attr:`LawSpec.joint` (:math:`n`-vectors) and the entries of
-:attr:`LawSpec.scalars` are named by the constants below.
+A compiled call pays about 45 ns per array argument, so the constants of a law travel as one flat
+array (:attr:`LawSpec.blob`) and the state as another (:attr:`LawState.x`); :func:`spec_views` and
+:func:`state_views` cut them into the named arrays from the sizes in :attr:`LawSpec.codes`, in
+compiled code and in Python alike (the one definition of the layout). The rows of ``box``
+(:math:`p`-vectors) and ``joint`` (:math:`n`-vectors) and the entries of ``scalars`` are named by
+the constants below.
 """
 
 from __future__ import annotations
@@ -42,7 +45,17 @@ from arc_pin.control.robust import boundary_layer, modified_boundary_layer, tanh
 from arc_pin.control.sliding import sliding_errors, sliding_signals, zoh_advance
 from arc_pin.parameters import map_columns
 
-__all__ = ["LawSpec", "LawState", "reference", "torque", "torque_sl", "step", "sample_layout"]
+__all__ = [
+    "LawSpec",
+    "LawState",
+    "reference",
+    "torque",
+    "torque_sl",
+    "step",
+    "sample_layout",
+    "spec_views",
+    "state_views",
+]
 
 # --- codes --------------------------------------------------------------------------------------------
 COMPENSATIONS = ("none", "actual", "desired")
@@ -51,8 +64,8 @@ ROBUST_TERMS = ("none", "modified", "boundary_layer", "tanh")
 NONE, ACTUAL, DESIRED = 0, 1, 2
 OFF, PROJECTION, SMOOTH, GRADIENT = 0, 1, 2, 3
 R_NONE, R_MODIFIED, R_BOUNDARY_LAYER, R_TANH = 0, 1, 2, 3
-#: entries of LawSpec.codes
-C_COMP, C_ADAPT, C_ROBUST, C_GAINS, C_FC_HAT = range(5)
+#: entries of LawSpec.codes: the parts, then the sizes n, n_c, p, rows of H, size of T
+C_COMP, C_ADAPT, C_ROBUST, C_GAINS, C_FC_HAT, C_N, C_NC, C_P, C_NH, C_NT = range(10)
 #: rows of LawSpec.box, each (p,)
 LOWER, UPPER, EPS_THETA, THETA_M, DT_GAMMA = range(5)
 #: rows of LawSpec.joint, each (n,)
@@ -78,19 +91,57 @@ def sample_layout(n: int, p: int, desired: bool) -> tuple[int, int, int, int]:
     return o, o + n * p, o + n * p + n, o + n * p + n + 1
 
 
+@jit
+def spec_views(codes, blob):
+    """``(H, ABd, box, joint, Ks, T, scalars)``: the constants of a law, as views of ``blob``."""
+    n, nc, p, nh, nt = codes[C_N], codes[C_NC], codes[C_P], codes[C_NH], codes[C_NT]
+    m = 2 * n + nc
+    o1 = nh * m
+    o2 = o1 + nc * (nc + n)
+    o3 = o2 + 5 * p
+    o4 = o3 + 9 * n
+    o5 = o4 + n * n
+    o6 = o5 + nt * nt
+    return (
+        blob[:o1].reshape((nh, m)),
+        blob[o1:o2].reshape((nc, nc + n)),
+        blob[o2:o3].reshape((5, p)),
+        blob[o3:o4].reshape((9, n)),
+        blob[o4:o5].reshape((n, n)),
+        blob[o5:o6].reshape((nt, nt)),
+        blob[o6 : o6 + 10],
+    )
+
+
+@jit
+def state_views(codes, x):
+    """``(w, theta, gains, y, ref, scalars)``: the state of a law, as views of ``x``."""
+    n, nc, p, nh = codes[C_N], codes[C_NC], codes[C_P], codes[C_NH]
+    o1 = 2 * n + nc
+    o2 = o1 + p
+    o3 = o2 + 2 * n + 1
+    o4 = o3 + nh
+    o5 = o4 + 4 * n
+    return x[:o1], x[o1:o2], x[o2:o3], x[o3:o4], x[o4:o5].reshape((4, n)), x[o5 : o5 + 2]
+
+
 @dataclass(frozen=True, eq=False)
 class LawSpec:
-    r"""Which parts and which gains: everything constant of one chapter-7 law (arrays read-only).
+    r"""Which parts and which gains: everything constant of one chapter-7 law (read-only arrays).
+
+    Build it with :meth:`of`; the compiled step reads ``codes`` and ``blob``, Python reads the
+    named views below (the same memory).
 
     Attributes:
-        n, nc, p: joints, compensator order, uncertain parameters.
-        codes: int64 ``[compensation, adaptation, robust, gains adapted (0/1), f_c adapted (0/1)]``
-            with the indices of :data:`COMPENSATIONS`, :data:`ADAPTATIONS`, :data:`ROBUST_TERMS`.
+        codes: int64 ``[compensation, adaptation, robust, gains adapted (0/1), f_c adapted (0/1),
+            n, n_c, p, rows of H, size of T]`` with the indices of :data:`COMPENSATIONS`,
+            :data:`ADAPTATIONS`, :data:`ROBUST_TERMS`.
+        blob: every constant array, flat, in the order of :func:`spec_views`:
         H: (2n or 4n, 2n + nc) rows :math:`\sigma = [I | C_z | D_z]w`; the linear feedback
             :math:`K_\sigma\sigma + K_x x_\sigma` (without :math:`K_\sigma` when the gains are
             adapted); for ``"actual"``: :math:`y_z = [0 | C_z | D_z]w` and
-            :math:`[D_z | C_zA_z | C_zB_z]w` (so :math:`\dot q_r = \dot q_d - y_z`,
-            :math:`\ddot q_r = \ddot q_d - \ldots`).
+            :math:`\dot y_z = [D_z | C_zA_z | C_zB_z]w` (so :math:`\dot q_r = \dot q_d - y_z`,
+            :math:`\ddot q_r = \ddot q_d - \dot y_z`).
         ABd: (nc, nc + n) :math:`[A_d | B_d]`, the exact ZOH of (7.5) over :math:`\Delta T`.
         box: (5, p) rows :data:`LOWER`, :data:`UPPER`, :data:`EPS_THETA`, :data:`THETA_M`
             (:math:`\theta_{max} - \theta_{min} + \varepsilon_\theta`, (7.15)), :data:`DT_GAMMA`.
@@ -99,25 +150,46 @@ class LawSpec:
             :data:`RATE_FC`, :data:`LEAK_FC` (7.55)/(7.66).
         Ks: (n, n) :math:`K_s` of (7.22) (zeros otherwise).
         T: the gain shape's square root (n, n), or (0, 0) for diagonal gains.
-        scalars: :data:`H_F` [N·m], :data:`GAMMA5`, :data:`DELTA`, :data:`EPS1`, :data:`EPS2`,
+        scalars: (10,) :data:`H_F` [N·m], :data:`GAMMA5`, :data:`DELTA`, :data:`EPS1`, :data:`EPS2`,
             :data:`BETA1`, :data:`DT` [s], :data:`GAMMA5_0`, :data:`RATE_GAMMA5`, :data:`LEAK_GAMMA5`.
     """
 
-    n: int
-    nc: int
-    p: int
     codes: np.ndarray
-    H: np.ndarray
-    ABd: np.ndarray
-    box: np.ndarray
-    joint: np.ndarray
-    Ks: np.ndarray
-    T: np.ndarray
-    scalars: np.ndarray
+    blob: np.ndarray
+
+    @classmethod
+    def of(cls, parts: tuple[int, int, int, int, int], H, ABd, box, joint, Ks, T, scalars) -> LawSpec:
+        """Pack the parts' codes and the arrays (in the order of :func:`spec_views`)."""
+        n, p = joint.shape[1], box.shape[1]
+        codes = np.array([*parts, n, ABd.shape[0], p, H.shape[0], T.shape[0]], dtype=np.int64)
+        arrays = (H, ABd, box, joint, Ks, T, scalars)
+        blob = np.concatenate([np.asarray(a, dtype=float).reshape(-1) for a in arrays])
+        spec = cls(codes, blob)
+        for a, v in zip(arrays, spec_views(codes, blob), strict=True):
+            if np.shape(a) != v.shape:
+                raise ValueError(
+                    f"LawSpec: an array of shape {np.shape(a)} does not fit the layout {v.shape}"
+                )
+        return spec
 
     def __post_init__(self):
-        for a in (self.codes, self.H, self.ABd, self.box, self.joint, self.Ks, self.T, self.scalars):
-            a.setflags(write=False)
+        self.codes.setflags(write=False)
+        self.blob.setflags(write=False)
+
+    @property
+    def n(self) -> int:
+        """Joints."""
+        return int(self.codes[C_N])
+
+    @property
+    def nc(self) -> int:
+        """Compensator order."""
+        return int(self.codes[C_NC])
+
+    @property
+    def p(self) -> int:
+        """Uncertain parameters."""
+        return int(self.codes[C_P])
 
     @property
     def compensation(self) -> str:
@@ -129,16 +201,21 @@ class LawSpec:
         """``"off"``, ``"projection"``, ``"smooth"`` or ``"gradient"``."""
         return ADAPTATIONS[int(self.codes[C_ADAPT])]
 
-    def args(self) -> tuple:
-        """``(codes, ABd, box, joint, Ks, T, scalars)``: the constant arguments of :func:`torque`."""
-        return (self.codes, self.ABd, self.box, self.joint, self.Ks, self.T, self.scalars)
+    def views(self) -> tuple[np.ndarray, ...]:
+        """``(H, ABd, box, joint, Ks, T, scalars)`` (read-only views of :attr:`blob`)."""
+        return spec_views(self.codes, self.blob)
+
+    @property
+    def H(self) -> np.ndarray:
+        """The linear signals of the sliding mode (see the class docstring)."""
+        return self.views()[0]
 
 
-@dataclass(eq=False)
 class LawState:
-    r"""The controller's mutable state, all arrays (written in place by the step).
+    r"""The controller's mutable state: one flat array ``x`` and its named views (written in place).
 
     Attributes:
+        x: every state, flat, in the order of :func:`state_views`:
         w: :math:`[\dot e; z; e]` (2n + nc): after a step, :math:`z` is already :math:`z_{k+1}`.
         theta: :math:`\hat\theta` (p) (raw, before the smooth projection).
         gains: ``[theta_K (n); gamma5_hat; f_c hat (n)]`` (2n + 1) of (7.55)/(7.66).
@@ -147,45 +224,29 @@ class LawState:
         scalars: ``[||x_sigma||^2, h_s]`` of the last step.
     """
 
-    w: np.ndarray
-    theta: np.ndarray
-    gains: np.ndarray
-    y: np.ndarray
-    ref: np.ndarray
-    scalars: np.ndarray
-
-    @classmethod
-    def zeros(cls, spec: LawSpec) -> LawState:
-        """An all-zero state of the sizes of ``spec``."""
-        n = spec.n
-        return cls(
-            w=np.zeros(2 * n + spec.nc),
-            theta=np.zeros(spec.p),
-            gains=np.zeros(2 * n + 1),
-            y=np.zeros(spec.H.shape[0]),
-            ref=np.zeros((4, n)),
-            scalars=np.zeros(2),
-        )
-
-    def args(self) -> tuple:
-        """``(w, theta, gains, y, ref, scalars)``."""
-        return (self.w, self.theta, self.gains, self.y, self.ref, self.scalars)
+    def __init__(self, spec: LawSpec):
+        c = spec.codes
+        n, nc, p, nh = (int(c[k]) for k in (C_N, C_NC, C_P, C_NH))
+        self.x = np.zeros((2 * n + nc) + p + (2 * n + 1) + nh + 4 * n + 2)
+        self.w, self.theta, self.gains, self.y, self.ref, self.scalars = state_views(c, self.x)
 
 
 # --- the step ------------------------------------------------------------------------------------------
 @jit
-def reference(H, w, y, ref, st, q, dq, tr):
+def reference(codes, blob, x, q, dq, tr):
     r"""Part 1 of a step: errors into ``w``, :math:`y = Hw`, :math:`\dot q_r, \ddot q_r` (7.6) into ``ref``.
 
     Returns 0, or 1 when q or q̇ is not finite (nothing else is touched then).
     """
+    H = spec_views(codes, blob)[0]
+    w, _, _, y, ref, st = state_views(codes, x)
     n = q.shape[0]
     xs2, de2 = sliding_errors(w, q, dq, tr[:n], tr[n : 2 * n])
     if not math.isfinite(xs2 + de2):  # NaN or inf in q or dq (z is finite)
         return 1
     st[XS2] = xs2
     y[:] = sliding_signals(H, w)
-    if y.shape[0] > 2 * n:  # "actual" compensation: the reference and the regressor's polarization
+    if codes[C_COMP] == ACTUAL:  # the reference and the regressor's polarization
         dqr = tr[n : 2 * n] - y[2 * n : 3 * n]
         ref[DQR, :] = dqr
         ref[DDQR, :] = tr[2 * n : 3 * n] - y[3 * n : 4 * n]
@@ -195,13 +256,15 @@ def reference(H, w, y, ref, st, q, dq, tr):
 
 
 @jit
-def torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, ref, st, dq, tr, Y, f0, u):
+def torque(codes, blob, x, dq, tr, Y, f0, u):
     r"""Part 2 of a step: the torque ``u`` of the law, then the states advance by one period.
 
     ``Y`` (n, p) and ``f0`` (n,) are the regressor at the actual state for ``"actual"``
     compensation (ignored otherwise). Returns 0, or 2 when the torque is not finite (then no state
     has advanced).
     """
+    _, ABd, box, joint, Ks, T, sc = spec_views(codes, blob)
+    w, th, gx, y, _, st = state_views(codes, x)
     n = dq.shape[0]
     p = th.shape[0]
     comp = codes[C_COMP]
@@ -213,7 +276,7 @@ def torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, ref, st, dq, tr, Y, 
     # model compensation f0 + Y theta_pi (7.17) / (7.34), and h_theta >= ||Y theta_tilde|| (7.14)
     h_th = 0.0
     if comp == DESIRED:
-        oY, of0, oh, oG = 3 * n, 3 * n + n * p, 3 * n + n * p + n, 3 * n + n * p + n + 1
+        oY, of0, oh = 3 * n, 3 * n + n * p, 3 * n + n * p + n
         Yd = tr[oY:of0].reshape((n, p))
         u[:] = Yd @ th_pi + tr[of0:oh] - y[n : 2 * n]
         h_th = tr[oh]
@@ -277,20 +340,21 @@ def torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, ref, st, dq, tr, Y, 
 
 
 @jit
-def torque_sl(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, ref, st, dq, tr, Ya, Yb, L, u):
+def torque_sl(codes, blob, x, dq, tr, Ya, Yb, L, u):
     r""":func:`torque` with :math:`(f_0, Y)` formed from Pinocchio's two regressors of the polarization.
 
     :math:`Y_{SL} = Y(q, u, \ddot q_r) - Y^0(q, w, 0)` (:func:`arc_pin.dynamics.slotine_li_regressor`),
     then :func:`arc_pin.parameters.map_columns` with the layout arguments ``L`` (a tuple).
     """
-    f0, Y = map_columns(Ya - Yb, dq, ref[DDQR], L[0], L[1], L[2], L[3], L[4], L[5], L[6], L[7])
-    return torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, ref, st, dq, tr, Y, f0, u)
+    ddqr = state_views(codes, x)[4][DDQR]
+    f0, Y = map_columns(Ya - Yb, dq, ddqr, L[0], L[1], L[2], L[3], L[4], L[5], L[6], L[7])
+    return torque(codes, blob, x, dq, tr, Y, f0, u)
 
 
 @jit
-def step(H, codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, ref, st, q, dq, tr, Y, f0, u):
+def step(codes, blob, x, q, dq, tr, Y, f0, u):
     """A whole step when no regressor is called in it (``"none"`` or ``"desired"`` compensation)."""
-    status = reference(H, w, y, ref, st, q, dq, tr)
+    status = reference(codes, blob, x, q, dq, tr)
     if status:
         return status
-    return torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, ref, st, dq, tr, Y, f0, u)
+    return torque(codes, blob, x, dq, tr, Y, f0, u)

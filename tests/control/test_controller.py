@@ -12,8 +12,8 @@ from arc_pin.control.robust import BoundaryLayer, ModifiedBoundaryLayer, TanhRob
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError, ShapeError, TrajectoryError
 from arc_pin.robot import load_robot
-from arc_pin.simulation.sensors import Sensor
 from arc_pin.simulation import simulate
+from arc_pin.simulation.sensors import Sensor
 from arc_pin.trajectories import chapter7_trajectory
 
 C780 = np.array([0.194, 0.0644, 0.0864])  # payload coefficients of (7.80)
@@ -371,3 +371,50 @@ def test_a_regressor_returning_nan_is_a_named_error_not_a_nan_torque():
     with pytest.raises(NonFiniteError):
         ctrl.step(1e-3, np.full(2, 1e-3), np.full(2, 0.1))
     np.testing.assert_array_equal(ctrl.theta_hat, theta_before)
+
+
+# --- threading contract (issue 10): controllers own their mutable buffers ---------------------------
+def _closed_loop(robot, ctrl, traj, n_steps=300, dt=1e-3):
+    """Euler closed loop on Pinocchio's forward dynamics with this loop's own pin.Data."""
+    data = robot.model.createData()
+    q, dq = (np.asarray(a, dtype=float) + 0.01 for a in traj(0.0)[:2])
+    ctrl.reset(0.0, q, dq)
+    U = np.empty((n_steps, robot.nv))
+    for k in range(n_steps):
+        U[k] = ctrl.step(k * dt, q, dq)
+        ddq = pin.aba(robot.model, data, q, dq, U[k])
+        dq = dq + dt * ddq
+        q = q + dt * dq
+    return U
+
+
+def test_controllers_of_one_robot_in_threads_equal_sequential_runs():
+    """Two DCARC and two ASMC built from one Robot, run in four threads at once, give exactly the
+    torques of the same runs one after the other (the old shared gravity-free Data raced)."""
+    import sys
+    import threading
+
+    from arc_pin.control.presets import make_controller
+
+    robot = load_robot("ucb_nsk_scara", geometry=False)
+    traj = chapter7_trajectory()
+    names = ["DCARC", "DCARC", "ASMC", "ASMC"]
+    seq = [_closed_loop(robot, make_controller(n, robot, traj, "payload"), traj) for n in names]
+    ctrls = [make_controller(n, robot, traj, "payload") for n in names]
+    out: list = [None] * len(names)
+
+    def run(i):
+        out[i] = _closed_loop(robot, ctrls[i], traj)
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # switch threads as often as possible
+    try:
+        threads = [threading.Thread(target=run, args=(i,)) for i in range(len(names))]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+    finally:
+        sys.setswitchinterval(old)
+    for i, name in enumerate(names):
+        np.testing.assert_array_equal(out[i], seq[i], err_msg=name)
