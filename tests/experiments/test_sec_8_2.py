@@ -31,29 +31,26 @@ def test_setup_puts_both_tips_on_the_object_at_the_stated_initial_error():
         np.testing.assert_allclose(data.oMf[fid].translation[:2] + base, x0, atol=1e-9)
 
 
+def _run(t, e_f, e_p, u):
+    n = t.size
+    z = np.zeros((n, 4))
+    internal = {"e_f": e_f, "e_p": e_p, "grasp_gap": np.full((n, 1), 1e-12)}
+    return Result(
+        t=t, q=z, dq=z, q_meas=z, dq_meas=z, qd=z, dqd=z, u=u, theta_hat=np.zeros((n, 7)), internal=internal
+    )
+
+
 def test_summary_uses_the_last_second_or_the_second_half():
     n = 11
     t = np.linspace(0.0, 2.0, n)  # window 1 s: the last 6 samples (t >= 1)
     e_f = np.column_stack([np.arange(n, 0, -1.0), np.zeros(n)])  # norm 11 .. 1
     e_p = np.column_stack([np.zeros(n), 1e-3 * np.arange(n, 0, -1.0)])
-    z = np.zeros((n, 4))
-    r = Result(
-        t=t,
-        q=z,
-        dq=z,
-        q_meas=z,
-        dq_meas=z,
-        qd=z,
-        dqd=z,
-        u=np.full((n, 4), -3.0),
-        theta_hat=np.zeros((n, 7)),
-        internal={"e_f": e_f, "e_p": e_p, "grasp_gap": np.full((n, 1), 1e-12)},
-    )
-    s = sec_8_2.summary(r)
+    s = sec_8_2.summary(_run(t, e_f, e_p, np.full((n, 4), -3.0)))
     assert s["max_norm_e_f_N"] == 11 and s["final_window_max_norm_e_f_N"] == 6
     assert s["max_norm_e_p_mm"] == pytest.approx(11) and s["final_window_max_norm_e_p_mm"] == pytest.approx(6)
     assert s["max_abs_u_Nm"] == 3 and s["max_grasp_gap_m"] == 1e-12
-    short = sec_8_2.summary(r.until(1.0))  # 1 s run: the window is its second half
+    k = 6  # a 1 s run (t = 0 .. 1): the window is its second half, t >= 0.5
+    short = sec_8_2.summary(_run(t[:k], e_f[:k], e_p[:k], np.zeros((k, 4))))
     assert short["final_window_max_norm_e_f_N"] == 8
 
 
