@@ -25,8 +25,13 @@ def _cmd_list(args) -> int:
     from arc_pin.control.presets import PRESET_NAMES
     from arc_pin.robot import available_robots
 
+    from arc_pin.experiments.zoo import VERIFIED
+    from arc_pin.parameters import PRESETS as SPACES
+
+    robots = [r for r in available_robots() if r in VERIFIED or not _is_erd(r)]
     data: dict[str, Any] = {
-        "robots": available_robots(),
+        "robots": robots,
+        "uncertain": list(SPACES),
         "controllers": list(PRESET_NAMES),
         "experiments": {n: experiments.get(n).DESCRIPTION for n in experiments.names()},
     }
@@ -35,10 +40,18 @@ def _cmd_list(args) -> int:
         return 0
     print("robots:      " + ", ".join(data["robots"]))
     print("controllers: " + ", ".join(data["controllers"]))
+    print("uncertain:   " + ", ".join(data["uncertain"]))
     print("experiments:")
     for n, d in data["experiments"].items():
         print(f"  {n:12s} {d}")
     return 0
+
+
+def _is_erd(name: str) -> bool:
+    """Whether ``name`` is an example-robot-data arm (offered only once the zoo verified it)."""
+    from arc_pin.robot import EXAMPLE_ROBOT_DATA_ARMS
+
+    return name in EXAMPLE_ROBOT_DATA_ARMS
 
 
 def _finish(report, args, json_path: Path | None = None) -> int:

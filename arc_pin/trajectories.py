@@ -547,14 +547,14 @@ def exciting_trajectory(
         amax = _vec(acceleration_limit, n, "acceleration_limit")
         if np.any(amax <= 0):
             raise TrajectoryError(f"acceleration_limit must be > 0 [rad/s²], got {amax}")
-        unit = MultiSine(np.zeros(n), a, b, f0)
+        unit = MultiSine(np.zeros(n), a * base_freq_hz / f0, b * base_freq_hz / f0, f0)  # unit peak speed
         acc = np.abs(unit.sample(np.linspace(0.0, 1.0 / f0, _PERIOD_SAMPLES, endpoint=False))[2]).max(axis=0)
         speed = np.minimum(speed, amax / acc)
 
     def build(offset, k):
-        s = k * speed
+        s = k * speed * base_freq_hz / f0  # unit peak speed at f0 (speed scales with f0)
         traj = MultiSine(offset, a * s[:, None], b * s[:, None], f0)
-        traj.info = {"f0_hz": f0, "speed_factor": k, "peak_speed": s.tolist()}
+        traj.info = {"f0_hz": f0, "speed_factor": k, "peak_speed": (k * speed).tolist()}
         return traj
 
     if robot is None or space is None:
@@ -581,8 +581,8 @@ def exciting_trajectory(
                 return traj
             last = rep
         if len(offsets) == 1:  # second candidate: least gravity at the upper bound, inside the ranges
-            box_lo = np.where(given, lo + amp * k_min, center - default_range)
-            box_hi = np.where(given, hi - amp * k_min, center + default_range)
+            box_lo = np.where(given, lo + 1.02 * amp, center - default_range)  # 2 %: sampled peaks
+            box_hi = np.where(given, hi - 1.02 * amp, center + default_range)
             theta = float(space.upper[0]) if space.kind == "payload" else 0.0
             offsets.append(("least gravity", _gravity_offset(robot, theta, box_lo, box_hi, center)))
     assert last is not None

@@ -3,6 +3,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from arc_pin.cli import build_parser, main
 
 
@@ -53,27 +55,19 @@ def test_reproduce_without_out_or_json_writes_under_arc_pin_out_and_strict_passe
 
 
 def test_reproduce_strict_exits_1_on_an_unexpected_verdict(tmp_path, monkeypatch, capsys):
-    from arc_pin.experiments import report
+    from arc_pin.experiments import report, sec_8_2
 
-    table = json.loads(report.EXPECTED_FILE.read_text())
-    check = next(iter(table["sec-8.2"]["quick"]))
-    table["sec-8.2"]["quick"][check] = "fail"  # documented FAIL: the run's PASS is now unexpected
-    path = tmp_path / "expected.json"
-    path.write_text(json.dumps(table))
-    monkeypatch.setattr(report, "EXPECTED_FILE", path)
-    assert (
-        main(
-            [
-                "reproduce",
-                "sec-8.2",
-                "--quick",
-                "--no-progress",
-                "--json",
-                str(tmp_path / "r.json"),
-                "--strict",
-            ]
-        )
-        == 1
-    )
-    assert f"sec-8.2: documented FAIL, now PASS: {check}" in capsys.readouterr().err
+    checks = report.expected_verdicts("sec-8.2", quick=True)
+    first = next(iter(checks))
+    # a run (faked: the CLI's plumbing is under test) whose first check fails where the docs say PASS
+    verdicts = {c: {"pass": True, "fail": False, "n/a": None}[v] for c, v in checks.items()}
+    verdicts[first] = False
+    fake = report.Report(name="sec-8.2", text="", data={"checks": verdicts})
+    monkeypatch.setattr(sec_8_2, "reproduce", lambda out, **kw: fake)
+    monkeypatch.chdir(tmp_path)
+    argv = ["reproduce", "sec-8.2", "--quick", "--no-progress", "--json", "r.json", "--strict"]
+    assert main(argv) == 1
+    assert f"sec-8.2: unexpected FAIL: {first}" in capsys.readouterr().err
+    assert main(argv[:-1]) == 0  # without --strict the verdicts are reported, not enforced
+    assert json.loads((tmp_path / "r.json").read_text())["checks"] == verdicts
     assert not (tmp_path / "arc-pin-out").exists()  # --json alone writes only that file

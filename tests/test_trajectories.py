@@ -105,25 +105,55 @@ def test_exciting_trajectory_within_limits(name):
     example_robot_data = pytest.importorskip("example_robot_data")
     model = example_robot_data.load(name).model
     traj = exciting_trajectory(model, n_harmonics=5, base_freq_hz=0.1, seed=1)
-    t = np.linspace(0.0, 10.0, 2001)  # one full period
+    period = 1.0 / traj.base_freq_hz  # raised from 10 s when a short range needs it (the fingers)
+    t = np.linspace(0.0, period, 4001)
     q, dq, _ = traj.sample(t)
     assert np.all(q >= model.lowerPositionLimit) and np.all(q <= model.upperPositionLimit)
     assert np.all(np.abs(dq) <= model.velocityLimit)
-    span, vbound = traj.bounds()
-    assert np.all(np.abs(q - traj.offset).max(axis=0) <= span + 1e-12)
-    assert np.all(np.abs(dq).max(axis=0) <= vbound + 1e-12)
+    # the peak speed is the requested 0.4 of each velocity limit (sampled peak, finer grid here)
+    np.testing.assert_allclose(np.abs(dq).max(axis=0), 0.4 * model.velocityLimit, rtol=2e-3)
     # exciting: every joint moves a noticeable part of its range
     rng = np.minimum(model.upperPositionLimit - model.lowerPositionLimit, 2.0)
     assert np.all(np.ptp(q, axis=0) > 0.05 * rng)
     # periodic, same seed same trajectory
-    for a, b in zip(traj(0.0), traj(10.0), strict=True):
+    for a, b in zip(traj(0.0), traj(period), strict=True):
         np.testing.assert_allclose(a, b, atol=1e-10)
     slow = exciting_trajectory(model, n_harmonics=5, base_freq_hz=0.1, seed=1, acceleration_limit=0.2)
     _, _, ddq = slow.sample(t)
-    assert np.all(np.abs(ddq) <= 0.2 + 1e-12) and np.all(slow.acceleration_bound() <= 0.2 + 1e-12)
+    assert np.all(np.abs(ddq) <= 0.2 * 1.002)
     again = exciting_trajectory(model, n_harmonics=5, base_freq_hz=0.1, seed=1)
     np.testing.assert_array_equal(again(1.0)[0], traj(1.0)[0])
     assert pin.neutral(model).shape == q[0].shape
+
+
+@pytest.mark.parametrize("name,bound", [("ur5", 10.0), ("panda", 5.0), ("z1", 2.0)])
+def test_exciting_trajectory_is_feasible_at_the_payload_bound_and_a_real_test(name, bound):
+    import arc_pin
+    from arc_pin.parameters import make_parameter_space
+    from arc_pin.robots.feasibility import feasibility_report
+
+    robot = arc_pin.load_robot(name)
+    space = make_parameter_space(robot, "payload", lower=0.0, upper=bound, nominal=0.0)
+    traj = exciting_trajectory(robot, space=space)
+    # checked independently of the construction: 10 s (two periods) on a finer grid
+    rep = feasibility_report(robot, traj, space, t_final=10.0, dt=0.002)
+    assert rep.feasible and np.nanmax(rep.effort_use) <= 0.6 * 1.01
+    vbar = np.nan_to_num(rep.velocity_limit, nan=1.0)
+    assert np.all(rep.speed_peak >= vbar / 3.0)  # at least a third of each velocity limit
+    assert np.nanmax(rep.effort_use) >= 0.2  # the most loaded joint uses a fifth of its limit
+
+
+def test_exciting_trajectory_says_why_none_exists():
+    import arc_pin
+    from arc_pin.errors import InfeasibleError
+    from arc_pin.parameters import make_parameter_space
+
+    xarm = arc_pin.load_robot("xarm7")  # 50 N·m shoulder
+    space = make_parameter_space(xarm, "payload", lower=0.0, upper=10.0, nominal=0.0)
+    with pytest.raises(
+        InfeasibleError, match="no feasible exciting trajectory.*joint2.*Lower the parameter bounds"
+    ):
+        exciting_trajectory(xarm, space=space)
 
 
 def test_function_trajectory_wraps_and_checks():

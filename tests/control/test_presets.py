@@ -5,7 +5,7 @@ import pytest
 
 import arc_pin
 from arc_pin.control.controller import ARCController
-from arc_pin.control.presets import PARTS, PRESET_NAMES, inertia_scale, make_controller
+from arc_pin.control.presets import PARTS, PRESET_NAMES, make_controller
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import (
     ArcPinError,
@@ -15,7 +15,7 @@ from arc_pin.errors import (
     TrajectoryError,
     UnknownControllerError,
 )
-from arc_pin.simulation.simulation import simulate
+from arc_pin.simulation import simulate
 from arc_pin.trajectories import chapter7_trajectory, exciting_trajectory
 
 PROJECTED = [n for n in PRESET_NAMES if PARTS[n]["adaptation"] == "projection"]
@@ -37,10 +37,22 @@ def test_preset_names_exactly():
     assert arc_pin.make_controller is make_controller
 
 
-def _traj(robot):
+@pytest.fixture(scope="module")
+def scara():
+    """The chapter-7 nominal SCARA (friction lumped into f~, as §7.4 does).
+
+    With the bundled friction model the chapter-7 trajectory needs 40.0 N·m on joint 2 at the 10 kg
+    bound against a 39.2 N·m limit, so make_controller refuses it (tested in test_feasibility.py).
+    """
+    return arc_pin.load_robot("ucb_nsk_scara", viscous=0, coulomb=0)
+
+
+def _traj(robot, uncertain="payload"):
     if robot.name == "ucb_nsk_scara":
         return chapter7_trajectory()
-    return exciting_trajectory(robot, n_harmonics=3, base_freq_hz=0.3, position_fraction=0.4, seed=2)
+    return exciting_trajectory(
+        robot, space=uncertain, n_harmonics=3, base_freq_hz=0.3, position_fraction=0.4, seed=2
+    )
 
 
 @pytest.mark.parametrize("arm,uncertain", [("scara", "payload"), ("ur5", "payload"), ("panda", "links")])
@@ -48,7 +60,7 @@ def _traj(robot):
 def test_contract_every_preset_every_arm(request, arm, uncertain, name):
     robot = request.getfixturevalue(arm)
     plant = robot.with_payload_mass(1.5)
-    traj = _traj(robot)
+    traj = _traj(robot, uncertain)
     ctrl = make_controller(name, robot, traj, uncertain)
     assert isinstance(ctrl, ARCController) and ctrl.nv == robot.nv
     r = simulate(plant, ctrl, 0.25, disturbance=lambda t, q, dq: 0.5 * np.sin(20 * t) * np.ones(robot.nv))
@@ -87,17 +99,30 @@ def test_gains_settable_per_joint(scara):
     np.testing.assert_array_equal(np.diag(c2.compensator.Dz), [20.0, 10.0])
 
 
-def test_default_gains_follow_the_arm_inertia(panda):
-    traj = _traj(panda)
-    Mbar = inertia_scale(panda, traj)
-    c = make_controller("DCRC(I)", panda, traj, "payload")
-    np.testing.assert_allclose(c.K_sigma, 100.0 / 3.508 * Mbar)
-    # in every direction the linear part M sigma' = -(K_sigma + K_s) sigma has the same rate at Mbar
-    rates = np.linalg.eigvals(np.linalg.solve(Mbar, c.K_sigma + c.robust.Ks)).real
-    np.testing.assert_allclose(rates, 160.0 / 3.508, rtol=1e-9)
-    # the Lyapunov identity (7.11) behind the default K_x
-    P = c.compensator.lyapunov(1e5 / 3.508 * np.kron(np.eye(2), Mbar))
-    np.testing.assert_allclose(c.K_x, c.compensator.B_sigma.T @ P)
+def test_default_gains_keep_every_closed_loop_rate_below_the_sampling_limit(ur5):
+    # independent of the rule's own sampling: M(q_d(t)) from crba on a finer grid than the rule uses
+    import pinocchio as pin
+    from scipy.linalg import solve_continuous_lyapunov
+
+    traj = _traj(ur5)
+    c = make_controller("DCRC(I)", ur5, traj, "payload")
+    K = c.K_sigma + c.robust.Ks
+    data = ur5.model.createData()
+    fastest = 0.0
+    for t in np.linspace(0.0, 10.0, 157):
+        M = pin.crba(ur5.model, data, traj(t)[0])
+        M = np.triu(M) + np.triu(M, 1).T
+        fastest = max(fastest, np.linalg.eigvals(np.linalg.solve(M, K)).real.max())
+    assert fastest <= 0.2 / 1e-3 * 1.02  # 200 1/s at 1 ms (2 % for the finer grid)
+    # K_sigma and K_s share one s.p.d. shape (100 : 60 on the SCARA's §7.4.2 ratio)
+    np.testing.assert_allclose(60.0 * c.K_sigma, 100.0 * c.robust.Ks, rtol=1e-12)
+    assert np.linalg.eigvalsh(c.K_sigma).min() > 0
+    # K_x = B^T P with A^T P + P A = -Q solved by SciPy (not by the compensator's own method)
+    Mg = c.K_sigma * 3.508 / 100.0
+    Q = 1e5 / 3.508 * np.kron(np.eye(2), Mg)
+    A = c.compensator.A_sigma
+    P = solve_continuous_lyapunov(A.T, -Q)
+    np.testing.assert_allclose(c.K_x, c.compensator.B_sigma.T @ P, rtol=1e-7, atol=1e-9)
 
 
 def test_unknown_name_lists_the_valid_ones(scara):
@@ -120,7 +145,7 @@ def test_unknown_name_lists_the_valid_ones(scara):
         (dict(lower=[5.0], upper=[5.0]), BoundsError, "theta_min < theta_max"),
         (dict(lower=[6.0], upper=[2.0]), BoundsError, "theta_min < theta_max"),
         (dict(theta0=[20.0]), BoundsError, "Omega_theta"),
-        (dict(bogus=1.0), GainError, "unknown gain keyword"),
+        (dict(bogus=1.0), GainError, "unknown option.*valid options: omega_sigma"),
         (dict(omega_sigma=-1.0), GainError, "omega_sigma"),
     ],
 )

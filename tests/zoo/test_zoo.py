@@ -1,0 +1,47 @@
+"""The robot zoo (issue 8): every example-robot-data name is loaded and run, or refused by name.
+
+The full 10 s table (docs/robots.md) comes from ``arc-pin zoo``; here every name is classified
+(loaded, or refused with a named ArcPinError whose class is in docs/robots.md's table), and the
+verified arms run DCARC for 3 s with the default gains and the payload unknown.
+"""
+
+from pathlib import Path
+
+import pytest
+
+from arc_pin.errors import ArcPinError
+from arc_pin.experiments import zoo
+from arc_pin.experiments.run_arm import run
+
+pytest.importorskip("example_robot_data")
+DOC = (Path(__file__).resolve().parents[2] / "docs" / "robots.md").read_text()
+
+
+def test_names_come_from_example_robot_data_itself():
+    import example_robot_data as erd
+
+    assert zoo.robot_names() == sorted(erd.ROBOTS) and len(zoo.robot_names()) > 50
+
+
+@pytest.mark.parametrize("name", zoo.robot_names())
+def test_every_name_loads_or_is_refused_with_a_documented_named_error(name):
+    from arc_pin.experiments.run_arm import arm_setup
+    from arc_pin.robot import load_robot
+
+    try:
+        robot = load_robot(name, strict=False)
+        arm_setup(robot)
+    except ArcPinError as exc:
+        assert f"`{type(exc).__name__}`" in DOC, f"{type(exc).__name__} is not in docs/robots.md's zoo table"
+        assert str(exc).strip()
+        return
+    assert robot.nv >= 1
+
+
+@pytest.mark.parametrize("name", zoo.VERIFIED)
+def test_verified_arms_track_and_estimate_with_default_gains(name):
+    rep = run(name, "DCARC", "payload", t_final=3.0, progress=False)
+    d = rep.data
+    assert d["verdict"]["ok"], d["verdict"]["reasons"]
+    assert d["eF"] <= zoo.EF_MAX
+    assert abs(d["payload_final"] - d["payload_true"]) <= 0.25 * d["payload_true"]  # 3 s: not yet Tf
