@@ -23,10 +23,9 @@ DEFAULT_OUT = Path("arc-pin-out")
 def _cmd_list(args) -> int:
     from arc_pin import experiments
     from arc_pin.control.presets import PRESET_NAMES
-    from arc_pin.robot import available_robots
-
     from arc_pin.experiments.zoo import VERIFIED
     from arc_pin.parameters import PRESETS as SPACES
+    from arc_pin.robot import available_robots
 
     robots = [r for r in available_robots() if r in VERIFIED or not _is_erd(r)]
     data: dict[str, Any] = {

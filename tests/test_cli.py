@@ -3,8 +3,6 @@ import os
 import subprocess
 import sys
 
-import pytest
-
 from arc_pin.cli import build_parser, main
 
 

@@ -90,7 +90,7 @@ def accepted(row: dict) -> bool:
     if any(runs[c]["eF"] > EF_MAX for c in CONTROLLERS):
         return False
     est, true = runs["DCARC"].get("payload_final"), row.get("payload_true")
-    return est is not None and true and abs(est - true) <= ESTIMATE_TOL * true
+    return bool(est is not None and true and abs(est - true) <= ESTIMATE_TOL * true)
 
 
 def table(rows: list[dict]) -> str:
@@ -143,7 +143,7 @@ def reproduce(
             what = "accepted" if r.get("accepted") else r.get("error", "fails")
             print(f"zoo: {n}: {r['status']} ({what}) in {time.perf_counter() - t0:.1f} s", flush=True)
     text = table(rows)
-    figures = []
+    figures: list[Path] = []
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
