@@ -7,8 +7,10 @@ The path from a description to a :class:`~arc_pin.robots.robot.Robot`:
    a former ``continuous`` joint gets position limits :math:`\mp\infty` (a revolute joint on the
    unwrapped angle; same :math:`M, C, G` and regressors as Pinocchio's (cos, sin) joint);
 3. mimic joints and the joints they mimic, and the ``lock_joints``, are locked by
-   ``pin.buildReducedModel`` (their bodies merge into their parents);
-4. a floating or planar joint left unlocked, a non-1-DoF joint or no moving joint at all is refused;
+   ``pin.buildReducedModel`` (their bodies merge into their parents); a floating or planar joint
+   left unlocked, a non-1-DoF joint or no moving joint at all is refused
+   (:func:`~arc_pin.robots.joints.build_kinematics`);
+4. armature, friction and the side-car JSON (what a URDF cannot carry);
 5. the effort/velocity limits of 0 or none become ``inf`` (recorded in ``Robot.limits_given``);
 6. the moving bodies are checked (and in lenient mode repaired) by :mod:`arc_pin.robots.inertia`.
 """
@@ -20,7 +22,7 @@ import logging
 import os
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,11 +31,7 @@ import pinocchio as pin
 from arc_pin._checks import effort_limits
 from arc_pin._paths import bundled_urdf_dir
 from arc_pin.errors import (
-    FloatingBaseError,
     FrameError,
-    JointError,
-    MimicJointError,
-    NoMovingJointError,
     NonFiniteError,
     ParameterError,
     RobotNotFoundError,
@@ -42,6 +40,7 @@ from arc_pin.errors import (
 )
 from arc_pin.robots import urdf as _urdf
 from arc_pin.robots.inertia import check_mass_matrix, check_model_inertias
+from arc_pin.robots.joints import Kinematics, build_kinematics
 from arc_pin.robots.robot import Payload, Robot
 
 __all__ = ["EXAMPLE_ROBOT_DATA_ARMS", "available_robots", "example_robot_data_names", "load_robot"]
@@ -59,8 +58,6 @@ EXAMPLE_ROBOT_DATA_ARMS: dict[str, str] = {
     "talos_arm": "gripper_left_motor_single_link",
     "double_pendulum": "link2",
 }
-#: name of the free-flyer root joint of an example-robot-data robot with a floating base
-ROOT_JOINT = "root_joint"
 
 
 @dataclass(frozen=True)
@@ -129,121 +126,6 @@ def _resolve(spec: str | os.PathLike) -> _Source:
     )
 
 
-def _build(xml: str, src: _Source) -> pin.Model:
-    try:
-        with _urdf.captured_stderr() as err:
-            if src.free_flyer:
-                model = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer(), ROOT_JOINT)
-            else:
-                model = pin.buildModelFromXML(xml)
-    except Exception as exc:  # Pinocchio raises plain RuntimeError/ValueError
-        raise URDFError(
-            f"Pinocchio cannot parse URDF {str(src.path)!r}: {exc}\n{err.getvalue().strip()}"
-        ) from None
-    if err.getvalue().strip():
-        _log.info("URDF parser messages for %s:\n%s", src.path.name, err.getvalue().strip())
-    return model
-
-
-def _free_flyer_model() -> pin.Model:
-    m = pin.Model()
-    m.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), ROOT_JOINT)
-    return m
-
-
-def _joint_q(model: pin.Model, name: str) -> slice:
-    j = model.joints[model.getJointId(name)]
-    return slice(j.idx_q, j.idx_q + j.nq)
-
-
-def _user_locks(lock_joints) -> dict:
-    """``lock_joints`` as a dict name -> value or ``None`` (neutral clipped into the limits)."""
-    if lock_joints is None:
-        return {}
-    if isinstance(lock_joints, Mapping):
-        return dict(lock_joints)
-    if isinstance(lock_joints, str):
-        return {lock_joints: None}
-    return dict.fromkeys(lock_joints)
-
-
-def _lock_values(
-    model: pin.Model, desc: _urdf.Description, user: dict, keep_mimic: bool, what: str
-) -> dict[str, np.ndarray]:
-    """Name -> locked value (joint's nq) of every joint to remove, mimic groups included."""
-    lo, hi = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
-    neutral = np.clip(pin.neutral(model), lo, hi)
-    values: dict[str, np.ndarray] = {}
-    for name, value in user.items():
-        if not model.existJointName(name) or name == "universe":
-            raise JointError(
-                f"{what}: cannot lock {name!r}, not a moving joint; joints: {list(model.names)[1:]}"
-            )
-        sl = _joint_q(model, name)
-        if value is None:
-            values[name] = neutral[sl].copy()
-            continue
-        v = np.atleast_1d(np.asarray(value, dtype=float))
-        if v.shape != (sl.stop - sl.start,):
-            raise ShapeError(
-                f"{what}: lock value of {name!r} must have {sl.stop - sl.start} entries, got {v.shape}"
-            )
-        if not np.all(np.isfinite(v)):
-            raise NonFiniteError(f"{what}: lock value of {name!r} must be finite, got {v}")
-        if np.any(v < lo[sl]) or np.any(v > hi[sl]):
-            raise JointError(
-                f"{what}: lock value {v.tolist()} of {name!r} is outside its limits [{lo[sl]}, {hi[sl]}]"
-            )
-        values[name] = v
-    mimic = _urdf.mimic_joints(desc)
-    if mimic and keep_mimic:
-        pairs = ", ".join(f"{s} mimics {m}" for s, (m, _, _) in mimic.items())
-        raise MimicJointError(
-            f"{what} has mimic joints ({pairs}): Pinocchio 4.1 cannot simulate or regress mimic joints "
-            "(aba and computeJointTorqueRegressor refuse JointModelMimic), and driving them as independent "
-            "joints would be a different robot. Load without keep_mimic/keep_fingers (they are then locked "
-            "at their neutral value) or lock them where you want: lock_joints={'<joint>': value}"
-        )
-    auto = []
-    for slave, (master, mult, off) in mimic.items():
-        for name in (master, slave):
-            if name not in values and model.existJointName(name):
-                if name == slave and master in values:
-                    v = mult * values[master] + off
-                    values[name] = np.clip(v, lo[_joint_q(model, name)], hi[_joint_q(model, name)])
-                else:
-                    values[name] = neutral[_joint_q(model, name)].copy()
-                auto.append(name)
-    if auto:
-        _log.info(
-            "%s: mimic joints and the joints they mimic are locked (Pinocchio 4.1 cannot simulate them): %s",
-            what,
-            {n: values[n].tolist() for n in auto},
-        )
-    return values
-
-
-def _check_joints(model: pin.Model, src: _Source, locked: Sequence[str]) -> None:
-    what = f"robot {src.name!r} ({src.path.name})"
-    for i in range(1, model.njoints):
-        j, name = model.joints[i], model.names[i]
-        short = j.shortname()
-        if short in ("JointModelFreeFlyer", "JointModelPlanar"):
-            kind = "floating (6-DoF free-flyer)" if short == "JointModelFreeFlyer" else "planar (3-DoF)"
-            raise FloatingBaseError(
-                f"{what}: joint {name!r} is a {kind} base; arc_pin simulates fixed-base arms. Bolt the base "
-                f"to the world by locking it (lock_joints=[{name!r}] / --lock-joint {name}; a mobile "
-                "manipulator's wheels and torso too), or load the arm's own URDF (its sub-chain)"
-            )
-        if j.nq != 1 or j.nv != 1:
-            raise JointError(f"{what}: joint {name!r} ({short}, nq={j.nq}, nv={j.nv}) is not a 1-DoF joint")
-    if model.njoints <= 1:
-        raise NoMovingJointError(
-            f"{what} has no moving joint (every joint is fixed or locked; locked: {sorted(locked)}); "
-            "expected at least one revolute, continuous or prismatic joint"
-        )
-
-
 def _limit_vector(value, nv: int, what: str) -> np.ndarray:
     arr = np.array(value, dtype=float)
     arr = np.full(nv, float(arr)) if arr.ndim == 0 else arr
@@ -293,6 +175,33 @@ def _joint_vector(value, nv: int, what: str) -> np.ndarray:
     if np.any(arr < 0):
         raise ParameterError(f"{what} must be >= 0, got {arr}")
     return arr
+
+
+def _joint_data(model: pin.Model, side: dict, where: str, *, armature, viscous, coulomb) -> None:
+    """Armature (side-car, then option), viscous and Coulomb friction (URDF, then option), checked."""
+    nv = model.nv
+    if "armature" in side:
+        model.armature[:] = _joint_vector(side["armature"], nv, f"{where} side-car armature")
+    for value, attr, label in (
+        (armature, "armature", "armature [kg·m²]"),
+        (viscous, "damping", "viscous friction [N·m·s/rad]"),
+        (coulomb, "friction", "Coulomb friction [N·m]"),
+    ):
+        if value is not None:
+            getattr(model, attr)[:] = _joint_vector(value, nv, label)
+    for attr in ("armature", "damping", "friction"):
+        _joint_vector(np.asarray(getattr(model, attr)), nv, f"model.{attr}")
+
+
+def _tip_frame(model: pin.Model, asked: str | None, catalogued: str | None, what: str) -> str | None:
+    """The asked tip frame (must exist), else the catalogued one if it exists, else ``None``."""
+    if asked is not None:
+        if not model.existFrame(asked):
+            raise FrameError(
+                f"tip frame {asked!r} does not exist in {what}; frames: {[f.name for f in model.frames]}"
+            )
+        return asked
+    return catalogued if catalogued is not None and model.existFrame(catalogued) else None
 
 
 def _sidecar(path: Path) -> dict:
@@ -366,68 +275,33 @@ def load_robot(
             :class:`MimicJointError` for ``keep_mimic=True``,
             :class:`NoMovingJointError` when nothing moves.
     """
+    if payload is not None and payload_mass is not None:
+        raise ParameterError("give payload_mass or payload, not both")
     src = _resolve(spec)
     what = f"robot {src.name!r}"
     strict = src.kind == "path" if strict is None else bool(strict)
     desc = _urdf.read_description(src.path, xacro_args=xacro_args, package_dirs=package_dirs or ())
     xml = _urdf.pinocchio_xml(desc)  # continuous joints as revolute: what the model is built from
     text = _urdf.pinocchio_xml(desc, continuous_as_revolute=False)  # the description, meshes resolved
-    user = _user_locks(lock_joints)
-    bolted = {}
-    identity = pin.neutral(_free_flyer_model())
-    if (
-        src.free_flyer
-        and ROOT_JOINT in user
-        and (user[ROOT_JOINT] is None or np.array_equal(np.asarray(user[ROOT_JOINT], float), identity))
-    ):
-        # locking the free-flyer at the identity is building without it (and avoids a
-        # buildReducedModel failure on files whose joint and link names coincide)
-        src = replace(src, free_flyer=False)
-        bolted[ROOT_JOINT] = identity
-        del user[ROOT_JOINT]
-    full = _build(xml, src)
-    for j in desc.robot.joints:  # the unwrapped angle of a continuous joint has no position limit
-        if j.type == "continuous" and full.existJointName(j.name):
-            sl = _joint_q(full, j.name)
-            full.lowerPositionLimit[sl] = -np.inf
-            full.upperPositionLimit[sl] = np.inf
-    locks = _lock_values(full, desc, user, keep_mimic or keep_fingers, what)
-    lock_ids = sorted(full.getJointId(n) for n in locks)
-    q_ref = np.clip(pin.neutral(full), full.lowerPositionLimit, full.upperPositionLimit)
-    for n, v in locks.items():
-        q_ref[_joint_q(full, n)] = v
-    try:
-        model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
-    except ValueError as exc:  # e.g. a joint and a link with the same name
-        raise JointError(f"{what}: Pinocchio cannot lock {sorted(locks)}: {exc}") from None
-    _check_joints(model, src, list(locks))
-    nv = model.nv
+    kin = build_kinematics(
+        xml,
+        desc,
+        name=src.name,
+        free_flyer=src.free_flyer,
+        lock_joints=lock_joints,
+        keep_mimic=keep_mimic or keep_fingers,
+    )
+    model = kin.model
 
     side = _sidecar(src.path)
-    if "armature" in side:
-        model.armature[:] = _joint_vector(side["armature"], nv, f"{src.path.name} side-car armature")
-    for value, attr, label in (
-        (armature, "armature", "armature [kg·m²]"),
-        (viscous, "damping", "viscous friction [N·m·s/rad]"),
-        (coulomb, "friction", "Coulomb friction [N·m]"),
-    ):
-        if value is not None:
-            getattr(model, attr)[:] = _joint_vector(value, nv, label)
-    for attr in ("armature", "damping", "friction"):
-        _joint_vector(np.asarray(getattr(model, attr)), nv, f"model.{attr}")
+    _joint_data(model, side, src.path.name, armature=armature, viscous=viscous, coulomb=coulomb)
     given = _set_limits(model, effort_limit, velocity_limit, what)
     check_model_inertias(model, strict=strict, what=what)
     check_mass_matrix(
         model, np.clip(pin.neutral(model), model.lowerPositionLimit, model.upperPositionLimit), what
     )
 
-    tip = tip_frame or side.get("tip_frame") or EXAMPLE_ROBOT_DATA_ARMS.get(src.name)
-    if tip is not None and not model.existFrame(tip):
-        if tip_frame is not None:
-            raise FrameError(
-                f"tip frame {tip!r} does not exist in {what}; frames: {[f.name for f in model.frames]}"
-            )
-        tip = None
+    tip = _tip_frame(model, tip_frame or side.get("tip_frame"), EXAMPLE_ROBOT_DATA_ARMS.get(src.name), what)
     law_spec = side.get("payload_law")
     metadata = dict(side.get("metadata", {}))
     metadata.update(source=src.kind, urdf=str(src.path))
@@ -448,11 +322,9 @@ def load_robot(
         tip_frame=tip,
         bare_model=model.copy(),
         metadata=metadata,
-        geometry_factory=_geometry_factory(text, list(desc.package_dirs), full, lock_ids, q_ref)
-        if geometry
-        else None,
+        geometry_factory=_geometry_factory(text, list(desc.package_dirs), kin) if geometry else None,
         limits_given=given,
-        locked_joints={**bolted, **locks},
+        locked_joints=kin.locked,
         urdf_text=text,
         missing_meshes=desc.missing_meshes,
     )
@@ -464,8 +336,6 @@ def load_robot(
             law_spec.get("frame", robot.tip_frame),
         )
         robot.payload_law = law
-    if payload is not None and payload_mass is not None:
-        raise ParameterError("give payload_mass or payload, not both")
     if payload_mass is not None:
         return robot.with_payload_mass(payload_mass)
     if payload is not None:
@@ -473,22 +343,22 @@ def load_robot(
     return robot
 
 
-def _geometry_factory(xml: str, dirs: list[str], full: pin.Model, lock_ids: list[int], q_ref: np.ndarray):
-    """Build the visual and collision models of ``full`` from ``xml``, reduced like the robot's model."""
+def _geometry_factory(xml: str, dirs: list[str], kin: Kinematics):
+    """Build the visual and collision models of ``kin.full`` from ``xml``, reduced like ``kin.model``."""
 
     def build(_model: pin.Model) -> tuple:
         geoms: list = []
         for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
             try:
                 with _urdf.captured_stderr() as err:
-                    geoms.append(pin.buildGeomFromUrdfString(full, xml, kind, package_dirs=dirs))
+                    geoms.append(pin.buildGeomFromUrdfString(kin.full, xml, kind, package_dirs=dirs))
             except Exception as exc:
                 warnings.warn(
                     f"cannot build the {kind} geometry: {exc} {err.getvalue().strip()}", stacklevel=3
                 )
                 geoms.append(None)
-        if lock_ids and all(g is not None for g in geoms):
-            _, reduced = pin.buildReducedModel(full, geoms, lock_ids, q_ref)
+        if kin.lock_ids and all(g is not None for g in geoms):
+            _, reduced = pin.buildReducedModel(kin.full, geoms, kin.lock_ids, kin.q_ref)
             geoms = list(reduced)
         return tuple(geoms)
 

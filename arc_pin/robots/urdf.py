@@ -126,11 +126,27 @@ def is_xacro(path: Path, text: str) -> bool:
     return path.suffix == ".xacro" or path.name.endswith(".urdf.xacro") or "<xacro:" in text
 
 
-def expand_xacro(path: Path, args: Mapping[str, str] | None = None) -> str:
-    """The URDF text of a xacro file, expanded by the PyPI ``xacro`` package with ``args``."""
+def expand_xacro(path: Path, args: Mapping[str, str] | None = None, package_dirs: Sequence[str] = ()) -> str:
+    """The URDF text of a xacro file, expanded by the PyPI ``xacro`` package with ``args``.
+
+    ``$(find pkg)`` resolves to the first ``<dir>/pkg`` (or ``<dir>`` named ``pkg``) of
+    ``package_dirs`` (see :func:`default_package_dirs`: a ROS workspace layout needs no ROS), then
+    to ROS 2's ament index if it is installed.
+    """
     import xacro
+    import xacro.substitution_args as subst
 
     mappings = {str(k): str(v) for k, v in (args or {}).items()}
+    ament_find = subst._eval_find
+
+    def find(pkg: str) -> str:
+        for d in package_dirs:
+            for cand in (Path(d) / pkg, Path(d)):
+                if cand.name == pkg and cand.is_dir():
+                    return str(cand)
+        return ament_find(pkg)
+
+    subst._eval_find = find  # xacro's one hook for $(find); restored below
     try:
         with captured_stderr() as err:
             doc = xacro.process_file(str(path), mappings=mappings)
@@ -141,8 +157,11 @@ def expand_xacro(path: Path, args: Mapping[str, str] | None = None) -> str:
             f"xacro cannot expand {str(path)!r} with arguments {mappings}: {exc}"
             + (f"\n{err.getvalue().strip()}" if err.getvalue().strip() else "")
             + "\n(pass xacro_args={'name': 'value'} / --xacro-arg name=value for its <xacro:arg>s; "
-            "$(find pkg) needs the package on ROS_PACKAGE_PATH or AMENT_PREFIX_PATH)"
+            "$(find pkg) looks for pkg in package_dirs= / --package-dir, the file's ancestors, "
+            "ROS_PACKAGE_PATH and AMENT_PREFIX_PATH)"
         ) from None
+    finally:
+        subst._eval_find = ament_find
     return doc.toxml()
 
 
@@ -246,7 +265,8 @@ def read_description(
         )
     raw = p.read_text(errors="replace")
     expanded = is_xacro(p, raw)
-    text = _declare_prefixes(expand_xacro(p, xacro_args) if expanded else raw)
+    dirs = tuple(default_package_dirs(p, package_dirs))
+    text = _declare_prefixes(expand_xacro(p, xacro_args, dirs) if expanded else raw)
     try:
         root = etree.fromstring(text.encode())
     except etree.XMLSyntaxError as exc:
@@ -261,7 +281,6 @@ def read_description(
         raise URDFError(
             f"URDF file {str(p)!r} cannot be read: {exc} (expected numbers in every attribute)"
         ) from None
-    dirs = tuple(default_package_dirs(p, package_dirs))
     meshes: dict[str, Path | None] = {}
     for link in robot.links:
         for item in list(link.visuals) + list(link.collisions):

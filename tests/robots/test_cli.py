@@ -57,3 +57,13 @@ def test_robot_from_args_locks_and_bolts():
         _parse("--robot", "ur5", "--lock-joint", "wrist_3_joint=0.5", "--strict"), geometry=False
     )
     assert r.nv == 5 and r.locked_joints["wrist_3_joint"].tolist() == [0.5]
+
+
+def test_arc_pin_run_has_the_loading_flags():
+    from arc_pin.cli import build_parser
+
+    args = build_parser().parse_args(
+        ["run", "--robot", "tiago", "--lock-joint", "torso_lift_joint=0.1", "--lenient"]
+    )
+    assert loading_options(args)["lock_joints"] == {"torso_lift_joint": 0.1}
+    assert args.strict is False

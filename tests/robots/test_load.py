@@ -279,6 +279,24 @@ def test_xacro_is_expanded_with_its_arguments(tmp_path, fname):
     assert default.model.jointPlacements[2].translation[0] == pytest.approx(0.3)
 
 
+def test_xacro_find_resolves_in_a_ros_workspace_without_ros(tmp_path, monkeypatch):
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    pkg = tmp_path / "ws" / "my_arm_description"
+    (pkg / "urdf").mkdir(parents=True)
+    macro = XACRO[XACRO.index("  <xacro:macro") : XACRO.index("  </xacro:macro>") + len("  </xacro:macro>")]
+    (pkg / "urdf" / "seg.xacro").write_text(
+        '<?xml version="1.0"?>\n<robot xmlns:xacro="http://www.ros.org/wiki/xacro">\n'
+        '<xacro:property name="m" value="2.5"/>\n' + macro.replace("$(arg reach)", "0.3") + "\n</robot>\n"
+    )
+    main = (
+        '<?xml version="1.0"?>\n<robot name="ws_arm" xmlns:xacro="http://www.ros.org/wiki/xacro">\n'
+        '<xacro:include filename="$(find my_arm_description)/urdf/seg.xacro"/>\n<link name="base"/>\n'
+        '<xacro:seg name="l1" parent="base"/>\n</robot>\n'
+    )
+    r = load_robot(write(pkg / "urdf", main, "arm.urdf.xacro"), geometry=False)
+    assert r.joint_names == ["l1_joint"] and r.model.inertias[1].mass == pytest.approx(2.5)
+
+
 def test_broken_xacro_is_a_named_error(tmp_path):
     path = write(
         tmp_path, XACRO.replace('<xacro:seg name="l2"', '<xacro:nosuchmacro name="l2"'), "bad.urdf.xacro"
