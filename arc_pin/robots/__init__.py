@@ -1,7 +1,8 @@
 """Robot descriptions: any URDF (or xacro) arm as a validated fixed-base Pinocchio model.
 
 * :mod:`arc_pin.robots.urdf`: the one reader of descriptions (xacro, yourdfpy, meshes);
-* :mod:`arc_pin.robots.load`: :func:`load_robot` (continuous, mimic and locked joints, limits);
+* :mod:`arc_pin.robots.joints`: continuous, mimic and locked joints, floating bases;
+* :mod:`arc_pin.robots.load`: :func:`load_robot` (sources, friction, limits, the :class:`Robot`);
 * :mod:`arc_pin.robots.inertia`: physical consistency of the simulated bodies, lenient repair;
 * :mod:`arc_pin.robots.robot`: the :class:`Robot` and :class:`Payload` values;
 * :mod:`arc_pin.robots.cli`: the loading flags of the ``arc-pin`` command line.
