@@ -21,7 +21,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Measurement", "Controller", "Plant"]
+__all__ = ["Measurement", "Controller", "Plant", "state_of"]
 
 
 class Measurement(NamedTuple):
@@ -37,6 +37,15 @@ class Measurement(NamedTuple):
     q: np.ndarray
     dq: np.ndarray | None = None
     force: np.ndarray | None = None
+
+
+def state_of(y) -> np.ndarray:
+    r"""The measured state of a state-space plant: ``y.q`` of a :class:`Measurement`, or ``y`` itself.
+
+    A Part I controller's ``step(t, y)`` takes the measurement the loop gives it or, called by hand,
+    the state :math:`x` as an array; either way this returns :math:`x` as a flat float array.
+    """
+    return np.asarray(y.q if isinstance(y, Measurement) else y, dtype=float).reshape(-1)
 
 
 @runtime_checkable

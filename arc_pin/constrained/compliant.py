@@ -25,10 +25,12 @@ continuous right-hand side through reversals. The robot obeys
     M(q)\ddot q + C(q,\dot q)\dot q + G(q) = u - J^T(q)F + \tau_d(t, q, \dot q),
 
 solved by Pinocchio's ``aba`` with the contact force mapped by the frame Jacobian (``J`` of the tip
-frame in ``LOCAL_WORLD_ALIGNED``, rows of the surface's world axes). :func:`simulate_compliant` holds
-the torque (ZOH) over each control period ``control_dt`` and integrates RK4 at ``physics_dt``; the
-controller is given :math:`q, \dot q` and the measured :math:`f_n` (optionally with seeded Gaussian
-noise) — :math:`\dot f_n` is not measured. Contact loss is allowed; it is counted and reported.
+frame in ``LOCAL_WORLD_ALIGNED``, rows of the surface's world axes). :class:`CompliantPlant` is a
+:class:`~arc_pin.protocols.Plant` for :func:`arc_pin.simulate`, which holds the torque (ZOH) over each
+control period ``control_dt`` while the plant integrates RK4 at ``physics_dt``; the controller is given
+:math:`q, \dot q` and the measured :math:`f_n` (``Measurement.force`` = :math:`[f_n]`, optionally
+with the force sensor's seeded Gaussian noise) — :math:`\dot f_n` is not measured. Contact loss is
+allowed; it is counted and reported (``meta["contact_lost_samples"]``, ``first_contact_loss_t``).
 """
 
 from __future__ import annotations
@@ -39,15 +41,15 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
+from arc_pin._checks import effort_limits
 from arc_pin.constrained.checks import as_vectors
-from arc_pin.constrained.loop import make_result, run_sampled, sample_grid, torque_limits
 from arc_pin.constrained.model import TaskSpace, friction_direction
 from arc_pin.constrained.surface import Surface
-from arc_pin.errors import DivergenceError, NonFiniteError, ParameterError
-from arc_pin.simulation.plant import rk4_step
-from arc_pin.simulation.result import Result
+from arc_pin.errors import NonFiniteError, ParameterError, ShapeError
+from arc_pin.protocols import Measurement
+from arc_pin.simulation.integrators import arm_state_add, rk4
 
-__all__ = ["CompliantPlant", "simulate_compliant"]
+__all__ = ["CompliantPlant"]
 
 
 def _finite_pos(name: str, v, *, strict: bool = True) -> float:
@@ -76,6 +78,13 @@ class CompliantPlant:
         seed: seed of the force-noise generator.
         disturbance: ``None`` or ``(t, q, dq) -> (nv,)`` joint torque disturbance [N·m] added to u.
         joint_friction: include the model's joint friction (``model.damping``, ``model.friction``).
+        saturate: clip the applied torque to the robot's ``effort_limit``.
+
+    ``reset(t0, (q, dq))`` sets the state (``dq = None``: at rest). ``record(t, y, trajectory)``
+    adds, against a :class:`~arc_pin.constrained.stiffness.CompliantTrajectory`, ``qd``, ``dqd``
+    (inverse kinematics of the desired point; NaN velocity where it fails), ``f_n`` (measured),
+    ``f_n_true``, ``f_nd`` [N], ``e_f`` [N], ``e_p`` [m], ``r_f``, ``r_fe`` [m], ``r``, ``dr`` and
+    ``in_contact`` (0/1).
     """
 
     def __init__(
@@ -93,6 +102,7 @@ class CompliantPlant:
         seed: int | None = 0,
         disturbance=None,
         joint_friction: bool = False,
+        saturate: bool = True,
     ):
         self.robot = robot
         self.model = robot.model
@@ -119,6 +129,11 @@ class CompliantPlant:
         self.joint_friction = bool(joint_friction)
         self._ax = list(self.kin.axes)
         self._fid = self.kin.fid
+        self.nu = self.nv
+        self.saturate_enabled = bool(saturate)
+        self.effort_limit = effort_limits(robot.effort_limit)
+        self._add = arm_state_add(self.model)
+        self.reset(0.0, (pin.neutral(self.model), None))
 
     def r_fe(self, t: float) -> float:
         r"""Equilibrium :math:`r_{fe}(t)` [m] of the undeformed environment."""
@@ -188,13 +203,99 @@ class CompliantPlant:
             tau = tau + w
         return pin.aba(self.model, self.data, q, dq, tau).copy()
 
-    def step(self, t: float, q, dq, u, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """One RK4 step of length ``dt`` [s] with ``u`` held; positions advanced by ``pin.integrate``."""
+    def advance(self, t: float, q, dq, u, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, dq)`` after one RK4 step of length ``dt`` [s] with ``u`` held (pure; ``pin.integrate``)."""
         q, dq, u = self._check(q, dq, u)
-        m, f = self.model, self.acceleration
-        return rk4_step(
-            lambda tt, qq, vv: f(tt, qq, vv, u), lambda qq, dv: pin.integrate(m, qq, dv), t, q, dq, dt
+        nq, acc = self.model.nq, self.acceleration
+
+        def f(tt: float, x: np.ndarray) -> np.ndarray:
+            return np.concatenate((x[nq:], acc(tt, x[:nq], x[nq:], u)))
+
+        x = rk4(f, t, np.concatenate((q, dq)), dt, self._add)
+        return x[:nq], x[nq:]
+
+    # -- the Plant protocol -------------------------------------------------------------------------
+    def reset(self, t0: float, state0: object = None) -> None:
+        """Time ``t0`` [s] and the state ``state0 = (q, dq)`` [rad, rad/s] (``dq = None``: at rest)."""
+        try:
+            q, dq = state0  # type: ignore[misc]
+        except (TypeError, ValueError):
+            raise ShapeError("CompliantPlant.reset needs state0 = (q, dq)") from None
+        self._q, self._dq = (
+            np.array(v, dtype=float) for v in self._check(q, np.zeros(self.nv) if dq is None else dq)
         )
+        self._t = float(t0)
+        self._qd = self._q.copy()  # warm start of the inverse kinematics of the records
+        self._c: dict | None = None
+        self._f_meas = math.nan
+        self.contact_lost_samples = 0
+        self.first_contact_loss_t: float | None = None
+
+    def saturate(self, u: np.ndarray) -> np.ndarray:
+        """``clip(u, -effort_limit, effort_limit)`` [N·m] (``u`` itself with ``saturate=False``)."""
+        return np.clip(u, -self.effort_limit, self.effort_limit) if self.saturate_enabled else u
+
+    def step(self, t: float, u: np.ndarray, dt: float) -> None:
+        """Integrate over ``[t, t + dt]`` with the applied torque ``u`` [N·m] held."""
+        self._q, self._dq = self.advance(t, self._q, self._dq, u, dt)
+        self._t, self._c = t + dt, None
+
+    def measure(self) -> Measurement:
+        """``(q, dq, [f_n])``: the joint state and the force sensor's :math:`f_n` [N] (with its noise)."""
+        self._c = self.contact(self._t, self._q, self._dq)
+        self._f_meas = self._c["f_n"] + self._noise()
+        return Measurement(self._q.copy(), self._dq.copy(), np.array([self._f_meas]))
+
+    @property
+    def state(self) -> np.ndarray:
+        """The true state ``[q, dq]`` (nq + nv,) as a flat copy."""
+        return np.concatenate((self._q, self._dq))
+
+    def record(self, t: float, y: Measurement, trajectory) -> dict:
+        """What a run records at ``t`` against ``trajectory`` (``motion(t)``, ``force(t)``), see the class."""
+        c = self._c if self._c is not None else self.contact(t, self._q, self._dq)
+        if not c["in_contact"]:
+            self.contact_lost_samples += 1
+            if self.first_contact_loss_t is None:
+                self.first_contact_loss_t = float(t)
+        n = self.nv
+        r_pd, dr_pd, _ = (np.atleast_1d(np.asarray(v, dtype=float)) for v in trajectory.motion(t))
+        f_nd = float(trajectory.force(t)[0])
+        s = self.kin.evaluate(self._q, self._dq, check=False)
+        try:
+            self._qd = self.kin.configuration(r_pd, self._qd)
+            sd = self.kin.evaluate(self._qd, np.zeros(n), check=False)
+            dqd = sd.Jq_inv @ np.concatenate(([0.0], dr_pd))
+        except ParameterError:
+            dqd = np.full(n, np.nan)
+        return {
+            "qd": self._qd,
+            "dqd": dqd,
+            "f_n": [self._f_meas],
+            "f_n_true": [c["f_n"]],
+            "f_nd": [f_nd],
+            "e_f": [c["f_n"] - f_nd],
+            "e_p": s.r[1:] - r_pd,
+            "r_f": [c["r_f"]],
+            "r_fe": [c["r_fe"]],
+            "r": s.r,
+            "dr": s.dr,
+            "in_contact": [float(c["in_contact"])],
+        }
+
+    def describe(self) -> dict:
+        """JSON-able settings and the contact-loss counts of the last run (for the result's ``meta``)."""
+        return {
+            "experiment": "compliant",
+            "robot": getattr(self.robot, "name", ""),
+            "stiffness": self.stiffness,
+            "mu": self.mu,
+            "friction_smoothing": self.friction_smoothing,
+            "force_noise_std": self.force_noise_std,
+            "saturate": self.saturate_enabled,
+            "contact_lost_samples": int(self.contact_lost_samples),
+            "first_contact_loss_t": self.first_contact_loss_t,
+        }
 
     def static_configuration(self, r_p, f_n: float, q_guess) -> np.ndarray:
         r"""Joint positions with the tip at :math:`r_p` pressed so that the static force is ``f_n`` [N].
@@ -219,122 +320,3 @@ class CompliantPlant:
         raise ParameterError(
             f"could not place the tip at {target.tolist()} (residual {np.linalg.norm(err):.3g} m)"
         )
-
-
-def simulate_compliant(
-    plant: CompliantPlant,
-    controller,
-    t_final: float,
-    *,
-    q0,
-    dq0=None,
-    control_dt: float = 1e-3,
-    physics_dt: float = 2.5e-4,
-    saturate: bool = True,
-    progress: bool = False,
-) -> Result:
-    r"""Sampled-data loop: ZOH torque at ``control_dt``, RK4 plant at ``physics_dt``.
-
-    At every :math:`t_k = k\,\Delta T` the controller receives the true :math:`q, \dot q` and the
-    measured :math:`f_n` (a function of :math:`q` only, so no torque is needed before :math:`t = 0`)
-    and returns :math:`u_k`, held on :math:`[t_k, t_{k+1})`.
-
-    Args:
-        plant: the :class:`CompliantPlant`.
-        controller: an object with ``trajectory`` (``motion(t)``, ``force(t)``), ``reset(t0, q, dq,
-            f_n)``, ``step(t, q, dq, f_n) -> u``, ``theta_hat`` and ``state()`` (e.g.
-            :class:`~arc_pin.constrained.stiffness.StiffnessARC`).
-        t_final: horizon [s].
-        q0: initial joint positions [rad].
-        dq0: initial joint velocities [rad/s] (default 0).
-        control_dt: sampling period [s].
-        physics_dt: RK4 step [s]; must divide ``control_dt``.
-        saturate: clip the applied torque to the robot's ``effort_limit``.
-        progress: print a progress indicator to stderr.
-
-    Returns:
-        a :class:`~arc_pin.simulation.result.Result`; ``internal`` holds ``f_n`` (measured) and
-        ``f_n_true`` [N], ``f_nd`` [N] (the user's desired force), ``e_f`` [N], ``e_p`` [m], ``r_f``,
-        ``r_fe`` [m], ``r`` (n,), ``dr`` (n,), ``in_contact`` (0/1) and the controller's ``state()``;
-        ``meta["contact_lost_samples"]`` counts the samples without contact.
-
-    Raises:
-        TimingError: if ``physics_dt`` does not divide ``control_dt``.
-        DivergenceError: if the state or the torque becomes non-finite.
-    """
-    ts, nsub = sample_grid(t_final, control_dt, physics_dt, strict_horizon=True)
-    n = plant.nv
-    q = np.array(q0, dtype=float)
-    dq = np.zeros(n) if dq0 is None else np.array(dq0, dtype=float)
-    plant._check(q, dq)
-    limit = torque_limits([plant.robot])
-    traj = controller.trajectory
-    f_meas = plant.measure_force(0.0, q, dq)
-    controller.reset(0.0, q, dq, f_meas)
-    qd = q.copy()
-    lost = 0
-    first_loss = None
-
-    def sample(k, t, state, u_held):
-        nonlocal qd, lost, first_loss, f_meas
-        q, dq = state
-        c = plant.contact(t, q, dq)
-        if k > 0:
-            f_meas = c["f_n"] + plant._noise()
-        if not c["in_contact"]:
-            lost += 1
-            if first_loss is None:
-                first_loss = float(t)
-        try:
-            u_cmd = np.asarray(controller.step(t, q, dq, f_meas), dtype=float)
-        except NonFiniteError as exc:
-            raise DivergenceError(
-                f"controller returned a non-finite torque at t = {t:.4f} s: {exc}", t=t, signal="u"
-            ) from exc
-        u = np.clip(u_cmd, -limit, limit) if saturate else u_cmd
-        r_pd, dr_pd, _ = (np.atleast_1d(np.asarray(v, dtype=float)) for v in traj.motion(t))
-        f_nd = float(traj.force(t)[0])
-        s = plant.kin.evaluate(q, dq, check=False)
-        try:
-            qd = plant.kin.configuration(r_pd, qd)
-            sd = plant.kin.evaluate(qd, np.zeros(n), check=False)
-            dqd = sd.Jq_inv @ np.concatenate(([0.0], dr_pd))
-        except ParameterError:
-            dqd = np.full(n, np.nan)
-        row = {
-            "qd": qd,
-            "dqd": dqd,
-            "f_n": [f_meas],
-            "f_n_true": [c["f_n"]],
-            "f_nd": [f_nd],
-            "e_f": [c["f_n"] - f_nd],
-            "e_p": s.r[1:] - r_pd,
-            "r_f": [c["r_f"]],
-            "r_fe": [c["r_fe"]],
-            "r": s.r,
-            "dr": s.dr,
-            "in_contact": [float(c["in_contact"])],
-        }
-        return u_cmd, u, row
-
-    def advance(t, state, u):
-        return plant.step(t, state[0], state[1], u, physics_dt)
-
-    rec, internal = run_sampled(
-        controller, ts, nsub, physics_dt, (q, dq), sample, advance, u_init=np.zeros(n), progress=progress
-    )
-    meta = {
-        "experiment": "compliant",
-        "robot": getattr(plant.robot, "name", ""),
-        "control_dt": control_dt,
-        "physics_dt": physics_dt,
-        "stiffness": plant.stiffness,
-        "mu": plant.mu,
-        "friction_smoothing": plant.friction_smoothing,
-        "force_noise_std": plant.force_noise_std,
-        "saturate": bool(saturate),
-        "t_final": t_final,
-        "contact_lost_samples": int(lost),
-        "first_contact_loss_t": first_loss,
-    }
-    return make_result(ts, rec, internal, meta)

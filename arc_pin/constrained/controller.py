@@ -60,6 +60,7 @@ from arc_pin.control.projection import BoxProjection, SmoothProjection
 from arc_pin.control.robust import ModifiedBoundaryLayer
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import GainError, NonFiniteError, NotResetError, ShapeError, TimingError
+from arc_pin.protocols import Measurement
 
 __all__ = ["MotionForceTrajectory", "ConstrainedARC"]
 
@@ -191,16 +192,16 @@ class ConstrainedARC:
         """
         return self.proj(self.theta_hat) if self.projection == "smooth" else self.theta_hat.copy()
 
-    def reset(self, t0: float, q, dq, lam) -> None:
-        r"""Set the initial states.
+    def reset(self, t0: float, y: Measurement) -> None:
+        r"""Set the initial states from the first measurement ``y = (q, dq, [λ, F_t])``.
 
         :math:`z_p(0)` from (8.17) (so :math:`\sigma_p(0) = 0`), :math:`z_f = I_f = 0` (so
-        :math:`\sigma_f(0) = 0`), :math:`\hat\theta_c = \hat\theta_c(0)`. ``lam`` [N] is checked only.
+        :math:`\sigma_f(0) = 0`), :math:`\hat\theta_c = \hat\theta_c(0)`. λ [N] is checked only.
         """
         n = self.nv
-        q = as_vector(q, self.model.model.nq, "q")
-        dq = as_vector(dq, n, "dq")
-        as_vector(lam, 1, "lambda")
+        q = as_vector(y.q, self.model.model.nq, "q")
+        dq = as_vector(y.dq, n, "dq")
+        as_vector(_force(y)[:1], 1, "lambda")
         s = self.model.kin.evaluate(q, dq)
         r_pd, dr_pd, _ = self.trajectory.motion(float(t0))
         e_p = s.r[1:] - np.atleast_1d(r_pd)
@@ -211,18 +212,27 @@ class ConstrainedARC:
         self.theta_hat = self.theta_c0.copy()
         self._ready = True
 
-    def step(self, t: float, q, dq, lam, F_t=None) -> np.ndarray:
-        r"""Torque :math:`u = J_q^T u_r` (8.27) [N·m] at the measured state and force; advances the states."""
+    def step(self, t: float, y: Measurement) -> np.ndarray:
+        r"""Torque :math:`u = J_q^T u_r` (8.27) [N·m] at the measured state and force; advances the states.
+
+        ``y.force`` is :math:`[\lambda, F_t]`: the normal force [N] and, for ``friction="measured"``
+        (Case 2), the measured tangential force :math:`F_t` (n0,) [N] (what
+        :class:`~arc_pin.constrained.plant.ConstrainedPlant` measures).
+        """
         if not self._ready:
-            raise NotResetError("ConstrainedARC.step called before reset(t0, q, dq, lam)")
+            raise NotResetError("ConstrainedARC.step called before reset(t0, y)")
         n = self.nv
-        q = as_vector(q, self.model.model.nq, "q")
-        dq = as_vector(dq, n, "dq")
-        lam_v = as_vector(lam, 1, "lambda")
+        q = as_vector(y.q, self.model.model.nq, "q")
+        dq = as_vector(y.dq, n, "dq")
+        force = _force(y)
+        lam_v = as_vector(force[:1], 1, "lambda")
+        F_t = None
         if self.friction == "measured":
-            if F_t is None:
-                raise ShapeError("friction='measured' (Case 2) needs the measured tangential force F_t=")
-            F_t = as_vector(F_t, self.model.kin.surface.dim, "F_t")
+            if force.size == 1:
+                raise ShapeError(
+                    "friction='measured' (Case 2) needs the measured tangential force: y.force = [λ, F_t]"
+                )
+            F_t = as_vector(force[1:], self.model.kin.surface.dim, "F_t")
         if not np.isfinite(t):
             raise NonFiniteError(f"t must be finite; got {t}")
         s = self.model.kin.evaluate(q, dq, check=False)
@@ -276,3 +286,14 @@ class ConstrainedARC:
     def state(self) -> dict[str, np.ndarray]:
         """Internal signals of the last step: sigma, e_p, e_f, z_p, z_f, I_f, h_s, theta_hat_pi, u_r."""
         return {k: np.array(v, copy=True) for k, v in self._last.items()}
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """``theta_hat`` (after the step's update, as recorded) followed by :meth:`state`."""
+        return {"theta_hat": np.array(self.theta_hat, dtype=float).reshape(-1), **self.state()}
+
+
+def _force(y: Measurement) -> np.ndarray:
+    """The measured force of ``y`` as a float vector (ShapeError when the plant measured none)."""
+    if y.force is None:
+        raise ShapeError("the constrained law needs a measured contact force (y.force); got none")
+    return np.asarray(y.force, dtype=float).reshape(-1)

@@ -35,6 +35,7 @@ from arc_pin.control.projection import SmoothProjection
 from arc_pin.control.robust import ModifiedBoundaryLayer
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import GainError, NonFiniteError, NotResetError, ShapeError, TimingError
+from arc_pin.protocols import Measurement
 
 __all__ = ["ObjectTrajectory", "CoordinatedARC"]
 
@@ -140,9 +141,12 @@ class CoordinatedARC:
     def _check(self, q, dq, f):
         return as_vectors((q, self.ns, "q"), (dq, self.ns, "dq"), (f, self.m, "f_int"))
 
-    def reset(self, t0: float, q, dq, f_int) -> None:
-        r"""Initial states: :math:`z_p(0)` from (8.17), :math:`z_f = I_f = 0` (so :math:`\sigma_f(0) = 0`)."""
-        q, dq, _ = self._check(q, dq, f_int)
+    def reset(self, t0: float, y: Measurement) -> None:
+        r"""Initial states: :math:`z_p(0)` from (8.17), :math:`z_f = I_f = 0` (so :math:`\sigma_f(0) = 0`).
+
+        ``y = (q, dq, f_int)``: the stacked joint state and the measured internal force (m,) [N].
+        """
+        q, dq, _ = self._check(y.q, y.dq, y.force)
         s = self.system.evaluate(q, dq)
         x_d, dx_d, _ = (np.atleast_1d(v) for v in self.trajectory.motion(float(t0)))
         m = self.m
@@ -152,11 +156,11 @@ class CoordinatedARC:
         self.theta_hat = self.theta0.copy()
         self._ready = True
 
-    def step(self, t: float, q, dq, f_int) -> np.ndarray:
-        r"""Torque :math:`u = J_q^Tu_r` (8.86) [N·m] at the measured state and internal force."""
+    def step(self, t: float, y: Measurement) -> np.ndarray:
+        r"""Torque :math:`u = J_q^Tu_r` (8.86) [N·m] at the measured state and internal force ``y.force``."""
         if not self._ready:
-            raise NotResetError("CoordinatedARC.step called before reset(t0, q, dq, f_int)")
-        q, dq, f = self._check(q, dq, f_int)
+            raise NotResetError("CoordinatedARC.step called before reset(t0, y)")
+        q, dq, f = self._check(y.q, y.dq, y.force)
         m = self.m
         s = self.system.evaluate(q, dq, check=False)
         x_d, dx_d, ddx_d = (np.atleast_1d(np.asarray(v, dtype=float)) for v in self.trajectory.motion(t))
@@ -199,3 +203,7 @@ class CoordinatedARC:
     def state(self) -> dict[str, np.ndarray]:
         """Internal signals of the last step (sigma, e_p, e_f, z_f, I_f, h_s, theta_hat_pi, u_r)."""
         return {k: np.array(v, copy=True) for k, v in self._last.items()}
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """``theta_hat`` (after the step's update, as recorded) followed by :meth:`state`."""
+        return {"theta_hat": np.array(self.theta_hat, dtype=float).reshape(-1), **self.state()}

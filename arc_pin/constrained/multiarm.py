@@ -25,10 +25,9 @@ with the constraint :math:`D\dot q = 0` (8.78)–(8.80) and the object position 
 :class:`~arc_pin.constrained.model.ConstrainedModel` (``evaluate`` → a :class:`MultiArmState`,
 ``regressor`` of Property 6 with :math:`\lambda \to f_{int}`) for :math:`m = n_0(k-1)` force channels.
 
-:class:`MultiArmPlant` integrates the true arms and the object as separate bodies held together by
-the grasp constraints :math:`x_{ei}(q_i) = x` (KKT system with Baumgarte stabilization), so the
-grasp forces :math:`f_{ei}` (force of arm :math:`i` on the object) are its multipliers: a wrist
-force sensor measures them.
+The true arms and object, integrated as separate bodies held together by the grasps, are the plant
+:class:`~arc_pin.constrained.multiarm_plant.MultiArmPlant`; the coordinated law is
+:class:`~arc_pin.constrained.coordinated.CoordinatedARC`.
 """
 
 from __future__ import annotations
@@ -39,12 +38,11 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from arc_pin._checks import symmetric
 from arc_pin.constrained.checks import as_vector
-from arc_pin.constrained.loop import make_result, run_sampled, sample_grid, torque_limits
 from arc_pin.errors import FrameError, ParameterError, ShapeError
-from arc_pin.simulation.result import Result
 
-__all__ = ["MultiArmState", "MultiArmSystem", "MultiArmPlant", "simulate_multiarm", "grasp_matrices"]
+__all__ = ["MultiArmState", "MultiArmSystem", "grasp_matrices"]
 
 
 def grasp_matrices(k: int, n0: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -143,6 +141,10 @@ class MultiArmSystem:
             return 1
         return sum(s.p for s in self.spaces) + 1
 
+    def arm_slice(self, i: int) -> slice:
+        """The entries of arm ``i`` in a stacked joint vector."""
+        return slice(int(self._sl[i]), int(self._sl[i + 1]))
+
     def split(self, v) -> list[np.ndarray]:
         """The per-arm blocks of a stacked joint vector."""
         return [v[self._sl[i] : self._sl[i + 1]] for i in range(self.k)]
@@ -214,8 +216,7 @@ class MultiArmSystem:
             zip(self.models, self.datas, self.split(s.q), self.split(s.dq), strict=True)
         ):
             sl = slice(self._sl[i], self._sl[i + 1])
-            Mi = pin.crba(m, d, qi)
-            M[sl, sl] = np.triu(Mi) + np.triu(Mi, 1).T
+            M[sl, sl] = symmetric(pin.crba(m, d, qi))
             C[sl, sl] = pin.computeCoriolisMatrix(m, d, qi, vi)
             G[sl] = pin.computeGeneralizedGravity(m, d, qi)
         m0 = self.object_mass
@@ -290,179 +291,3 @@ class MultiArmSystem:
         raise ParameterError(
             f"inverse kinematics did not converge to x = {x.tolist()} (residual {np.linalg.norm(err):.3g} m)"
         )
-
-
-class MultiArmPlant:
-    r"""The true arms and object, held together by the rigid grasps (KKT, Baumgarte rate ``baumgarte``).
-
-    .. math::
-        M_m\ddot q + h_m + J_e^Tf_e = u,\quad m_0\ddot x - A^Tf_e = m_0 g,\quad
-        J_e\ddot q - A\ddot x = -\dot J_e\dot q - 2\omega_B(\dot x_e - A\dot x) - \omega_B^2(x_e - Ax).
-
-    Args:
-        system: a :class:`MultiArmSystem` of the *true* arms and object mass.
-        baumgarte: :math:`\omega_B > 0` [rad/s].
-        force_noise_std: Gaussian noise [N] on the measured grasp forces (seeded).
-        seed: noise seed.
-    """
-
-    def __init__(
-        self, system: MultiArmSystem, *, baumgarte: float = 100.0, force_noise_std: float = 0.0, seed=0
-    ):
-        self.system = system
-        if not (math.isfinite(baumgarte) and baumgarte > 0):
-            raise ParameterError(f"baumgarte must be > 0 [rad/s]; got {baumgarte}")
-        self.baumgarte = float(baumgarte)
-        if not (math.isfinite(force_noise_std) and force_noise_std >= 0):
-            raise ParameterError(f"force_noise_std must be >= 0 [N]; got {force_noise_std}")
-        self.force_noise_std = float(force_noise_std)
-        self.rng = np.random.default_rng(seed)
-
-    def evaluate(self, q, dq, x, dx, u) -> dict:
-        r"""Accelerations and grasp forces: ``ddq`` (n_s,), ``ddx`` (n0,), ``f_e`` (n0 k,) [N]."""
-        sy = self.system
-        ns, n0, k = sy.ns, sy.n0, sy.k
-        kin = sy.arm_kinematics(q, dq)
-        Mm = np.zeros((ns, ns))
-        h = np.zeros(ns)
-        Je = np.zeros((n0 * k, ns))
-        drift = np.zeros(n0 * k)
-        for i, (m, d, qi, vi) in enumerate(zip(sy.models, sy.datas, sy.split(q), sy.split(dq), strict=True)):
-            sl = slice(sy._sl[i], sy._sl[i + 1])
-            Mi = pin.crba(m, d, qi)
-            Mm[sl, sl] = np.triu(Mi) + np.triu(Mi, 1).T
-            h[sl] = pin.nonLinearEffects(m, d, qi, vi)
-            Je[n0 * i : n0 * (i + 1), sl] = kin[i][1]
-            drift[n0 * i : n0 * (i + 1)] = kin[i][2] @ vi
-        x_e = np.concatenate([c[0] for c in kin])
-        dx_e = Je @ dq
-        A, m0, w = sy.A, sy.object_mass, self.baumgarte
-        N = ns + n0 + n0 * k
-        K = np.zeros((N, N))
-        K[:ns, :ns] = Mm
-        K[:ns, ns + n0 :] = Je.T
-        K[ns : ns + n0, ns : ns + n0] = m0 * np.eye(n0)
-        K[ns : ns + n0, ns + n0 :] = -A.T
-        K[ns + n0 :, :ns] = Je
-        K[ns + n0 :, ns : ns + n0] = -A
-        rhs = np.concatenate((u - h, m0 * sy.g, -drift - 2 * w * (dx_e - A @ dx) - w * w * (x_e - A @ x)))
-        sol = np.linalg.solve(K, rhs)
-        return {"ddq": sol[:ns], "ddx": sol[ns : ns + n0], "f_e": sol[ns + n0 :], "x_e": x_e}
-
-    def measure(self, f_e) -> np.ndarray:
-        """Measured grasp forces (wrist sensors) with seeded noise."""
-        if self.force_noise_std > 0:
-            return f_e + self.rng.normal(0.0, self.force_noise_std, f_e.shape)
-        return np.array(f_e, dtype=float)
-
-    def step(self, q, dq, x, dx, u, dt):
-        """One RK4 step of the arms and the object (positions advanced by ``pin.integrate`` per arm)."""
-        sy = self.system
-
-        def f(qq, vv, xx, dxx):
-            e = self.evaluate(qq, vv, xx, dxx, u)
-            return e["ddq"], e["ddx"]
-
-        def adv(qq, v, h):
-            return np.concatenate(
-                [
-                    pin.integrate(m, qi, h * vi)
-                    for m, qi, vi in zip(sy.models, sy.split(qq), sy.split(v), strict=True)
-                ]
-            )
-
-        a1, b1 = f(q, dq, x, dx)
-        q2, v2, x2, w2 = adv(q, dq, dt / 2), dq + dt / 2 * a1, x + dt / 2 * dx, dx + dt / 2 * b1
-        a2, b2 = f(q2, v2, x2, w2)
-        q3, v3, x3, w3 = adv(q, v2, dt / 2), dq + dt / 2 * a2, x + dt / 2 * w2, dx + dt / 2 * b2
-        a3, b3 = f(q3, v3, x3, w3)
-        q4, v4, x4, w4 = adv(q, v3, dt), dq + dt * a3, x + dt * w3, dx + dt * b3
-        a4, b4 = f(q4, v4, x4, w4)
-        qn = adv(q, (dq + 2 * v2 + 2 * v3 + v4) / 6.0, dt)
-        vn = dq + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
-        xn = x + dt / 6.0 * (dx + 2 * w2 + 2 * w3 + w4)
-        wn = dx + dt / 6.0 * (b1 + 2 * b2 + 2 * b3 + b4)
-        return qn, vn, xn, wn
-
-
-def simulate_multiarm(
-    plant: MultiArmPlant,
-    controller,
-    t_final: float,
-    *,
-    q0,
-    control_dt: float = 1e-3,
-    physics_dt: float = 5e-4,
-    saturate: bool = True,
-    progress: bool = False,
-) -> Result:
-    r"""Sampled-data loop for the arms holding the object (ZOH at ``control_dt``, RK4 at ``physics_dt``).
-
-    The object starts at rest at the grasp position of ``q0`` (:math:`x(0) = A^+x_e(q_0)`), the arms at
-    rest. At each sample the controller gets :math:`q, \dot q` and the measured
-    :math:`f_{int} = W^Tf_e` (the grasp forces under the torque held on the previous period; zero
-    torque before :math:`t = 0`). ``controller`` has ``trajectory`` (``motion(t)``, ``force(t)``),
-    ``reset(t0, q, dq, f_int)``, ``step(t, q, dq, f_int)``, ``theta_hat``, ``state()``.
-
-    Args:
-        plant: the :class:`MultiArmPlant`.
-        controller: e.g. :class:`~arc_pin.constrained.coordinated.CoordinatedARC`.
-        t_final: horizon [s].
-        q0: stacked initial joint positions (grasp points coincident) [rad].
-        control_dt: sampling period [s].
-        physics_dt: RK4 step [s], dividing ``control_dt``.
-        saturate: clip torques to each arm's effort limit.
-        progress: print progress to stderr.
-
-    Returns:
-        a :class:`Result`; ``internal`` holds ``f_int``, ``f_intd``, ``e_f`` (m,) [N], ``e_p`` (n0,) [m],
-        ``x`` (object, n0) [m], ``grasp_gap`` (max grasp-point mismatch [m]) and the controller's state.
-    """
-    ts, nsub = sample_grid(t_final, control_dt, physics_dt)
-    sy = plant.system
-    q = as_vector(q0, sy.ns, "q0").copy()
-    dq = np.zeros(sy.ns)
-    s0 = sy.evaluate(q, dq)
-    x = sy.A_pinv @ s0.x_e
-    dx = np.zeros(sy.n0)
-    limit = torque_limits(sy.robots)
-    traj = controller.trajectory
-
-    def sample(k, t, state, u_held):
-        q, dq, x, dx = state
-        ev = plant.evaluate(q, dq, x, dx, u_held)
-        f_int = sy.W.T @ plant.measure(ev["f_e"])
-        if k == 0:
-            controller.reset(0.0, q, dq, f_int)
-        u_cmd = np.asarray(controller.step(t, q, dq, f_int), dtype=float)
-        u = np.clip(u_cmd, -limit, limit) if saturate else u_cmd
-        r_pd = np.atleast_1d(traj.motion(t)[0])
-        f_d = np.atleast_1d(traj.force(t))
-        x_obj = sy.A_pinv @ ev["x_e"]
-        row = {
-            "f_int": f_int,
-            "f_intd": f_d,
-            "e_f": f_int - f_d,
-            "e_p": x_obj - r_pd,
-            "x": x,
-            "grasp_gap": [np.abs(ev["x_e"] - sy.A @ x).max()],
-        }
-        return u_cmd, u, row
-
-    def advance(t, state, u):
-        return plant.step(*state, u, physics_dt)
-
-    state0 = (q, dq, x, dx)
-    rec, internal = run_sampled(
-        controller, ts, nsub, physics_dt, state0, sample, advance, u_init=np.zeros(sy.ns), progress=progress
-    )
-    meta = {
-        "experiment": "multiarm",
-        "control_dt": control_dt,
-        "physics_dt": physics_dt,
-        "object_mass": sy.object_mass,
-        "baumgarte": plant.baumgarte,
-        "t_final": t_final,
-        "k": sy.k,
-    }
-    return make_result(ts, rec, internal, meta)

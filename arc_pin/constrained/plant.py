@@ -27,9 +27,11 @@ proportional to the multiplier (which makes the constraint "Delassus" scalar
 :math:`a^T M^{-1}J^T(D - \mu\hat d)` non-symmetric) is not one of its types. Everything else
 (``crba``, ``nonLinearEffects``, Jacobians and their time variation, ``integrate``) is Pinocchio.
 
-The plant is integrated by RK4 at ``physics_dt`` with the torque held (ZOH) over each control period;
-:func:`simulate_constrained` measures :math:`\lambda` at the sampling instants (with the torque held
-before the new sample, as a force sensor would).
+:class:`ConstrainedPlant` is a :class:`~arc_pin.protocols.Plant` for :func:`arc_pin.simulate`: it is
+integrated by :func:`~arc_pin.simulation.integrators.rk4` at ``physics_dt`` with the torque held (ZOH)
+over each control period, and it measures :math:`\lambda` and the tangential friction force
+:math:`F_t` at the sampling instants under the torque held before the new sample, as a force sensor
+would (``Measurement.force`` = :math:`[\lambda, F_t]`).
 """
 
 from __future__ import annotations
@@ -39,15 +41,18 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from arc_pin._checks import effort_limits, symmetric
 from arc_pin.constrained.checks import as_vectors
-from arc_pin.constrained.loop import make_result, run_sampled, sample_grid, torque_limits
 from arc_pin.constrained.model import TaskSpace, friction_direction
 from arc_pin.constrained.surface import Surface
-from arc_pin.errors import DivergenceError, NonFiniteError, ParameterError
-from arc_pin.simulation.plant import rk4_step
-from arc_pin.simulation.result import Result
+from arc_pin.errors import DivergenceError, NonFiniteError, ParameterError, ShapeError
+from arc_pin.protocols import Measurement
+from arc_pin.simulation.integrators import arm_state_add, rk4
 
-__all__ = ["ConstrainedPlant", "simulate_constrained", "static_preload"]
+__all__ = ["ConstrainedPlant", "static_preload"]
+
+#: :math:`|\Phi|` [m] beyond which the end effector has left the rigid surface (a DivergenceError, signal "phi")
+LEFT_SURFACE = 1e-2
 
 
 class ConstrainedPlant:
@@ -63,6 +68,16 @@ class ConstrainedPlant:
         disturbance: ``None`` or a callable ``(t, q, dq) -> (n,)`` task-space force :math:`\tilde f_r`
             [N] added to the left-hand side of (8.8) (reading U13 of docs/readings.md).
         joint_friction: include the robot's joint friction (``model.damping``, ``model.friction``).
+        saturate: clip the applied torque to the robot's ``effort_limit``.
+
+    The state is :math:`(q, \dot q)` and the torque held before the current sample (the force
+    sensor reads :math:`\lambda` under it): ``reset(t0, (q, dq))`` or ``reset(t0, (q, dq, u_held))``
+    (default :math:`u_{held} = 0`; :func:`static_preload` gives the torque of a resting contact).
+    ``record(t, y, trajectory)`` adds, against a
+    :class:`~arc_pin.constrained.controller.MotionForceTrajectory`, the joint positions and
+    velocities ``qd``, ``dqd`` of the desired surface point (inverse kinematics), ``lam``, ``lam_d``,
+    ``e_p``, ``e_f``, ``phi``, ``r``, ``dr`` and ``friction`` (the tangential friction force on the
+    robot along the motion coordinate [N]).
     """
 
     def __init__(
@@ -77,6 +92,7 @@ class ConstrainedPlant:
         friction_smoothing: float = 1e-3,
         disturbance=None,
         joint_friction: bool = False,
+        saturate: bool = True,
     ):
         self.robot = robot
         self.model = robot.model
@@ -94,6 +110,11 @@ class ConstrainedPlant:
         self.friction_smoothing = float(friction_smoothing)
         self.disturbance = disturbance
         self.joint_friction = bool(joint_friction)
+        self.nu = self.nv
+        self.saturate_enabled = bool(saturate)
+        self.effort_limit = effort_limits(robot.effort_limit)
+        self._add = arm_state_add(self.model)
+        self.reset(0.0, (pin.neutral(self.model), np.zeros(self.nv)))
 
     def _check(self, q, dq, u):
         return as_vectors((q, self.model.nq, "q"), (dq, self.nv, "dq"), (u, self.nv, "u"))
@@ -109,8 +130,7 @@ class ConstrainedPlant:
         q, dq, u = self._check(q, dq, u)
         s = self.kin.evaluate(q, dq, check=False)
         m, d = self.model, self.data
-        M = pin.crba(m, d, q)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = symmetric(pin.crba(m, d, q))
         h = pin.nonLinearEffects(m, d, q, dq).copy()
         if self.joint_friction:
             h += m.damping * dq + m.friction * np.sign(dq)
@@ -151,17 +171,103 @@ class ConstrainedPlant:
         r"""The measured normal force :math:`\lambda` [N] at :math:`(q, \dot q)` under torque ``u``."""
         return self.evaluate(t, q, dq, u)["lam"]
 
-    def step(self, t: float, q, dq, u, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """One RK4 step of length ``dt`` [s] with ``u`` held; positions advanced by ``pin.integrate``."""
-        m = self.model
-        return rk4_step(
-            lambda tt, qq, vv: self.evaluate(tt, qq, vv, u)["ddq"],
-            lambda qq, dv: pin.integrate(m, qq, dv),
-            t,
-            q,
-            dq,
-            dt,
-        )
+    def advance(self, t: float, q, dq, u, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, dq)`` after one RK4 step of length ``dt`` [s] with ``u`` held (pure; ``pin.integrate``)."""
+        nq = self.model.nq
+        ev = self.evaluate
+
+        def f(tt: float, x: np.ndarray) -> np.ndarray:
+            return np.concatenate((x[nq:], ev(tt, x[:nq], x[nq:], u)["ddq"]))
+
+        x = rk4(f, t, np.concatenate((q, dq)), dt, self._add)
+        return x[:nq], x[nq:]
+
+    # -- the Plant protocol -------------------------------------------------------------------------
+    def reset(self, t0: float, state0: object = None) -> None:
+        """Time ``t0`` [s] and ``state0 = (q, dq)`` or ``(q, dq, u_held)`` [rad, rad/s, N·m]."""
+        if state0 is None:
+            raise ShapeError("ConstrainedPlant.reset needs state0 = (q, dq[, u_held]) on the surface")
+        try:
+            q, dq, *rest = state0  # type: ignore[misc]
+        except (TypeError, ValueError):
+            raise ShapeError("state0 must be (q, dq) or (q, dq, u_held)") from None
+        if len(rest) > 1:
+            raise ShapeError("state0 must be (q, dq) or (q, dq, u_held)")
+        u = np.zeros(self.nv) if not rest or rest[0] is None else rest[0]
+        dq = np.zeros(self.nv) if dq is None else dq
+        self._q, self._dq, self._u = (np.array(v, dtype=float) for v in self._check(q, dq, u))
+        self._t = float(t0)
+        self._qd = self._q.copy()  # warm start of the inverse kinematics of the records
+        self._ev: dict | None = None
+
+    def saturate(self, u: np.ndarray) -> np.ndarray:
+        """``clip(u, -effort_limit, effort_limit)`` [N·m] (``u`` itself with ``saturate=False``)."""
+        return np.clip(u, -self.effort_limit, self.effort_limit) if self.saturate_enabled else u
+
+    def step(self, t: float, u: np.ndarray, dt: float) -> None:
+        """Integrate over ``[t, t + dt]`` with the applied torque ``u`` [N·m] held."""
+        self._q, self._dq = self.advance(t, self._q, self._dq, u, dt)
+        self._u, self._t, self._ev = u, t + dt, None
+
+    def measure(self) -> Measurement:
+        r"""``(q, dq, [λ, F_t])`` under the torque held over the last period.
+
+        Raises:
+            DivergenceError: λ is not finite (signal ``"state"``) or the end effector left the
+                surface, :math:`|\Phi| > 1` cm (signal ``"phi"``).
+        """
+        t = self._t
+        ev = self._ev = self.evaluate(t, self._q, self._dq, self._u)
+        lam = ev["lam"]
+        if not math.isfinite(lam):
+            raise DivergenceError(f"non-finite state at t = {t:.4f} s", t=t, signal="state")
+        phi = ev["state"].phi
+        if abs(phi) > LEFT_SURFACE:
+            raise DivergenceError(
+                f"end-effector left the surface: |Phi| = {abs(phi):.3g} m at t = {t:.4f} s", t=t, signal="phi"
+            )
+        return Measurement(self._q.copy(), self._dq.copy(), np.concatenate(([lam], ev["F_t"])))
+
+    @property
+    def state(self) -> np.ndarray:
+        """The true state ``[q, dq]`` (nq + nv,) as a flat copy."""
+        return np.concatenate((self._q, self._dq))
+
+    def record(self, t: float, y: Measurement, trajectory) -> dict:
+        """What a run records at ``t`` against ``trajectory`` (``motion(t)``, ``force(t)``), see the class."""
+        ev = self._ev if self._ev is not None else self.evaluate(t, self._q, self._dq, self._u)
+        s, lam, n = ev["state"], ev["lam"], self.nv
+        r_pd, dr_pd, _ = trajectory.motion(t)
+        lam_d = np.atleast_1d(trajectory.force(t))
+        self._qd = qd = self.kin.configuration(r_pd, self._qd)
+        sd = self.kin.evaluate(qd, np.zeros(n), check=False)
+        dqd = sd.Jq_inv @ np.concatenate(([0.0], dr_pd))
+        # friction force on the robot along the motion coordinate direction (unit tangent of r_p)
+        t_unit = np.linalg.solve(s.Jx, np.eye(n)[:, 1])
+        t_unit = t_unit / np.linalg.norm(t_unit)
+        return {
+            "qd": qd,
+            "dqd": dqd,
+            "lam": [lam],
+            "lam_d": lam_d,
+            "e_p": s.r[1:] - r_pd,
+            "e_f": [lam - float(lam_d[0])],
+            "phi": [s.phi],
+            "r": s.r,
+            "dr": s.dr,
+            "friction": [-float(ev["F_t"] @ t_unit)],
+        }
+
+    def describe(self) -> dict:
+        """JSON-able settings (for the result's ``meta``)."""
+        return {
+            "experiment": "constrained",
+            "robot": getattr(self.robot, "name", ""),
+            "mu": self.mu,
+            "baumgarte": self.baumgarte,
+            "friction_smoothing": self.friction_smoothing,
+            "saturate": self.saturate_enabled,
+        }
 
     def energy(self, q, dq) -> float:
         r"""Kinetic plus potential energy [J] (``pin.computeKineticEnergy`` + ``computePotentialEnergy``)."""
@@ -179,119 +285,3 @@ def static_preload(plant: ConstrainedPlant, q, lam: float) -> np.ndarray:
     s = plant.kin.evaluate(q, np.zeros(plant.nv))
     G = pin.computeGeneralizedGravity(plant.model, plant.data, s.q)
     return G + s.J.T @ s.D * float(lam)
-
-
-def simulate_constrained(
-    plant: ConstrainedPlant,
-    controller,
-    t_final: float,
-    *,
-    q0,
-    dq0=None,
-    control_dt: float = 5e-3,
-    physics_dt: float = 5e-4,
-    u_init=None,
-    saturate: bool = True,
-    progress: bool = False,
-) -> Result:
-    r"""Sampled-data closed loop: ZOH torque at ``control_dt``, RK4 plant at ``physics_dt``.
-
-    At every sample :math:`t_k = k\,\Delta T` the controller receives the true :math:`q, \dot q` and
-    the measured :math:`\lambda_k` (evaluated with the torque held on :math:`[t_{k-1}, t_k)`, ``u_init``
-    before the first sample) and returns :math:`u_k`, held on :math:`[t_k, t_{k+1})`.
-
-    Args:
-        plant: the :class:`ConstrainedPlant`.
-        controller: an object with ``reset(t0, q, dq, lam)``, ``step(t, q, dq, lam) -> u``,
-            ``theta_hat`` and ``state()`` (e.g. :class:`~arc_pin.constrained.controller.ConstrainedARC`).
-        t_final: horizon [s].
-        q0: initial joint positions on the surface [rad].
-        dq0: initial joint velocities [rad/s] (default 0).
-        control_dt: sampling period [s] (§8.1.3: 0.005 s).
-        physics_dt: RK4 step [s]; must divide ``control_dt``.
-        u_init: torque held before :math:`t = 0` (default zeros) [N·m].
-        saturate: clip the applied torque to the true robot's ``effort_limit`` (``u`` is the applied
-            torque, ``u_cmd`` the commanded one).
-        progress: print a one-line progress indicator to stderr.
-
-    Returns:
-        a :class:`~arc_pin.simulation.result.Result`: ``qd`` / ``dqd`` are the joint positions and
-        velocities of the desired surface point :math:`r_{pd}` (inverse kinematics); ``internal``
-        holds ``lam`` [N], ``lam_d`` [N], ``e_p`` [m], ``e_f`` [N], ``phi`` [m], ``r`` and ``dr``,
-        ``friction`` (tangential friction force on the robot along the motion coordinate [N]) and
-        the controller's ``state()``.
-
-    Raises:
-        TimingError: if ``physics_dt`` does not divide ``control_dt``.
-        DivergenceError: if the state becomes non-finite or leaves the contact (|Φ| > 1 cm).
-    """
-    ts, nsub = sample_grid(t_final, control_dt, physics_dt)
-    n = plant.nv
-    q = np.array(q0, dtype=float)
-    dq = np.zeros(n) if dq0 is None else np.array(dq0, dtype=float)
-    u_prev = np.zeros(n) if u_init is None else np.array(u_init, dtype=float)
-    limit = torque_limits([plant.robot])
-    traj = controller.trajectory
-    lam = plant.contact_force(0.0, q, dq, u_prev)
-    controller.reset(0.0, q, dq, lam)
-    qd = q.copy()
-    measured_friction = getattr(controller, "friction", None) == "measured"
-
-    def sample(k, t, state, u_held):
-        nonlocal qd
-        q, dq = state
-        ev = plant.evaluate(t, q, dq, u_held)
-        lam = ev["lam"]
-        s = ev["state"]
-        if not math.isfinite(lam):
-            raise DivergenceError(f"non-finite state at t = {t:.4f} s", t=t, signal="state")
-        if abs(s.phi) > 1e-2:
-            raise DivergenceError(
-                f"end-effector left the surface: |Phi| = {abs(s.phi):.3g} m at t = {t:.4f} s",
-                t=t,
-                signal="phi",
-            )
-        if measured_friction:
-            u_cmd = np.asarray(controller.step(t, q, dq, lam, F_t=ev["F_t"]), dtype=float)
-        else:
-            u_cmd = np.asarray(controller.step(t, q, dq, lam), dtype=float)
-        u = np.clip(u_cmd, -limit, limit) if saturate else u_cmd
-        r_pd, dr_pd, _ = traj.motion(t)
-        lam_d = traj.force(t)
-        qd = plant.kin.configuration(r_pd, qd)
-        sd = plant.kin.evaluate(qd, np.zeros(n), check=False)
-        dqd = sd.Jq_inv @ np.concatenate(([0.0], dr_pd))
-        # friction force on the robot along the motion coordinate direction (unit tangent of r_p)
-        t_unit = np.linalg.solve(s.Jx, np.eye(n)[:, 1])
-        t_unit = t_unit / np.linalg.norm(t_unit)
-        row = {
-            "qd": qd,
-            "dqd": dqd,
-            "lam": [lam],
-            "lam_d": np.atleast_1d(lam_d),
-            "e_p": s.r[1:] - r_pd,
-            "e_f": [lam - float(np.atleast_1d(lam_d)[0])],
-            "phi": [s.phi],
-            "r": s.r,
-            "dr": s.dr,
-            "friction": [-float(ev["F_t"] @ t_unit)],
-        }
-        return u_cmd, u, row
-
-    def advance(t, state, u):
-        return plant.step(t, state[0], state[1], u, physics_dt)
-
-    rec, internal = run_sampled(
-        controller, ts, nsub, physics_dt, (q, dq), sample, advance, u_init=u_prev, progress=progress
-    )
-    meta = {
-        "experiment": "constrained",
-        "control_dt": control_dt,
-        "physics_dt": physics_dt,
-        "mu": plant.mu,
-        "baumgarte": plant.baumgarte,
-        "friction_smoothing": plant.friction_smoothing,
-        "saturate": bool(saturate),
-        "t_final": t_final,
-    }
-    return make_result(ts, rec, internal, meta)

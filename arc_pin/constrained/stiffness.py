@@ -87,102 +87,20 @@ discretization, :math:`I_f` and the estimates by forward Euler with the same rat
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
 from arc_pin.constrained.checks import as_gain_matrix, as_vector, gain_diagonal, gain_scalar
+from arc_pin.constrained.compliant_trajectory import CompliantTrajectory
+from arc_pin.constrained.force_layer import force_layer
 from arc_pin.constrained.model import ConstrainedModel, TaskState
 from arc_pin.control.projection import BoxProjection, SmoothProjection
 from arc_pin.control.robust import ModifiedBoundaryLayer
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError, ShapeError, TimingError
+from arc_pin.protocols import Measurement
 
-__all__ = ["CompliantTrajectory", "StiffnessARC", "force_layer", "lyapunov_V"]
-
-
-@dataclass
-class CompliantTrajectory:
-    r"""Desired motion along the environment and desired normal force.
-
-    Attributes:
-        motion: ``t -> (r_pd, dr_pd, ddr_pd)``, each (n-1,) [m], [m/s], [m/s²].
-        force_derivatives: ``t -> (f_nd, df_nd, ddf_nd)`` floats [N], [N/s], [N/s²]
-            (:math:`f_{nd} < 0`).
-    """
-
-    motion: Callable[[float], tuple]
-    force_derivatives: Callable[[float], tuple]
-
-    def force(self, t: float) -> np.ndarray:
-        r""":math:`f_{nd}(t)` (1,) [N] (the interface of ``MotionForceTrajectory.force``)."""
-        return np.array([float(self.force_derivatives(t)[0])])
-
-
-def force_layer(
-    eta: float,
-    sigma_f: float,
-    theta_f_pi: float,
-    dpi: float,
-    *,
-    D2: float,
-    theta_fM: float,
-    eps_f: float,
-    delta_f: float = 0.0,
-) -> dict:
-    r"""The virtual control :math:`u_f` (8.116) and its partial derivatives (scalar case).
-
-    .. math::
-        u_f = \hat\theta_{f\pi}\eta - D_2\sigma_f
-              - \frac{\theta_{fM}^2\eta^2 + \delta_f^2}{4\varepsilon_f}\sigma_f .
-
-    Args:
-        eta: :math:`\eta = \dot f_{nd} - D_1e_f` [N/s] (8.111).
-        sigma_f: :math:`\sigma_f` [N] (8.109).
-        theta_f_pi: :math:`\pi(\hat\theta_f)` [m/N].
-        dpi: :math:`\pi'(\hat\theta_f)`.
-        D2: :math:`D_2 > 0` [m/(N·s)].
-        theta_fM: :math:`\theta_{fM}` [m/N], bound of :math:`|\tilde\theta_{f\pi}|`.
-        eps_f: :math:`\varepsilon_f > 0` [N·m/s], accuracy of (7.18).
-        delta_f: :math:`\delta_f \ge |\dot r_{fe}|` [m/s] (8.115).
-
-    Returns:
-        dict with ``u_f`` [m/s], ``u_fs`` [m/s], ``h_f`` [m/s], ``du_deta``, ``du_dsigma``,
-        ``du_dtheta`` (:math:`\partial u_f/\partial\hat\theta_f`).
-    """
-    h2 = theta_fM**2 * eta**2 + delta_f**2
-    ks = h2 / (4.0 * eps_f)
-    u_fs = -ks * sigma_f
-    return {
-        "u_f": theta_f_pi * eta - D2 * sigma_f + u_fs,
-        "u_fs": u_fs,
-        "h_f": math.sqrt(h2),
-        "du_deta": theta_f_pi - theta_fM**2 * eta * sigma_f / (2.0 * eps_f),
-        "du_dsigma": -D2 - ks,
-        "du_dtheta": dpi * eta,
-    }
-
-
-def lyapunov_V(sigma_f, x_sigma_p, z2, *, K_f: float, w_f: float, P_sigma_p, M_r) -> float:
-    r"""The Lyapunov function (8.125) (without parameter-error terms).
-
-    .. math::
-        V = \tfrac12 w_f K_f\sigma_f^2 + \tfrac12 x_{\sigma p}^TP_{\sigma p}x_{\sigma p}
-            + \tfrac12 z_2^TM_r z_2 .
-
-    Args:
-        sigma_f: :math:`\sigma_f` [N].
-        x_sigma_p: :math:`[z_p; e_p]`.
-        z2: :math:`z_2 = \dot r - u_{1d}` (n,) [m/s].
-        K_f: the *true* compliance [m/N].
-        w_f: weight :math:`w_f`.
-        P_sigma_p: :math:`P_{\sigma p}` of (8.123).
-        M_r: the *true* task-space inertia (n, n) [kg].
-    """
-    x = np.asarray(x_sigma_p, dtype=float)
-    z = np.asarray(z2, dtype=float)
-    return float(0.5 * w_f * K_f * float(sigma_f) ** 2 + 0.5 * x @ P_sigma_p @ x + 0.5 * z @ M_r @ z)
+__all__ = ["StiffnessARC"]
 
 
 class StiffnessARC:
@@ -377,16 +295,17 @@ class StiffnessARC:
             ddf + self._df * ddc,
         )
 
-    def reset(self, t0: float, q, dq, f_n) -> None:
+    def reset(self, t0: float, y: Measurement) -> None:
         r"""Set the initial states and the trajectory initialization.
 
         :math:`I_f(0) = -D_1^{-1}e_f(0)` (8.110, U15), :math:`z_p(0)` of (7.12), the corrections of
         (8.126) (so that :math:`\sigma_f(0) = 0` and :math:`z_2(0) = 0`), estimates at their initial values.
+        ``y = (q, dq, [f_n])``: the joint state and the measured normal force [N].
         """
         n = self.nv
-        q = as_vector(q, self.model.model.nq, "q")
-        dq = as_vector(dq, n, "dq")
-        f_n = float(as_vector(f_n, 1, "f_n")[0])
+        q = as_vector(y.q, self.model.model.nq, "q")
+        dq = as_vector(y.dq, n, "dq")
+        f_n = float(as_vector(y.force, 1, "f_n")[0])
         self._t0 = float(t0)
         self._dp = np.zeros(n - 1)
         self._df = 0.0
@@ -500,13 +419,13 @@ class StiffnessARC:
             "r_pd": r_pd,
         }
 
-    def step(self, t: float, q, dq, f_n) -> np.ndarray:
-        r"""Torque :math:`u = J_q^Tu_r` (8.137) [N·m] at the measured state and force; advances the states."""
+    def step(self, t: float, y: Measurement) -> np.ndarray:
+        r"""Torque :math:`u = J_q^Tu_r` (8.137) [N·m] at ``y = (q, dq, [f_n])``; advances the states."""
         if not self._ready:
-            raise NotResetError("StiffnessARC.step called before reset(t0, q, dq, f_n)")
-        q = as_vector(q, self.model.model.nq, "q")
-        dq = as_vector(dq, self.nv, "dq")
-        f_n = float(as_vector(f_n, 1, "f_n")[0])
+            raise NotResetError("StiffnessARC.step called before reset(t0, y)")
+        q = as_vector(y.q, self.model.model.nq, "q")
+        dq = as_vector(y.dq, self.nv, "dq")
+        f_n = float(as_vector(y.force, 1, "f_n")[0])
         if not math.isfinite(t):
             raise NonFiniteError(f"t must be finite; got {t}")
         c = self.compute(t, q, dq, f_n)
@@ -545,3 +464,7 @@ class StiffnessARC:
     def state(self) -> dict[str, np.ndarray]:
         """Internal signals of the last step (sigma_f, eta, u_f, Y1, Y2, sigma_p, x_sigma_p, z2, ...)."""
         return {k: np.array(v, copy=True) for k, v in self._last.items()}
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """``theta_hat`` (after the step's update, as recorded) followed by :meth:`state`."""
+        return {"theta_hat": np.array(self.theta_hat, dtype=float).reshape(-1), **self.state()}

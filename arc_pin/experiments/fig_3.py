@@ -26,8 +26,8 @@ import sympy as sp
 
 from arc_pin.control.robust import KAPPA
 from arc_pin.experiments.report import FULL_HORIZON, Report, claim_records, judge, verdict
+from arc_pin.simulation import Result, simulate
 from arc_pin.theory.backstepping import BacksteppingController, section_3_5_disturbance, section_3_5_system
-from arc_pin.theory.sampled import SampledResult, simulate_sampled
 
 NAME = "fig-3"
 DESCRIPTION = "Sec. 3.5: backstepping ARC vs DRC vs AC on plant (3.52), Figs 3.1-3.9"
@@ -60,11 +60,20 @@ def make_controllers(
     return {m: BacksteppingController(S, yd, mode=m, **common) for m in CONTROLLERS}
 
 
-def run(controller: BacksteppingController, d: float, t_final: float) -> SampledResult:
+def run(
+    controller: BacksteppingController, d: float, t_final: float, progress: bool | None = False
+) -> Result:
     """One run of a controller on (3.52) with :math:`d_1 = d_2 = d`, from :math:`x(0) = 0`."""
-    plant = controller.system.plant(THETA_TRUE, section_3_5_disturbance(d, d))
-    return simulate_sampled(
-        plant, controller, np.zeros(2), t_final, substeps=4, guard=1e8, stop_on_divergence=False
+    plant = controller.system.as_plant(THETA_TRUE, section_3_5_disturbance(d, d))
+    return simulate(
+        plant,
+        controller,
+        t_final,
+        x0=np.zeros(2),
+        physics_dt=controller.dt / 4,
+        divergence_limit=1e8,
+        stop_on_divergence=False,
+        progress=progress,
     )
 
 
@@ -82,11 +91,12 @@ def chatter_index(t: np.ndarray, u: np.ndarray, t_from: float = 0.1) -> float:
     return float(np.mean(s[1:] != s[:-1])) if s.size > 1 else 0.0
 
 
-def metrics(r: SampledResult) -> dict:
+def metrics(r: Result) -> dict:
     """The JSON entry of one run.
 
-    Keys: ``max_error`` (max :math:`|z_1|`), ``final_error`` (max :math:`|z_1|` over the last quarter),
-    ``theta_final``, ``theta_max_abs``, ``u_max_abs``, ``chatter`` (:func:`chatter_index`) and ``diverged_at``.
+    Keys: ``max_error`` (max :math:`|z_1|`), ``final_error`` (max :math:`|z_1|` over the last
+    quarter), ``theta_final``, ``theta_max_abs``, ``u_max_abs``, ``chatter`` (:func:`chatter_index`)
+    and ``diverged_at``.
     """
     z1 = np.abs(r.z[:, 0])
     n = z1.size
@@ -110,9 +120,7 @@ def run_all(
     for key, d in (cases or CASES).items():
         data[key], results[key] = {}, {}
         for name, c in ctrls.items():
-            if progress:
-                print(f"  fig-3 d = {key:5s} {name}", flush=True)
-            r = run(c, d, t_final)
+            r = run(c, d, t_final, progress=None if progress else False)
             results[key][name] = r
             data[key][name] = metrics(r)
     return data, results

@@ -31,8 +31,8 @@ import sympy as sp
 
 from arc_pin.experiments.fig_3 import chatter_index
 from arc_pin.experiments.report import FULL_HORIZON, Report, claim_records, judge, verdict
+from arc_pin.simulation import Result, simulate
 from arc_pin.theory.mimo import MimoController, section_6_3_disturbance, section_6_3_system
-from arc_pin.theory.sampled import SampledResult, simulate_sampled
 
 NAME = "fig-6"
 DESCRIPTION = "Sec. 6.3: MIMO ARC vs DRC vs AC on plant (6.40), Figs 6.1-6.13"
@@ -80,15 +80,22 @@ def make_controller(mode: str, kind: str, reading: dict | None = None, dt: float
     )
 
 
-def run(controller: MimoController, d: float, t_final: float) -> SampledResult:
+def run(controller: MimoController, d: float, t_final: float, progress: bool | None = False) -> Result:
     """One run from :math:`x(0) = 0`; a divergence ends the run and is recorded, not raised."""
-    plant = controller.system.plant(THETA_TRUE, section_6_3_disturbance(d, d))
-    return simulate_sampled(
-        plant, controller, np.zeros(3), t_final, substeps=2, guard=1e6, stop_on_divergence=False
+    plant = controller.system.as_plant(THETA_TRUE, section_6_3_disturbance(d, d))
+    return simulate(
+        plant,
+        controller,
+        t_final,
+        x0=np.zeros(3),
+        physics_dt=controller.dt / 2,
+        divergence_limit=1e6,
+        stop_on_divergence=False,
+        progress=progress,
     )
 
 
-def metrics(r: SampledResult) -> dict:
+def metrics(r: Result) -> dict:
     r"""The JSON entry of one run, on :math:`e = [z_1, z_{2,2}]` (the errors of Figs 6.1/6.2).
 
     Keys: ``max_error`` (max :math:`\|e\|`), ``final_error`` (over the last quarter),
@@ -124,9 +131,7 @@ def run_all(
     for key, (kind, d) in (cases or CASES).items():
         data[key], results[key] = {}, {}
         for m in CONTROLLERS:
-            if progress:
-                print(f"  fig-6 case {key:4s} {m}", flush=True)
-            r = run(ctrls[(m, kind)], d, t_final)
+            r = run(ctrls[(m, kind)], d, t_final, progress=None if progress else False)
             results[key][m] = r
             data[key][m] = metrics(r)
     return data, results

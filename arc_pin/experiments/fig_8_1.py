@@ -40,7 +40,7 @@ import numpy as np
 
 from arc_pin.constrained.controller import ConstrainedARC, MotionForceTrajectory
 from arc_pin.constrained.model import ConstrainedModel, robot_with_parameters
-from arc_pin.constrained.plant import ConstrainedPlant, simulate_constrained, static_preload
+from arc_pin.constrained.plant import ConstrainedPlant, static_preload
 from arc_pin.constrained.surface import Circle
 from arc_pin.control.robust import ModifiedBoundaryLayer
 from arc_pin.control.sliding import DynamicCompensator
@@ -48,6 +48,7 @@ from arc_pin.experiments.report import VERDICT_LABEL, Report, not_judged
 from arc_pin.parameters import make_parameter_space
 from arc_pin.progress import track
 from arc_pin.robot import load_robot
+from arc_pin.simulation import simulate
 
 NAME = "fig-8.1"
 DESCRIPTION = (
@@ -152,15 +153,14 @@ def run(
 ):
     """One closed-loop run of ``"ARC"`` or ``"DRC"``; returns the Result."""
     plant, ctrl, q0, u_init = setup(disturbance=disturbance, adapt=(name == "ARC"), control_dt=control_dt)
-    res = simulate_constrained(
+    res = simulate(
         plant,
         ctrl,
         t_final,
-        q0=q0,
+        x0=(q0, None, u_init),
         control_dt=control_dt,
         physics_dt=physics_dt,
-        u_init=u_init,
-        progress=progress,
+        progress=None if progress else False,
     )
     res.meta.update({"controller": name, "disturbance": bool(disturbance)})
     return res

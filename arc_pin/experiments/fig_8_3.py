@@ -24,14 +24,16 @@ from pathlib import Path
 
 import numpy as np
 
-from arc_pin.constrained.compliant import CompliantPlant, simulate_compliant
+from arc_pin.constrained.compliant import CompliantPlant
+from arc_pin.constrained.compliant_trajectory import CompliantTrajectory
 from arc_pin.constrained.model import ConstrainedModel, robot_with_parameters
-from arc_pin.constrained.stiffness import CompliantTrajectory, StiffnessARC
+from arc_pin.constrained.stiffness import StiffnessARC
 from arc_pin.constrained.surface import Plane
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.experiments.report import Report, judge_checks
 from arc_pin.parameters import make_parameter_space
 from arc_pin.robot import load_robot
+from arc_pin.simulation import simulate
 
 NAME = "fig-8.3"
 DESCRIPTION = (
@@ -158,9 +160,7 @@ def run(case: str = "ARC", t_final: float = T_FINAL, *, progress: bool = False, 
         plant, ctrl, q0 = setup("ARC", controller_options=copts, **options)
     else:
         plant, ctrl, q0 = setup(case, **options)
-    res = simulate_compliant(
-        plant, ctrl, t_final, q0=q0, control_dt=ctrl.control_dt, physics_dt=PHYSICS_DT, progress=progress
-    )
+    res = simulate(plant, ctrl, t_final, q0=q0, physics_dt=PHYSICS_DT, progress=None if progress else False)
     res.meta["case"] = case
     return res
 
@@ -198,8 +198,6 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     t_final = T_QUICK if quick else T_FINAL
     results = {}
     for case in ("ARC", "DRC", "exact", "ARC-disturbed"):
-        if progress:
-            print(f"fig-8.3: {case}")
         results[case] = run(case, t_final, progress=progress)
     rows = {k: summary(r) for k, r in results.items()}
     arc = results["ARC"]

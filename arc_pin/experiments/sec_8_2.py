@@ -23,12 +23,14 @@ import numpy as np
 
 from arc_pin.constrained.coordinated import CoordinatedARC, ObjectTrajectory
 from arc_pin.constrained.model import robot_with_parameters
-from arc_pin.constrained.multiarm import MultiArmPlant, MultiArmSystem, simulate_multiarm
+from arc_pin.constrained.multiarm import MultiArmSystem
+from arc_pin.constrained.multiarm_plant import MultiArmPlant
 from arc_pin.control.robust import ModifiedBoundaryLayer
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.experiments.report import Report, judge_checks
 from arc_pin.parameters import make_parameter_space
 from arc_pin.robot import load_robot
+from arc_pin.simulation import simulate
 
 NAME = "sec-8.2"
 DESCRIPTION = "Sec. 8.2 (demonstration): two SCARAs carry an object with internal-force control, ARC vs DRC"
@@ -97,9 +99,7 @@ def setup(case: str = "ARC", *, control_dt: float = CONTROL_DT, force_noise_std:
 def run(case: str = "ARC", t_final: float = T_FINAL, *, progress: bool = False, **options):
     """Simulate one case; returns the :class:`~arc_pin.simulation.result.Result`."""
     plant, ctrl, q0 = setup(case, **options)
-    res = simulate_multiarm(
-        plant, ctrl, t_final, q0=q0, control_dt=ctrl.control_dt, physics_dt=PHYSICS_DT, progress=progress
-    )
+    res = simulate(plant, ctrl, t_final, q0=q0, physics_dt=PHYSICS_DT, progress=None if progress else False)
     res.meta["case"] = case
     return res
 
@@ -130,8 +130,6 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     t_final = T_QUICK if quick else T_FINAL
     results = {}
     for case in ("ARC", "DRC"):
-        if progress:
-            print(f"sec-8.2: {case}")
         results[case] = run(case, t_final, progress=progress)
     rows = {k: summary(r) for k, r in results.items()}
     arc = results["ARC"]

@@ -1,8 +1,8 @@
-"""Sampled-data simulation: the true plant, sensors, the closed loop and its recorded result."""
+"""Sampled-data simulation: the one closed loop, its plants, sensors, integrator and recorded result."""
 
-from arc_pin.simulation.plant import Plant
+from arc_pin.simulation.loop import simulate
+from arc_pin.simulation.plants import PinocchioPlant, StateSpacePlant
 from arc_pin.simulation.result import Result
 from arc_pin.simulation.sensors import Sensor
-from arc_pin.simulation.simulation import simulate
 
-__all__ = ["simulate", "Result", "Sensor", "Plant"]
+__all__ = ["simulate", "Result", "Sensor", "PinocchioPlant", "StateSpacePlant"]

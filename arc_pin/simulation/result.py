@@ -1,7 +1,10 @@
 r"""The result of a simulation: a plain object of arrays, saved as ``.npz`` + JSON (never pickle).
 
-Samples are recorded at every control instant :math:`t_k = k\,\Delta T`, k = 0..N-1; ``u[k]`` is
-the torque held on :math:`[t_k, t_{k+1})` (zero-order hold).
+Samples are recorded at every control instant :math:`t_k = t_0 + k\,\Delta T`, k = 0..N-1; ``u[k]``
+is the input held on :math:`[t_k, t_{k+1})` (zero-order hold). One type for every run of
+:func:`arc_pin.simulate`: a free arm (chapter 7), an arm in contact or several arms (chapter 8,
+with the measured forces in ``force``) and a Part I state-space plant (the state :math:`x` in
+``q``, ``dq`` empty; :attr:`Result.x`, :attr:`Result.signals`, :attr:`Result.z`).
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ __all__ = ["Result", "FORMAT", "FORMAT_VERSION"]
 FORMAT = "arc_pin.Result"
 FORMAT_VERSION = 1
 _ARRAYS = ("t", "q", "dq", "q_meas", "dq_meas", "qd", "dqd", "u", "theta_hat")
-_OPTIONAL = ("u_cmd",)
+_OPTIONAL = ("u_cmd", "force")
 _INTERNAL_PREFIX = "internal__"
 _PAIR = "__pair__"
 
@@ -34,17 +37,20 @@ class Result:
 
     Attributes:
         t: control instants (N,) [s].
-        q: true joint positions (N, nq) [rad].
-        dq: true joint velocities (N, nv) [rad/s].
+        q: true joint positions (N, nq) [rad] (a state-space plant: its state x (N, n)).
+        dq: true joint velocities (N, nv) [rad/s] (a state-space plant: (N, 0)).
         q_meas: measured positions seen by the controller (N, nq) [rad].
         dq_meas: measured velocities seen by the controller (N, nv) [rad/s].
-        qd: desired positions (N, nq) [rad].
-        dqd: desired velocities (N, nv) [rad/s].
-        u: torque applied to the plant (after saturation) (N, nv) [N·m].
+        qd: desired positions (N, nq) [rad] (NaN where the run has no joint-space reference).
+        dqd: desired velocities (N, nv) [rad/s] (NaN likewise).
+        u: input applied to the plant (after saturation) (N, nu) [N·m].
         theta_hat: the controller's parameter estimates (N, p) (p = 0 for non-adaptive laws).
-        internal: the controller's internal states, ``name -> (N, ...)`` (from ``controller.state()``).
-        meta: JSON-able metadata (robot, controller, timing, sensor, ...).
-        u_cmd: torque commanded by the controller before saturation (N, nv) [N·m], or None.
+        internal: the recorded signals other than θ̂, ``name -> (N, ...)``: the plant's records (e.g.
+            the contact force λ of §8.1) followed by the controller's ``signals()``.
+        meta: JSON-able metadata (robot, controller, timing, sensor, ...; ``diverged_at`` [s] and
+            ``diverged_signal`` when a run stopped at a divergence).
+        u_cmd: input commanded by the controller before saturation (N, nu) [N·m], or None.
+        force: the measured forces given to the controller (N, nf) [N] (chapter 8), or None.
     """
 
     t: np.ndarray
@@ -59,6 +65,7 @@ class Result:
     internal: dict[str, np.ndarray] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
     u_cmd: np.ndarray | None = None
+    force: np.ndarray | None = None
 
     def __post_init__(self):
         for name in _ARRAYS + _OPTIONAL:
@@ -98,6 +105,49 @@ class Result:
         return int(self.t.shape[0])
 
     @property
+    def x(self) -> np.ndarray:
+        r"""The recorded true state :math:`[q, \dot q]` (N, nq + nv); a state-space plant's :math:`x`."""
+        return self.q if self.dq.shape[1] == 0 else np.hstack((self.q, self.dq))
+
+    @property
+    def signals(self) -> dict[str, np.ndarray]:
+        r"""The recorded signals: ``internal`` and, when estimated, ``"theta_hat"`` (N, p)."""
+        out = dict(self.internal)
+        if self.theta_hat.shape[1]:
+            out["theta_hat"] = self.theta_hat
+        return out
+
+    @property
+    def z(self) -> np.ndarray:
+        """The recorded error variables ``internal["z"]`` (N, n_z) (empty when not recorded)."""
+        return self.internal.get("z", np.zeros((self.n_samples, 0)))
+
+    @property
+    def diverged_at(self) -> float | None:
+        """Time [s] at which the divergence guard stopped the run (``stop_on_divergence=False``), or None."""
+        v = self.meta.get("diverged_at")
+        return None if v is None else float(v)
+
+    @property
+    def diverged_signal(self) -> str | None:
+        """The signal that tripped the divergence guard, or None."""
+        return self.meta.get("diverged_signal")
+
+    def until(self, t_end: float) -> Result:
+        r"""The samples with :math:`t_k \le t_{end}` (a run is causal: this equals a shorter run)."""
+        m = self.t <= t_end + 1e-12
+        meta = dict(self.meta)
+        if self.diverged_at is not None and self.diverged_at > t_end:
+            meta["diverged_at"] = meta["diverged_signal"] = None
+        opt = {k: (None if getattr(self, k) is None else getattr(self, k)[m]) for k in _OPTIONAL}
+        return Result(
+            **{k: getattr(self, k)[m] for k in _ARRAYS},
+            internal={k: v[m] for k, v in self.internal.items()},
+            meta=meta,
+            **opt,
+        )
+
+    @property
     def control_dt(self) -> float:
         """Control period [s] (from ``meta`` or the time grid)."""
         if "control_dt" in self.meta:
@@ -126,8 +176,9 @@ class Result:
         """
         npz, js = self._paths(path)
         arrays = {name: getattr(self, name) for name in _ARRAYS}
-        if self.u_cmd is not None:
-            arrays["u_cmd"] = self.u_cmd
+        for name in _OPTIONAL:
+            if getattr(self, name) is not None:
+                arrays[name] = getattr(self, name)
         for k, v in self.internal.items():
             arrays[_INTERNAL_PREFIX + k] = v
         token = int.from_bytes(os.urandom(7), "little")
@@ -192,7 +243,7 @@ class Result:
                 **{k: arrays[k] for k in _ARRAYS},
                 internal=internal,
                 meta=side.get("meta", {}),
-                u_cmd=arrays.get("u_cmd"),
+                **{k: arrays.get(k) for k in _OPTIONAL},
             )
         except ShapeError as exc:
             raise ResultFileError(f"{npz}: inconsistent arrays: {exc}") from None

@@ -62,6 +62,9 @@ import sympy as sp
 from arc_pin.control.projection import SmoothProjection, SmoothProjectionCk
 from arc_pin.control.robust import KAPPA
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, ShapeError, SystemDefinitionError
+from arc_pin.protocols import state_of
+from arc_pin.simulation.plants.statespace import StateSpacePlant
+from arc_pin.simulation.integrators import rk4
 
 MODES = ("ARC", "DRC", "AC")
 
@@ -182,6 +185,14 @@ class SemiStrictFeedbackSystem:
             return dx
 
         return f
+
+    def as_plant(self, theta, disturbance: Callable | None = None) -> StateSpacePlant:
+        r"""The true plant :meth:`plant` as a :class:`~arc_pin.simulation.plants.statespace.StateSpacePlant`.
+
+        What :func:`arc_pin.simulate` runs: ``simulate(system.as_plant(theta), controller, t_final,
+        x0=x0)``. Arguments as for :meth:`plant`.
+        """
+        return StateSpacePlant(self.plant(theta, disturbance), self.n, nu=1)
 
 
 def _sabs(e: sp.Expr, r: float, exact: bool) -> sp.Expr:
@@ -495,12 +506,17 @@ class BacksteppingController:
             return self._yd(t)
         return np.r_[self.r, self._ref_rhs(t, self.r)[-1]]
 
-    def reset(self, t0: float, x0) -> None:
+    @property
+    def control_dt(self) -> float:
+        """The sampling period [s] (``dt``; :class:`~arc_pin.protocols.Controller`)."""
+        return self.dt
+
+    def reset(self, t0: float, y) -> None:
         r"""Initialize :math:`\hat\theta` and the reference filter.
 
         With ``initialize`` the filter's initial values follow (3.48) so that :math:`z(0) = 0` (Lemma 2).
         """
-        x = np.asarray(x0, dtype=float).reshape(-1)
+        x = state_of(y)
         if x.shape != (self.n,):
             raise ShapeError(f"x0 must have shape ({self.n},); got {x.shape}")
         self.theta_hat = self.theta_hat0.copy()
@@ -547,9 +563,9 @@ class BacksteppingController:
             "x1d": np.array([R[0]]),
         }
 
-    def step(self, t: float, x) -> np.ndarray:
+    def step(self, t: float, y) -> np.ndarray:
         r"""Input held on one period; advances :math:`\hat\theta` (Euler, (3.37)) and the filter (RK4)."""
-        xv = np.asarray(x, dtype=float).reshape(-1)
+        xv = state_of(y)
         if xv.shape != (self.n,):
             raise ShapeError(f"state must have shape ({self.n},); got {xv.shape}")
         if not np.all(np.isfinite(xv)):
@@ -561,14 +577,7 @@ class BacksteppingController:
         if self.mode != "DRC":
             self.theta_hat = self.theta_hat + self.dt * self.gamma * s["tau"]
         if self.filter_beta is not None:
-            h = self.dt
-            f = self._ref_rhs
-            r = self.r
-            k1 = f(t, r)
-            k2 = f(t + h / 2, r + h / 2 * k1)
-            k3 = f(t + h / 2, r + h / 2 * k2)
-            k4 = f(t + h, r + h * k3)
-            self.r = r + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            self.r = rk4(self._ref_rhs, t, self.r, self.dt)
         return np.array([u])
 
     def signals(self) -> dict[str, np.ndarray]:

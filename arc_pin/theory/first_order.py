@@ -49,6 +49,8 @@ import numpy as np
 from arc_pin.control.projection import BoxProjection, SmoothProjection
 from arc_pin.control.robust import KAPPA, continuous_modification, smooth_modification
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, ShapeError, SystemDefinitionError
+from arc_pin.protocols import state_of
+from arc_pin.simulation.plants.statespace import StateSpacePlant
 
 MODES = ("ARC", "DRC", "AC")
 ROBUST_TERMS = ("sm", "cm", "sgn")
@@ -115,7 +117,7 @@ class FirstOrderSystem:
         return np.atleast_1d(np.asarray(self.phi(x, t), dtype=float))
 
     def plant(self, theta, disturbance: Callable | None = None) -> Callable:
-        r"""The true plant :math:`f(t, x, u)` for :func:`~arc_pin.theory.sampled.simulate_sampled`.
+        r"""The true plant :math:`f(t, x, u)` (the right-hand side of a state-space plant, see :meth:`as_plant`).
 
         Args:
             theta: true parameters, shape (p,).
@@ -130,6 +132,14 @@ class FirstOrderSystem:
             return np.array([th @ self.regressor(float(x[0]), t) + d + float(u[0])])
 
         return f
+
+    def as_plant(self, theta, disturbance: Callable | None = None) -> StateSpacePlant:
+        r"""The true plant :meth:`plant` as a :class:`~arc_pin.simulation.plants.statespace.StateSpacePlant`.
+
+        What :func:`arc_pin.simulate` runs: ``simulate(system.as_plant(theta), controller, t_final,
+        x0=x0)``. Arguments as for :meth:`plant`.
+        """
+        return StateSpacePlant(self.plant(theta, disturbance), 1, nu=1)
 
 
 def corollary1_initial_state(Cc, e0: float) -> np.ndarray:
@@ -299,9 +309,14 @@ class FirstOrderController:
         return float(h * np.sign(z))
 
     # -- controller protocol ----------------------------------------------------------------------
-    def reset(self, t0: float, x0) -> None:
+    @property
+    def control_dt(self) -> float:
+        """The sampling period [s] (``dt``; :class:`~arc_pin.protocols.Controller`)."""
+        return self.dt
+
+    def reset(self, t0: float, y) -> None:
         r"""Set :math:`\hat\theta(0)` and the compensator state (Corollary 1 if requested)."""
-        x = float(np.atleast_1d(x0)[0])
+        x = float(state_of(y)[0])
         self.theta_hat = self.theta_hat0.copy()
         xd, _ = self.desired(t0)
         nc = self.Ac.shape[0]
@@ -340,15 +355,15 @@ class FirstOrderController:
             "_dxc": dxc,
         }
 
-    def step(self, t: float, x) -> np.ndarray:
+    def step(self, t: float, y) -> np.ndarray:
         r"""Input held on one period.
 
         Advances :math:`\hat\theta` (forward Euler, or clipped Euler for the box (7.28)) and the
         compensator (forward Euler).
         """
         if not self._reset_done:
-            self.reset(t, x)
-        xv = np.atleast_1d(np.asarray(x, dtype=float))
+            self.reset(t, y)
+        xv = state_of(y)
         if xv.shape != (1,):
             raise ShapeError(f"first-order state must have shape (1,); got {xv.shape}")
         if not np.all(np.isfinite(xv)):

@@ -63,6 +63,9 @@ import sympy as sp
 
 from arc_pin.control.projection import SmoothProjection
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, ShapeError, SystemDefinitionError
+from arc_pin.protocols import state_of
+from arc_pin.simulation.plants.statespace import StateSpacePlant
+from arc_pin.simulation.integrators import rk4
 
 MODES = ("ARC", "DRC", "AC")
 
@@ -265,6 +268,14 @@ class MimoSemiStrictSystem:
             return np.asarray(self._rhs(list(x[:m1]), list(x[m1:]), list(u), th_l, d1, d2, t), dtype=float)
 
         return f
+
+    def as_plant(self, theta, disturbance: Callable | None = None) -> StateSpacePlant:
+        r"""The true plant :meth:`plant` as a :class:`~arc_pin.simulation.plants.statespace.StateSpacePlant`.
+
+        What :func:`arc_pin.simulate` runs: ``simulate(system.as_plant(theta), controller, t_final,
+        x0=x0)``. Arguments as for :meth:`plant`.
+        """
+        return StateSpacePlant(self.plant(theta, disturbance), self.m1 + self.m2, nu=self.m2)
 
 
 def _snorm(M: sp.MatrixBase, r: float) -> sp.Expr:
@@ -520,10 +531,15 @@ class MimoController:
         dy2 = dyd2 + self.beta2 * (yd2 - y2)
         return np.concatenate([dy1, ddy1, dy2])
 
-    def reset(self, t0: float, x0) -> None:
+    @property
+    def control_dt(self) -> float:
+        """The sampling period [s] (``dt``; :class:`~arc_pin.protocols.Controller`)."""
+        return self.dt
+
+    def reset(self, t0: float, y) -> None:
         r"""Initialize :math:`\hat\theta` and the filters by (6.11), (6.14), (6.28): :math:`z(0) = 0`."""
         S = self.system
-        x = np.asarray(x0, dtype=float).reshape(-1)
+        x = state_of(y)
         if x.shape != (S.m1 + S.m2,):
             raise ShapeError(f"x0 must have shape ({S.m1 + S.m2},); got {x.shape}")
         self.theta_hat = self.theta_hat0.copy()
@@ -634,9 +650,9 @@ class MimoController:
         }
         return u, sig
 
-    def step(self, t: float, x) -> np.ndarray:
+    def step(self, t: float, y) -> np.ndarray:
         r"""Input held on one period; :math:`\hat\theta` by forward Euler of (6.35), filters by RK4."""
-        xv = np.asarray(x, dtype=float).reshape(-1)
+        xv = state_of(y)
         S = self.system
         if xv.shape != (S.m1 + S.m2,):
             raise ShapeError(f"state must have shape ({S.m1 + S.m2},); got {xv.shape}")
@@ -648,12 +664,7 @@ class MimoController:
         rate, _ = sig.pop("_rate"), sig.pop("_ds")
         self._sig = sig
         self.theta_hat = self.theta_hat + self.dt * rate
-        h, f, s = self.dt, self._filters_rhs, self.s
-        k1 = f(t, s)
-        k2 = f(t + h / 2, s + h / 2 * k1)
-        k3 = f(t + h / 2, s + h / 2 * k2)
-        k4 = f(t + h, s + h * k3)
-        self.s = s + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        self.s = rk4(self._filters_rhs, t, self.s, self.dt)
         return u
 
     def signals(self) -> dict[str, np.ndarray]:

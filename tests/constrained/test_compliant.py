@@ -6,10 +6,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from arc_pin.constrained.compliant import CompliantPlant, simulate_compliant
+from arc_pin.constrained.compliant import CompliantPlant
 from arc_pin.constrained.surface import Plane
 from arc_pin.errors import NonFiniteError, ParameterError, ShapeError, TimingError
 from arc_pin.robot import load_robot
+from arc_pin.simulation import simulate
 
 WALL_X = 0.45
 K_E = 2.0e4
@@ -115,9 +116,9 @@ def test_bad_inputs(robot):
     plant = make_plant(robot)
     q = tip_q(plant, 0.0, 1e-3)
     with pytest.raises(NonFiniteError):
-        plant.step(0.0, q, np.array([np.nan, 0.0]), np.zeros(2), 1e-4)
+        plant.advance(0.0, q, np.array([np.nan, 0.0]), np.zeros(2), 1e-4)
     with pytest.raises(ShapeError):
-        plant.step(0.0, q, np.zeros(3), np.zeros(2), 1e-4)
+        plant.advance(0.0, q, np.zeros(3), np.zeros(2), 1e-4)
 
 
 class _Hold:
@@ -138,13 +139,15 @@ class _Hold:
 
         self.trajectory = T()
 
-    def reset(self, t0, q, dq, f_n):
+    control_dt = 1e-3
+
+    def reset(self, t0, y):
         pass
 
-    def step(self, t, q, dq, f_n):
+    def step(self, t, y):
         return self.u
 
-    def state(self):
+    def signals(self):
         return {}
 
 
@@ -153,13 +156,11 @@ def test_contact_loss_is_reported_not_an_error(robot):
     q0 = tip_q(plant, 0.0, 1e-3)
     # pulling away from the wall: the joint torque of a -x tip force of 30 N
     J = pin.computeFrameJacobian(plant.model, plant.data, q0, plant.kin.fid, pin.LOCAL_WORLD_ALIGNED)[:2]
-    res = simulate_compliant(
-        plant, _Hold(J.T @ np.array([-30.0, 0.0])), 0.1, q0=q0, control_dt=1e-3, physics_dt=5e-4
-    )
+    res = simulate(plant, _Hold(J.T @ np.array([-30.0, 0.0])), 0.1, q0=q0, control_dt=1e-3, physics_dt=5e-4)
     assert res.meta["contact_lost_samples"] > 0
     assert res.internal["in_contact"][0, 0] == 1.0
     assert res.internal["in_contact"][-1, 0] == 0.0
     lost = res.internal["in_contact"][:, 0] == 0.0
     np.testing.assert_array_equal(res.internal["f_n_true"][lost, 0], 0.0)
     with pytest.raises(TimingError):
-        simulate_compliant(plant, _Hold([0.0, 0.0]), 0.01, q0=q0, control_dt=1e-3, physics_dt=3e-4)
+        simulate(plant, _Hold([0.0, 0.0]), 0.01, q0=q0, control_dt=1e-3, physics_dt=3e-4)

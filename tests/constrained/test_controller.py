@@ -7,10 +7,11 @@ import pytest
 
 from arc_pin.constrained.controller import ConstrainedARC
 from arc_pin.constrained.model import ConstrainedModel
-from arc_pin.constrained.plant import simulate_constrained
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import GainError, NonFiniteError, NotResetError, ShapeError
 from arc_pin.experiments import fig_8_1 as F
+from arc_pin.protocols import Measurement
+from arc_pin.simulation import simulate
 
 
 def _kwargs(**over):
@@ -34,9 +35,7 @@ def _kwargs(**over):
 @pytest.fixture(scope="module")
 def arc_run():
     plant, ctrl, q0, u_init = F.setup(adapt=True)
-    return ctrl, simulate_constrained(
-        plant, ctrl, 0.3, q0=q0, u_init=u_init, control_dt=5e-3, physics_dt=1e-3
-    )
+    return ctrl, simulate(plant, ctrl, 0.3, x0=(q0, None, u_init), control_dt=5e-3, physics_dt=1e-3)
 
 
 def test_estimates_stay_in_projection_range_and_torque_finite(arc_run):
@@ -67,7 +66,7 @@ def test_box_projection_keeps_estimates_in_box():
     plant, _, q0, u_init = F.setup()
     model = ConstrainedModel(plant.robot, plant.kin.surface, _space(), K_f=0.02)
     ctrl = ConstrainedARC(model, F.trajectory(), projection="box", **_kwargs(gamma=[1e4, 1e4, 1e4, 1e3]))
-    res = simulate_constrained(plant, ctrl, 0.2, q0=q0, u_init=u_init, physics_dt=1e-3)
+    res = simulate(plant, ctrl, 0.2, x0=(q0, None, u_init), physics_dt=1e-3)
     assert np.all(res.theta_hat >= np.array(F.THETA_C_MIN)) and np.all(
         res.theta_hat <= np.array(F.THETA_C_MAX)
     )
@@ -76,7 +75,7 @@ def test_box_projection_keeps_estimates_in_box():
 
 def test_drc_keeps_estimates():
     plant, ctrl, q0, u_init = F.setup(adapt=False)
-    res = simulate_constrained(plant, ctrl, 0.05, q0=q0, u_init=u_init, physics_dt=1e-3)
+    res = simulate(plant, ctrl, 0.05, x0=(q0, None, u_init), physics_dt=1e-3)
     np.testing.assert_array_equal(res.theta_hat, np.tile(F.THETA_C0, (res.t.size, 1)))
 
 
@@ -116,16 +115,16 @@ def test_named_errors_for_bad_gains():
 def test_non_finite_input_and_reset():
     plant, ctrl, q0, _ = F.setup()
     with pytest.raises(NotResetError):
-        ctrl.step(0.0, q0, np.zeros(2), -10.0)
-    ctrl.reset(0.0, q0, np.zeros(2), -10.0)
-    u = ctrl.step(0.0, q0, np.zeros(2), -10.0)
+        ctrl.step(0.0, Measurement(q0, np.zeros(2), [-10.0]))
+    ctrl.reset(0.0, Measurement(q0, np.zeros(2), [-10.0]))
+    u = ctrl.step(0.0, Measurement(q0, np.zeros(2), [-10.0]))
     assert u.shape == (2,) and np.all(np.isfinite(u))
     with pytest.raises(NonFiniteError):
-        ctrl.step(0.005, q0, np.array([np.nan, 0.0]), -10.0)
+        ctrl.step(0.005, Measurement(q0, np.array([np.nan, 0.0]), [-10.0]))
     with pytest.raises(NonFiniteError):
-        ctrl.step(0.005, q0, np.zeros(2), np.inf)
+        ctrl.step(0.005, Measurement(q0, np.zeros(2), [np.inf]))
     with pytest.raises(ShapeError):
-        ctrl.step(0.005, q0, np.zeros(3), -10.0)
+        ctrl.step(0.005, Measurement(q0, np.zeros(3), [-10.0]))
 
 
 def test_case2_measured_friction_equals_adaptive_law_at_true_mu():
@@ -147,17 +146,20 @@ def test_case2_measured_friction_equals_adaptive_law_at_true_mu():
     )
     rng = np.random.default_rng(3)
     for ctrl in (a, b):
-        ctrl.reset(0.0, q0, np.zeros(2), -10.0)
+        ctrl.reset(0.0, Measurement(q0, np.zeros(2), [-10.0]))
     for k in range(5):
         dq = plant.kin.evaluate(q0, np.zeros(2)).Jq_inv @ np.array([0.0, rng.uniform(-0.2, 0.2)])
         lam = rng.uniform(-20, -5)
         s = plant.kin.evaluate(q0, dq)
         F_t = -0.2 * lam * friction_direction(s.v_t)
         np.testing.assert_allclose(
-            b.step(0.005 * k, q0, dq, lam, F_t=F_t), a.step(0.005 * k, q0, dq, lam), rtol=1e-10, atol=1e-10
+            b.step(0.005 * k, Measurement(q0, dq, np.r_[lam, F_t])),
+            a.step(0.005 * k, Measurement(q0, dq, [lam])),
+            rtol=1e-10,
+            atol=1e-10,
         )
     with pytest.raises(ShapeError):
-        b.step(0.1, q0, np.zeros(2), -10.0)  # Case 2 needs F_t
+        b.step(0.1, Measurement(q0, np.zeros(2), [-10.0]))  # Case 2 needs F_t
 
 
 def test_case2_closed_loop_and_saturation():
@@ -169,7 +171,7 @@ def test_case2_closed_loop_and_saturation():
         friction="measured",
         **_kwargs(theta_c0=[1.8, 0.18, 0.18], lower=[0, 0, 0], upper=[6, 0.6, 0.6], gamma=[150, 150, 150]),
     )
-    res = simulate_constrained(plant, ctrl, 0.3, q0=q0, u_init=u_init, physics_dt=1e-3)
+    res = simulate(plant, ctrl, 0.3, x0=(q0, None, u_init), physics_dt=1e-3)
     assert res.theta_hat.shape == (res.t.size, 3)
     assert np.all(res.internal["lam"] < 0) and np.abs(res.internal["e_p"]).max() < 1e-3
     np.testing.assert_array_equal(res.u, res.u_cmd)  # far from the limits: no clipping
@@ -177,8 +179,8 @@ def test_case2_closed_loop_and_saturation():
 
 def test_saturation_clips_applied_torque():
     plant, ctrl, q0, u_init = F.setup()
-    plant.robot.model.effortLimit = np.array([3.0, 1.0])  # this plant's own model copy
-    res = simulate_constrained(plant, ctrl, 0.1, q0=q0, u_init=u_init, physics_dt=1e-3)
+    plant.effort_limit = np.array([3.0, 1.0])
+    res = simulate(plant, ctrl, 0.1, x0=(q0, None, u_init), physics_dt=1e-3)
     assert np.all(np.abs(res.u) <= np.array([3.0, 1.0]))
     assert np.any(np.abs(res.u_cmd) > np.array([3.0, 1.0]))
     np.testing.assert_array_equal(res.u, np.clip(res.u_cmd, -np.array([3.0, 1.0]), [3.0, 1.0]))

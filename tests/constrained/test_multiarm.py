@@ -7,10 +7,12 @@ import pytest
 
 from arc_pin.constrained.coordinated import CoordinatedARC
 from arc_pin.constrained.model import robot_with_parameters
-from arc_pin.constrained.multiarm import MultiArmPlant, MultiArmSystem, grasp_matrices
+from arc_pin.constrained.multiarm import MultiArmSystem, grasp_matrices
+from arc_pin.constrained.multiarm_plant import MultiArmPlant
 from arc_pin.errors import GainError, NonFiniteError, NotResetError, ShapeError
 from arc_pin.experiments import sec_8_2
 from arc_pin.parameters import make_parameter_space
+from arc_pin.protocols import Measurement
 from arc_pin.robot import load_robot
 
 TH1, TH2, M0 = np.array(sec_8_2.THETA_ARM1), np.array(sec_8_2.THETA_ARM2), 2.0
@@ -90,10 +92,10 @@ def test_named_errors(system):
     with pytest.raises(ShapeError):
         CoordinatedARC(ctrl.system, ctrl.trajectory, **{**kw, "lower": (0.0,) * 6, "upper": (1.0,) * 6})
     with pytest.raises(NotResetError):
-        ctrl.step(0.0, q0, np.zeros(4), np.zeros(2))
-    ctrl.reset(0.0, q0, np.zeros(4), np.zeros(2))
+        ctrl.step(0.0, Measurement(q0, np.zeros(4), np.zeros(2)))
+    ctrl.reset(0.0, Measurement(q0, np.zeros(4), np.zeros(2)))
     with pytest.raises(NonFiniteError):
-        ctrl.step(0.0, q0, np.zeros(4), np.array([np.nan, 0.0]))
+        ctrl.step(0.0, Measurement(q0, np.zeros(4), np.array([np.nan, 0.0])))
     with pytest.raises(ShapeError):
         MultiArmSystem(system.robots, [[0.0, 0.0]], 1.0)
 

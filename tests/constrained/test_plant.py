@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 from arc_pin.constrained.model import robot_with_parameters
-from arc_pin.constrained.plant import ConstrainedPlant, simulate_constrained, static_preload
+from arc_pin.constrained.plant import ConstrainedPlant, static_preload
 from arc_pin.constrained.surface import Circle
 from arc_pin.errors import NonFiniteError, TimingError
 from arc_pin.parameters import make_parameter_space
 from arc_pin.robot import load_robot
+from arc_pin.simulation import simulate
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +35,7 @@ def _roll(plant, q, dq, u_of, t_final=0.3, dt=5e-4):
         u = u_of(q, dq)
         ev = plant.evaluate(t, q, dq, u)
         out.append((t, q.copy(), dq.copy(), u, ev))
-        q, dq = plant.step(t, q, dq, u, dt)
+        q, dq = plant.advance(t, q, dq, u, dt)
         t += dt
     return out, q, dq
 
@@ -98,33 +99,29 @@ class _Hold:
             lambda t: (np.array([-0.1]), np.zeros(1), np.zeros(1)), lambda t: np.array([lam_d])
         )
 
-    def reset(self, t0, q, dq, lam):
+    control_dt = 5e-3
+
+    def reset(self, t0, y):
         pass
 
-    def step(self, t, q, dq, lam):
-        return static_preload(self.plant, q, self.lam_d)
+    def step(self, t, y):
+        return static_preload(self.plant, y.q, self.lam_d)
 
-    def state(self):
+    def signals(self):
         return {}
 
 
 def test_simulate_constrained_measures_lambda(robot):
     plant = ConstrainedPlant(robot, Circle([0.5, 0.0], 0.2), mu=0.2)
     q0 = plant.kin.configuration([-0.1], np.array([-0.3, 1.8]))
-    res = simulate_constrained(
-        plant,
-        _Hold(plant, -12.0),
-        0.05,
-        q0=q0,
-        control_dt=5e-3,
-        physics_dt=5e-4,
-        u_init=static_preload(plant, q0, -12.0),
+    res = simulate(
+        plant, _Hold(plant, -12.0), 0.05, x0=(q0, None, static_preload(plant, q0, -12.0)), physics_dt=5e-4
     )
     assert res.t.shape == (11,)
     np.testing.assert_allclose(res.internal["lam"][:, 0], -12.0, atol=1e-6)  # at rest, preload only
     assert np.abs(res.internal["phi"]).max() < 1e-9
     with pytest.raises(TimingError):
-        simulate_constrained(plant, _Hold(plant, -12.0), 0.05, q0=q0, control_dt=5e-3, physics_dt=3e-3)
+        simulate(plant, _Hold(plant, -12.0), 0.05, q0=q0, control_dt=5e-3, physics_dt=3e-3)
 
 
 def test_bad_input(robot):

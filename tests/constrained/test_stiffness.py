@@ -5,11 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from arc_pin.constrained.compliant import simulate_compliant
+from arc_pin.constrained.force_layer import force_layer, lyapunov_V
 from arc_pin.constrained.model import ConstrainedModel
-from arc_pin.constrained.stiffness import StiffnessARC, force_layer, lyapunov_V
+from arc_pin.constrained.stiffness import StiffnessARC
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError
 from arc_pin.experiments import fig_8_3 as f83
+from arc_pin.protocols import Measurement
+from arc_pin.simulation import simulate
 
 
 @pytest.fixture(scope="module")
@@ -21,7 +23,7 @@ def test_initialization_sigma_f_and_z2_vanish():
     plant, ctrl, q0 = f83.setup("ARC")
     dq0 = np.array([0.05, -0.1])  # moving initially: r_f and r_p rates are non-zero
     f_n = plant.contact(0.0, q0, dq0)["f_n"]
-    ctrl.reset(0.0, q0, dq0, f_n)
+    ctrl.reset(0.0, Measurement(q0, dq0, [f_n]))
     c = ctrl.compute(0.0, q0, dq0, f_n)
     assert abs(c["e_f"]) > 1.0  # a real initial force error ...
     assert abs(c["e_p"][0]) > 1e-3  # ... and position error
@@ -49,7 +51,7 @@ def test_Y1_Y2_match_finite_differences(theta_f):
     plant, ctrl, q0 = f83.setup("ARC")
     dq0 = np.array([0.02, -0.03])
     f0 = plant.contact(0.0, q0, dq0)["f_n"]
-    ctrl.reset(0.0, q0, dq0, f0)
+    ctrl.reset(0.0, Measurement(q0, dq0, [f0]))
     t0, df_n, I0 = 0.03, 37.0, 0.2  # mid-correction, an arbitrary force rate [N/s]
     ctrl.I_f, ctrl.theta_f = I0, theta_f
     c0 = ctrl.compute(t0, q0, dq0, f0)
@@ -110,7 +112,7 @@ def test_lyapunov_nonincreasing_with_exact_model():
         control_dt=2.5e-4,
     )
     # at 1 ms the ZOH error (z2 ~ 1e-4 m/s) is of the size of the small V_p(0): sample faster here
-    res = simulate_compliant(plant, ctrl, 0.2, q0=q0, control_dt=2.5e-4, physics_dt=2.5e-4)
+    res = simulate(plant, ctrl, 0.2, q0=q0, control_dt=2.5e-4, physics_dt=2.5e-4)
     true_model = ConstrainedModel(plant.robot, plant.surface)
     V = np.array(
         [
@@ -154,9 +156,9 @@ def test_named_errors(setup_arc):
         StiffnessARC(ctrl.model, ctrl.trajectory, **{**kw, "theta0": (10.0, 0.2, 0.2)})
     fresh = StiffnessARC(ctrl.model, ctrl.trajectory, **kw)
     with pytest.raises(NotResetError):
-        fresh.step(0.0, q0, np.zeros(2), -10.0)
-    fresh.reset(0.0, q0, np.zeros(2), -5.0)
+        fresh.step(0.0, Measurement(q0, np.zeros(2), [-10.0]))
+    fresh.reset(0.0, Measurement(q0, np.zeros(2), [-5.0]))
     with pytest.raises(NonFiniteError):
-        fresh.step(0.0, q0, np.zeros(2), float("nan"))
+        fresh.step(0.0, Measurement(q0, np.zeros(2), [float("nan")]))
     with pytest.raises(NonFiniteError):
-        fresh.step(0.0, np.array([np.inf, 0.0]), np.zeros(2), -5.0)
+        fresh.step(0.0, Measurement(np.array([np.inf, 0.0]), np.zeros(2), [-5.0]))

@@ -236,7 +236,7 @@ def test_slac_with_compensator_off_equals_direct_slotine_li():
 
 
 def test_desired_compensation_is_cached_and_equals_direct_evaluation():
-    """DCRC-like law (no adaptation, no robust term, K_x = gamma5 = 0): u = f0(qd..) + Y(qd..) theta0 - K sigma."""
+    """DCRC-like law (no adaptation, no robust term, K_x = gamma5 = 0): u = f0 + Y theta0 - K sigma at qd."""
     traj = chapter7_trajectory()
     K = np.diag([100.0, 8.0])
     ctrl = _law("desired", adaptation="off", theta0=1.0, robust=False, K_x=None, gamma5=0.0, h_f=0.0)

@@ -12,6 +12,7 @@ from arc_pin.errors import (
     ShapeError,
     SystemDefinitionError,
 )
+from arc_pin.simulation import simulate
 from arc_pin.theory.backstepping import (
     BacksteppingController,
     SemiStrictFeedbackSystem,
@@ -19,7 +20,6 @@ from arc_pin.theory.backstepping import (
     section_3_5_system,
     third_order_example,
 )
-from arc_pin.theory.sampled import simulate_sampled
 
 RNG = np.random.default_rng(3)
 
@@ -137,7 +137,7 @@ def test_lyapunov_decreases_along_sampled_rollout_without_disturbance(ctrl3):
     c = ctrl3
     c.initialize = False  # start with z(0) != 0 so that both parts of V decrease
     try:
-        r = simulate_sampled(c.system.plant(theta), c, [0.2, -0.1, 0.3], 3.0, substeps=2)
+        r = simulate(c.system.as_plant(theta), c, 3.0, x0=[0.2, -0.1, 0.3], physics_dt=c.dt / 2)
     finally:
         c.initialize = True
     V = np.array([c.lyapunov(z, th, theta) for z, th in zip(r.z, r.theta_hat, strict=True)])
@@ -160,7 +160,7 @@ def test_ac_lyapunov_decreases_and_h_is_zero():
         filter_beta=[15, 75, 125],
         initialize=False,
     )
-    r = simulate_sampled(S.plant(theta), c, [0.2, -0.1, 0.3], 3.0, substeps=2)
+    r = simulate(S.as_plant(theta), c, 3.0, x0=[0.2, -0.1, 0.3], physics_dt=c.dt / 2)
     assert np.all(r.signals["h"] == 0)
     V = np.array([c.lyapunov(z, th, theta) for z, th in zip(r.z, r.theta_hat, strict=True)])
     assert np.max(np.diff(V)) <= 1e-5 * V[0]
@@ -180,7 +180,7 @@ def test_drc_keeps_estimates_and_bounds_disturbance(ctrl2):
         theta_hat0=[0, 0],
         filter_beta=[80, 1600],
     )
-    r = simulate_sampled(S.plant([-2, -3], section_3_5_disturbance(2, 2)), c, [0, 0], 2.0)
+    r = simulate(S.as_plant([-2, -3], section_3_5_disturbance(2, 2)), c, 2.0, physics_dt=c.dt / 4, x0=[0, 0])
     assert np.all(r.theta_hat == 0)
     # Theorem 6: V_s(t) <= eps_v max/(2 k_v) with z(0) = 0, eps_v = sum w_k eps_k, k_v = min k_i
     Vs = 0.5 * (r.z[:, 0] ** 2 + 0.5 * r.z[:, 1] ** 2)
@@ -233,7 +233,7 @@ def test_divergence_names_time_and_signal():
     )
     # a true theta far outside the model's reach plus a tiny guard makes the run "diverge"
     with pytest.raises(DivergenceError) as ei:
-        simulate_sampled(S.plant([-2, -3]), c, [0.5, 0.5], 2.0, guard=20.0)
+        simulate(S.as_plant([-2, -3]), c, 2.0, physics_dt=c.dt / 4, x0=[0.5, 0.5], divergence_limit=20.0)
     assert ei.value.signal is not None and ei.value.t is not None and ei.value.t < 2.0
 
 
@@ -329,7 +329,7 @@ def test_relative_degree_four_lemma_2_and_lyapunov_decrease(ctrl4):
     theta = np.array([0.5, -0.7])
     c.initialize = False
     try:
-        r = simulate_sampled(c.system.plant(theta), c, [0.2, -0.1, 0.3, 0.0], 3.0, substeps=2)
+        r = simulate(c.system.as_plant(theta), c, 3.0, x0=[0.2, -0.1, 0.3, 0.0], physics_dt=c.dt / 2)
     finally:
         c.initialize = True
     assert np.any(np.abs(r.theta_hat) > 1.0)  # the estimate leaves the box: pi', pi'', pi''' are used

@@ -12,6 +12,7 @@ from arc_pin.errors import (
     ShapeError,
     SystemDefinitionError,
 )
+from arc_pin.simulation import simulate
 from arc_pin.theory.first_order import (
     FirstOrderController,
     FirstOrderSystem,
@@ -19,7 +20,6 @@ from arc_pin.theory.first_order import (
     remark4_epsilon,
     theorem2_bound,
 )
-from arc_pin.theory.sampled import simulate_sampled
 
 THETA = np.array([1.0, -0.5])
 
@@ -42,7 +42,7 @@ def disturbance(x, t):
 
 def run(ctrl, x0, t_final, d=disturbance, sysm=None):
     s = sysm or ctrl.system
-    return simulate_sampled(s.plant(THETA, d), ctrl, [x0], t_final, substeps=2)
+    return simulate(s.as_plant(THETA, d), ctrl, t_final, x0=[x0], physics_dt=ctrl.dt / 2)
 
 
 @pytest.mark.parametrize("mode", ["ARC", "DRC"])
@@ -200,11 +200,11 @@ def test_divergence_is_reported_with_time_and_signal():
     # destabilizing plant far beyond the assumed bounds: theta = 50 on x^2 drives finite escape
     s = system()
     c = FirstOrderController(s, desired, mode="AC", k=1.0, gamma=1e-9, theta_hat0=[0.0, 0.0])
-    plant = s.plant([50.0, 0.0])
+    plant = s.as_plant([50.0, 0.0])
     with pytest.raises(DivergenceError) as ei:
-        simulate_sampled(plant, c, [2.0], 5.0, guard=1e6)
+        simulate(plant, c, 5.0, physics_dt=c.dt / 4, x0=[2.0], divergence_limit=1e6)
     assert ei.value.signal in ("x", "u", "z", "h", "e") and 0.0 < ei.value.t < 5.0
-    r = simulate_sampled(plant, c, [2.0], 5.0, guard=1e6, stop_on_divergence=False)
+    r = simulate(plant, c, 5.0, physics_dt=c.dt / 4, x0=[2.0], divergence_limit=1e6, stop_on_divergence=False)
     assert r.diverged_at == pytest.approx(ei.value.t) and np.all(np.isfinite(r.x))
 
 

@@ -5,13 +5,13 @@ import pytest
 import sympy as sp
 
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, ShapeError, SystemDefinitionError
+from arc_pin.simulation import simulate
 from arc_pin.theory.mimo import (
     MimoController,
     MimoSemiStrictSystem,
     section_6_3_disturbance,
     section_6_3_system,
 )
-from arc_pin.theory.sampled import simulate_sampled
 
 RNG = np.random.default_rng(6)
 THETA = np.array([1.0, 14.0])
@@ -77,7 +77,7 @@ def test_initialization_gives_zero_z(sys63, mode):
 
 def test_lyapunov_decreases_without_disturbance(sys63):
     c = make(sys63, "ARC", initialize=False, theta_hat0=[-1.0, 10.0])
-    r = simulate_sampled(sys63.plant(THETA), c, np.array([0.3, 0.0, -0.2]), 2.0, substeps=2)
+    r = simulate(sys63.as_plant(THETA), c, 2.0, x0=np.array([0.3, 0.0, -0.2]), physics_dt=c.dt / 2)
     V = np.array([c.lyapunov(z, th, THETA) for z, th in zip(r.z, r.theta_hat, strict=True)])
     assert np.max(np.abs(r.z[0])) > 0.1
     assert np.max(np.diff(V)) <= 1e-5 * V[0]
@@ -86,7 +86,9 @@ def test_lyapunov_decreases_without_disturbance(sys63):
 
 def test_arc_bounded_under_disturbance_and_estimates_projected(sys63):
     c = make(sys63, "ARC")
-    r = simulate_sampled(sys63.plant(THETA, section_6_3_disturbance(2, 2)), c, np.zeros(3), 2.0, substeps=2)
+    r = simulate(
+        sys63.as_plant(THETA, section_6_3_disturbance(2, 2)), c, 2.0, x0=np.zeros(3), physics_dt=c.dt / 2
+    )
     P = r.signals["theta_hat_pi"]
     assert np.all(P >= np.array([-2.0, 9.0]) - 1e-12) and np.all(P <= np.array([2.0, 16.0]) + 1e-12)
     assert np.all(r.signals["delta_u1"] < 1)
@@ -133,7 +135,9 @@ def test_another_system_of_the_same_form():
             beta2=10.0,
             initialize=False,
         )
-        r = simulate_sampled(S.plant(theta), ctrl, np.array([0.2, 0.1, 0.0, 0.0, 0.1]), 2.0, substeps=2)
+        r = simulate(
+            S.as_plant(theta), ctrl, 2.0, x0=np.array([0.2, 0.1, 0.0, 0.0, 0.1]), physics_dt=ctrl.dt / 2
+        )
         V = np.array([ctrl.lyapunov(z, th, theta) for z, th in zip(r.z, r.theta_hat, strict=True)])
         assert np.max(np.diff(V)) <= 1e-5 * V[0]
         assert V[-1] < 0.5 * V[0]
@@ -199,5 +203,5 @@ def test_singular_input_gain_stops_with_divergence_not_nan(sys63):
 
     c = make(sys63, "AC", theta_hat0=[0.0, 0.0])
     with pytest.raises(DivergenceError) as ei:
-        simulate_sampled(sys63.plant(THETA), c, np.zeros(3), 1.0)
+        simulate(sys63.as_plant(THETA), c, 1.0, physics_dt=c.dt / 4, x0=np.zeros(3))
     assert ei.value.signal == "u" and ei.value.t == 0.0

@@ -10,6 +10,7 @@ purpose, after a deliberate change of the simulation).
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -19,10 +20,14 @@ CASES = ("dcarc_friction_disturbance", "asmc_sensor", "dcrc_saturation")
 
 def run(case: str):
     """The run of one reference case (same arguments before and after the rewrite)."""
+    import inspect
+
     from arc_pin import load_robot, make_controller, simulate
     from arc_pin.simulation import Sensor
     from arc_pin.trajectories import chapter7_trajectory
 
+    if "force" in inspect.signature(make_controller).parameters:  # the feasibility check came later
+        make_controller = functools.partial(make_controller, force=True)
     true = load_robot("ucb_nsk_scara", payload_mass=1.0)
     nominal = load_robot("ucb_nsk_scara")
     traj = chapter7_trajectory()

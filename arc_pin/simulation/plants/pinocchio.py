@@ -1,4 +1,6 @@
-r"""The true plant: Pinocchio's ABA of the *true* robot, joint friction, disturbances, saturation.
+r"""The free arm of chapter 7 as a :class:`~arc_pin.protocols.Plant` (Pinocchio's ABA, the true robot).
+
+The plant is Pinocchio's ABA of the *true* robot with joint friction, disturbances and saturation.
 
 The plant integrates
 
@@ -17,17 +19,15 @@ friction was discontinuous (Fig. 7.10's spikes at velocity reversals). With
 ``coulomb_smoothing = v_s`` [rad/s] it is :math:`F_c \tanh(\dot q / v_s)` instead (smooth,
 kinder to explicit integrators; within 1 % of the sign for :math:`|\dot q| > 2.65 v_s`).
 
-Integrators (one step of length ``dt`` with the torque held constant, zero-order hold):
+Integrators (one step of length ``dt`` with the torque held constant, zero-order hold), on the flat
+state :math:`x = [q; \dot q]`:
 
-* ``"rk4"`` — classical Runge–Kutta on (q, v), stages taken in the tangent space at q with
-  ``pin.integrate`` (exact RK4 when the configuration space is a vector space);
+* ``"rk4"`` — :func:`~arc_pin.simulation.integrators.rk4` with
+  :func:`~arc_pin.simulation.integrators.arm_state_add` (``pin.integrate``, or plain addition when
+  the configuration space is a vector space, e.g. every arm of one-DoF revolute/prismatic joints);
 * ``"semi_implicit"`` — symplectic Euler: :math:`v^+ = v + dt\,\ddot q(q, v)`,
   :math:`q^+ = q \oplus dt\, v^+`;
 * ``"euler"`` — explicit Euler: :math:`q^+ = q \oplus dt\, v`, :math:`v^+ = v + dt\,\ddot q(q, v)`.
-
-For arms whose joints are all one-DoF revolute (bounded) or prismatic, ``q ⊕ δ`` is ``q + δ``
-(what ``pin.integrate`` computes for them); the plant then skips the ``pin.integrate`` call,
-which keeps one RK4 step at a few µs per ABA call.
 """
 
 from __future__ import annotations
@@ -38,72 +38,21 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
+from arc_pin._checks import as_vector, effort_limits, symmetric
 from arc_pin.errors import NonFiniteError, ShapeError, SimulationError
+from arc_pin.protocols import Measurement
+from arc_pin.simulation.integrators import arm_state_add, euler, is_vector_space, rk4
 
-__all__ = ["Plant", "INTEGRATORS"]
+__all__ = ["PinocchioPlant", "INTEGRATORS"]
 
 INTEGRATORS = ("rk4", "semi_implicit", "euler")
 
 
-def rk4_step(
-    acceleration: Callable, add: Callable, t: float, q: np.ndarray, v: np.ndarray, dt: float
-) -> tuple[np.ndarray, np.ndarray]:
-    r"""One classical RK4 step of :math:`\dot q = v`, :math:`\dot v = a(t, q, v)` on the manifold.
-
-    The stages are taken in the tangent space at q with ``add(q, dv)`` (``pin.integrate``, or q + dv
-    for a vector space). Because :math:`\dot q = v`, the position update
-    :math:`\tfrac{\Delta t}{6}(v_1 + 2v_2 + 2v_3 + v_4)` is exactly
-    :math:`\Delta t\,v + \tfrac{\Delta t^2}{6}(a_1 + a_2 + a_3)`. Every arc_pin plant (free arm,
-    rigid contact of §8.1, compliant wall of §8.3) integrates with this one function.
-
-    Args:
-        acceleration: ``(t, q, v) -> a`` [rad/s²] with the input held.
-        add: ``(q, dv) -> q ⊕ dv``.
-        t: time [s].
-        q: configuration (nq,).
-        v: velocity (nv,).
-        dt: step [s].
-
-    Returns:
-        ``(q_next, v_next)``.
-    """
-    h = 0.5 * dt
-    a1 = acceleration(t, q, v)
-    v2 = v + h * a1
-    a2 = acceleration(t + h, add(q, h * v), v2)
-    v3 = v + h * a2
-    a3 = acceleration(t + h, add(q, h * v2), v3)
-    v4 = v + dt * a3
-    a4 = acceleration(t + dt, add(q, dt * v3), v4)
-    a23 = a2 + a3
-    return add(q, dt * v + (dt * dt / 6.0) * (a1 + a23)), v + (dt / 6.0) * (a1 + a4 + 2.0 * a23)
-
-
-# one-DoF joints whose configuration space is a vector space (pin.integrate is q + v dt)
-_EUCLIDEAN_JOINTS = {
-    "JointModelRX",
-    "JointModelRY",
-    "JointModelRZ",
-    "JointModelRevoluteUnaligned",
-    "JointModelPX",
-    "JointModelPY",
-    "JointModelPZ",
-    "JointModelPrismaticUnaligned",
-    "JointModelHX",
-    "JointModelHY",
-    "JointModelHZ",
-    "JointModelHelicalUnaligned",
-}
-
-
-def _is_vector_space(model: pin.Model) -> bool:
-    if model.nq != model.nv:
-        return False
-    return all(model.joints[i].shortname() in _EUCLIDEAN_JOINTS for i in range(1, model.njoints))
-
-
-class Plant:
+class PinocchioPlant:
     r"""Forward dynamics of the true robot with friction, disturbance and torque saturation.
+
+    Implements :class:`~arc_pin.protocols.Plant`: the true state is :math:`(q, \dot q)`;
+    ``measure()`` returns it (copies), ``state`` is :math:`[q; \dot q]`.
 
     Args:
         robot: a :class:`~arc_pin.robot.Robot` (its ``.model``) or a ``pin.Model``. The plant keeps
@@ -129,10 +78,13 @@ class Plant:
     ):
         model = getattr(robot, "model", robot)
         if not isinstance(model, pin.Model):
-            raise SimulationError(f"Plant expects a Robot or a pinocchio.Model, got {type(robot).__name__}")
+            raise SimulationError(
+                f"PinocchioPlant expects a Robot or a pinocchio.Model, got {type(robot).__name__}"
+            )
         self.model: pin.Model = model.copy()
         self.data: pin.Data = self.model.createData()
         self.nq, self.nv = self.model.nq, self.model.nv
+        self.nu = self.nv
         if integrator not in INTEGRATORS:
             raise SimulationError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
         self.integrator = integrator
@@ -142,6 +94,7 @@ class Plant:
                 f"got {coulomb_smoothing!r}"
             )
         self.coulomb_smoothing = None if coulomb_smoothing is None else float(coulomb_smoothing)
+        self.friction = bool(friction)
         self.viscous = np.array(self.model.damping, dtype=float) if friction else np.zeros(self.nv)
         self.coulomb = np.array(self.model.friction, dtype=float) if friction else np.zeros(self.nv)
         for name, arr in (
@@ -154,23 +107,75 @@ class Plant:
         self._has_coulomb = bool(np.any(self.coulomb))
         self.disturbance = disturbance
         self._disturbance_checked = False
-        lim = np.array(self.model.effortLimit, dtype=float)
         self.saturate_enabled = bool(saturate)
-        ok = np.isfinite(lim) & (lim > 0)
-        self.effort_limit = np.where(ok, lim, np.inf)
+        self.effort_limit = effort_limits(self.model.effortLimit)
         self._neg_limit = -self.effort_limit
-        self._clip = self.saturate_enabled and bool(np.any(ok))
-        self.vector_space = _is_vector_space(self.model)
-        steps = {"rk4": self._rk4, "semi_implicit": self._semi_implicit, "euler": self._euler}
-        self._step = steps[integrator]
+        self._clip = self.saturate_enabled and bool(np.isfinite(self.effort_limit).any())
+        self.vector_space = is_vector_space(self.model)
+        self._add_x = arm_state_add(self.model)
+        self._q = pin.neutral(self.model)
+        self._v = np.zeros(self.nv)
+        self._t = 0.0
 
-    # -- torques --------------------------------------------------------------------------------
+    # -- the Plant protocol -----------------------------------------------------------------------
+    def reset(self, t0: float, state0: object = None) -> None:
+        """Set time ``t0`` [s] and the state ``state0 = (q, dq)`` [rad, rad/s] (None: neutral, at rest).
+
+        Raises:
+            ShapeError: ``state0`` is not a pair of shapes (nq,), (nv,).
+            NonFiniteError: a non-finite entry.
+        """
+        if state0 is None:
+            q, v = pin.neutral(self.model), np.zeros(self.nv)
+        else:
+            try:
+                q_in, v_in = state0  # type: ignore[misc]
+            except (TypeError, ValueError):
+                raise ShapeError("state0 must be None or a pair (q, dq)") from None
+            q, v = as_vector(q_in, self.nq, "q0").copy(), as_vector(v_in, self.nv, "dq0").copy()
+            if self.nq != self.nv:  # normalize e.g. quaternions/unit complex numbers
+                q = pin.normalize(self.model, q)
+        self._q, self._v, self._t = q, v, float(t0)
+
     def saturate(self, u: np.ndarray) -> np.ndarray:
         """Torque actually applied: ``clip(u, -effort_limit, effort_limit)`` [N·m] (or ``u`` if disabled)."""
         if not self._clip:
             return u
         return np.minimum(np.maximum(u, self._neg_limit), self.effort_limit)
 
+    def step(self, t: float, u: np.ndarray, dt: float) -> None:
+        """Advance the state by ``dt`` [s] from time ``t`` [s] with the applied torque ``u`` [N·m] held.
+
+        ``u`` is the torque *applied* (the loop calls :meth:`saturate` on the command first).
+        """
+        self._q, self._v = self.advance(t, self._q, self._v, u, dt)
+        self._t = t + dt
+
+    def measure(self) -> Measurement:
+        """The true joint positions [rad] and velocities [rad/s] (copies)."""
+        return Measurement(self._q.copy(), self._v.copy())
+
+    @property
+    def state(self) -> np.ndarray:
+        """The true state ``[q, dq]`` (nq + nv,) as a flat copy."""
+        return np.concatenate((self._q, self._v))
+
+    @property
+    def time(self) -> float:
+        """Time [s] at the end of the last step (or of the reset)."""
+        return self._t
+
+    def describe(self) -> dict:
+        """JSON-able settings of the plant (for the result's ``meta``)."""
+        return {
+            "integrator": self.integrator,
+            "friction": self.friction,
+            "coulomb_smoothing": self.coulomb_smoothing,
+            "saturate": self.saturate_enabled,
+            "disturbance": self.disturbance is not None,
+        }
+
+    # -- torques --------------------------------------------------------------------------------
     def friction_torque(self, dq: np.ndarray) -> np.ndarray:
         r"""Joint friction torque :math:`F_v \dot q + F_c\,\mathrm{sgn}(\dot q)` [N·m] (opposes motion)."""
         f = self.viscous * dq if self._has_viscous else np.zeros(self.nv)
@@ -182,6 +187,7 @@ class Plant:
         return f
 
     def _disturb(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        assert self.disturbance is not None
         d = np.asarray(self.disturbance(t, q, dq), dtype=float)
         if not self._disturbance_checked:
             if d.shape != (self.nv,):
@@ -211,29 +217,26 @@ class Plant:
     def _add(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
         return q + dv if self.vector_space else pin.integrate(self.model, q, dv)
 
-    def _euler(self, t, q, v, tau, dt):
-        a = self.acceleration(t, q, v, tau)
-        return self._add(q, dt * v), v + dt * a
-
-    def _semi_implicit(self, t, q, v, tau, dt):
-        v1 = v + dt * self.acceleration(t, q, v, tau)
-        return self._add(q, dt * v1), v1
-
-    def _rk4(self, t, q, v, tau, dt):
-        acc = self.acceleration
-        return rk4_step(lambda tt, qq, vv: acc(tt, qq, vv, tau), self._add, t, q, v, dt)
-
-    def step(
+    def advance(
         self, t: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance the state by ``dt`` [s] from time ``t`` [s] with the torque ``tau`` held (ZOH).
-
-        ``tau`` is the torque *applied* (call :meth:`saturate` on the commanded torque first).
+        """The state ``(q, dq)`` after ``dt`` [s] from ``(t, q, dq)`` with ``tau`` [N·m] held (pure).
 
         Returns:
             ``(q_next (nq,), dq_next (nv,))``.
         """
-        return self._step(t, q, dq, tau, dt)
+        nq, acc = self.nq, self.acceleration
+        if self.integrator == "semi_implicit":
+            v1 = dq + dt * acc(t, q, dq, tau)
+            return self._add(q, dt * v1), v1
+
+        def f(tt: float, x: np.ndarray) -> np.ndarray:
+            v = x[nq:]
+            return np.concatenate((v, acc(tt, x[:nq], v, tau)))
+
+        method = rk4 if self.integrator == "rk4" else euler
+        x = method(f, t, np.concatenate((q, dq)), dt, self._add_x)
+        return x[:nq], x[nq:]
 
     # -- diagnostics ------------------------------------------------------------------------------
     def energy(self, q: np.ndarray, dq: np.ndarray) -> float:
@@ -241,8 +244,7 @@ class Plant:
 
         ``pin.crba`` includes the armature on the diagonal; U is Pinocchio's potential energy.
         """
-        M = pin.crba(self.model, self.data, q)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = symmetric(pin.crba(self.model, self.data, q))
         return float(0.5 * dq @ M @ dq + pin.computePotentialEnergy(self.model, self.data, q))
 
     def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:

@@ -7,7 +7,8 @@ import pinocchio as pin
 import pytest
 
 from arc_pin.errors import NonFiniteError, ShapeError, SimulationError
-from arc_pin.simulation import Plant
+from arc_pin.simulation import PinocchioPlant as Plant
+from arc_pin.simulation.integrators import rk4
 
 
 def _energy_drift(model, integrator, q0, dt=1e-3, T=2.0):
@@ -17,7 +18,7 @@ def _energy_drift(model, integrator, q0, dt=1e-3, T=2.0):
     tau = np.zeros(model.nv)
     drift = 0.0
     for k in range(int(round(T / dt))):
-        q, v = plant.step(k * dt, q, v, tau, dt)
+        q, v = plant.advance(k * dt, q, v, tau, dt)
         drift = max(drift, abs(plant.energy(q, v) - e0))
     return drift, e0
 
@@ -100,7 +101,7 @@ def test_friction_sign_and_smoothing(two_link):
     # friction opposes motion: a free horizontal arm coasting with friction slows down
     q, vel = np.zeros(2), np.array([1.0, 0.0])
     for k in range(100):
-        q, vel = exact.step(k * 1e-3, q, vel, np.zeros(2), 1e-3)
+        q, vel = exact.advance(k * 1e-3, q, vel, np.zeros(2), 1e-3)
     assert 0.0 < exact.energy(q, vel) < exact.energy(np.zeros(2), np.array([1.0, 0.0]))
     with pytest.raises(SimulationError):
         Plant(model, coulomb_smoothing=0.0)
@@ -126,7 +127,7 @@ def test_integrator_orders(two_link):
         p = Plant(model, integrator=integrator)
         q, v = q0.copy(), v0.copy()
         for k in range(int(round(T / dt))):
-            q, v = p.step(k * dt, q, v, tau, dt)
+            q, v = p.advance(k * dt, q, v, tau, dt)
         return q
 
     ref = run("rk4", 1e-4)
@@ -137,17 +138,27 @@ def test_integrator_orders(two_link):
 
 
 def test_vector_space_fast_path_equals_pin_integrate(two_link):
+    """The plant's RK4 (q + dq on a vector space) equals RK4 with ``pin.integrate`` as the ⊕."""
     model = two_link(armature=(0.1, 0.01), vertical_axes=False)
     fast = Plant(model)
-    slow = Plant(model)
     assert fast.vector_space
-    slow.vector_space = False
+
+    def add(x, dx):
+        return np.concatenate((pin.integrate(model, x[:2], dx[:2]), x[2:] + dx[2:]))
+
     q, v, tau = np.array([0.3, -0.2]), np.array([0.5, 1.0]), np.array([1.0, -0.5])
+    x = np.concatenate((q, v))
     for k in range(50):
-        qa, va = fast.step(k * 1e-3, q, v, tau, 1e-3)
-        qb, vb = slow.step(k * 1e-3, q, v, tau, 1e-3)
-        np.testing.assert_allclose(qa, qb, atol=1e-15)
-        np.testing.assert_allclose(va, vb, atol=1e-15)
+        qa, va = fast.advance(k * 1e-3, q, v, tau, 1e-3)
+        x = rk4(
+            lambda t, y: np.concatenate((y[2:], fast.acceleration(t, y[:2], y[2:], tau))),
+            k * 1e-3,
+            x,
+            1e-3,
+            add,
+        )
+        np.testing.assert_allclose(qa, x[:2], atol=1e-15)
+        np.testing.assert_allclose(va, x[2:], atol=1e-15)
         q, v = qa, va
 
 
