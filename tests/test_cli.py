@@ -69,3 +69,28 @@ def test_reproduce_strict_exits_1_on_an_unexpected_verdict(tmp_path, monkeypatch
     assert main(argv[:-1]) == 0  # without --strict the verdicts are reported, not enforced
     assert json.loads((tmp_path / "r.json").read_text())["checks"] == verdicts
     assert not (tmp_path / "arc-pin-out").exists()  # --json alone writes only that file
+
+
+def test_run_exits_3_and_names_the_reasons_when_the_run_fails_its_verdict(monkeypatch, capsys):
+    from arc_pin.experiments import report, run_arm
+
+    verdict = {"ok": False, "reasons": ["tracking failed: joint 2"]}
+    fake = report.Report(name="run", text="", data={"verdict": verdict})
+    monkeypatch.setattr(run_arm, "run", lambda **kw: fake)
+    assert main(["run", "--robot", "ucb_nsk_scara", "--no-progress"]) == 3
+    err = capsys.readouterr().err
+    assert "FAILED its verdict" in err and "tracking failed: joint 2" in err
+    verdict.update(ok=True, reasons=[])
+    assert main(["run", "--robot", "ucb_nsk_scara", "--no-progress"]) == 0
+
+
+def test_list_json_names_the_parameter_spaces_and_only_verified_or_bundled_arms(capsys):
+    from arc_pin.experiments.zoo import VERIFIED
+    from arc_pin.parameters import PRESETS
+    from arc_pin.robot import available_robots
+
+    assert main(["list", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["uncertain"] == list(PRESETS)
+    assert set(data["robots"]) <= set(available_robots())
+    assert set(VERIFIED) & set(available_robots()) <= set(data["robots"])
