@@ -82,7 +82,7 @@ Three controllers of `arc_pin.theory.first_order.FirstOrderController`:
 
 from arc_pin.plots.common import new_figure
 from arc_pin.theory.first_order import FirstOrderController, FirstOrderSystem, theorem2_bound
-from arc_pin.theory.sampled import simulate_sampled
+from arc_pin.simulation import simulate
 
 T_FINAL = 4.0 if QUICK else 10.0   # [s]"""
     ),
@@ -116,8 +116,8 @@ def controllers():
 
 
 def run_all(d):
-    return {name: simulate_sampled(system.plant(THETA, d), c, [0.6], T_FINAL, substeps=2,
-                                   stop_on_divergence=False)
+    return {name: simulate(system.as_plant(THETA, d), c, T_FINAL, x0=[0.6], physics_dt=c.dt / 2,
+                           divergence_limit=1e8, stop_on_divergence=False)
             for name, c in controllers().items()}
 
 
