@@ -19,7 +19,7 @@ import numpy as np
 
 from arc_pin.errors import NonFiniteError, ShapeError, TimingError, ViewerError
 
-__all__ = ["checked_motion", "frame_samples", "robot_of_result", "serve_results"]
+__all__ = ["checked_motion", "frame_samples", "robot_of_result", "serve_results", "trail_chunks"]
 
 #: Shortest time [s] one result occupies in :func:`serve_results`.
 MIN_CYCLE_S = 0.1
@@ -45,6 +45,20 @@ def frame_samples(
     idx = np.clip(np.searchsorted(t, t_show), 0, len(t) - 1)
     prev = np.clip(idx - 1, 0, len(t) - 1)
     return np.where(np.abs(t[prev] - t_show) < np.abs(t[idx] - t_show), prev, idx), fps, duration
+
+
+def trail_chunks(n_frames: int, max_chunks: int = 100) -> list[tuple[int, int]]:
+    r"""The pieces ``(start, stop)`` (frame indices, both included) of a trail that grows during play.
+
+    The path through the frames' tip positions is cut into at most ``max_chunks`` consecutive
+    polylines of :math:`K = \lceil (n-1)/\text{max\_chunks} \rceil` segments each; a piece is
+    revealed at its ``stop`` frame, so at frame i the visible trail runs from frame 0 to within K
+    frames of i. Consecutive pieces share their end point (no gap).
+    """
+    if n_frames < 2:
+        return []
+    k = math.ceil((n_frames - 1) / max(1, max_chunks))
+    return [(s, min(s + k, n_frames - 1)) for s in range(0, n_frames - 1, k)]
 
 
 def _playable(result: Any) -> bool:

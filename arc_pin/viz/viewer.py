@@ -23,7 +23,7 @@ from arc_pin.errors import FrameError, NonFiniteError, ShapeError, ViewerError
 from arc_pin.io import atomic_path
 from arc_pin.viz import geometry as geo
 from arc_pin.viz.browser import headless_chromium
-from arc_pin.viz.playback import checked_motion, frame_samples
+from arc_pin.viz.playback import checked_motion, frame_samples, trail_chunks
 from arc_pin.viz.server import Connection, import_meshcat
 
 __all__ = ["Viewer"]
@@ -340,6 +340,7 @@ class Viewer:
         fps: float = 30.0,
         ghost: bool = True,
         paths: bool = True,
+        trail: bool = True,
         repetitions: int | float = 1,
         max_frames: int = 6000,
         payload_mass: Any = None,
@@ -357,6 +358,8 @@ class Viewer:
             fps: frames per second of the animation [1/s].
             ghost: show the desired trajectory ``result.qd`` as a translucent robot.
             paths: draw the actual (red) and desired (blue) end-effector paths.
+            trail: draw the actual path as a trail that grows with the animation (the tip leaves
+                it behind, see :func:`~arc_pin.viz.playback.trail_chunks`) instead of in full.
             repetitions: times the animation runs (``math.inf`` loops).
             max_frames: upper bound of the frame count (fps is lowered for long results).
             payload_mass: optional (N,) estimated payload mass [kg] (e.g. ``result.theta_hat[:, 0]``):
@@ -385,8 +388,10 @@ class Viewer:
                 self._ensure_ghost()
             self._vis[f"{_ROOT}/ghost"].set_property("visible", bool(show_ghost))
             if paths:
-                self._draw_paths(q, qd)
+                self._draw_paths(q, qd, actual=not trail)
             anim = self._animation(idx, fps, q, qd if show_ghost else None, scale)
+            if paths and trail:
+                self._draw_trail(anim, self.ee_positions(q[idx]))
             self.q = q[-1].copy()
             self._vis.set_animation(anim, play=True, repetitions=repetitions)
         return duration
@@ -404,13 +409,26 @@ class Viewer:
             )
         return np.clip(np.nan_to_num(pm / pl.mass, nan=0.0), 1e-3, None) ** (1.0 / 3.0)
 
-    def _draw_paths(self, q: np.ndarray, qd: np.ndarray | None) -> None:
-        """The actual (red) and desired (blue) tip paths through at most 2000 samples."""
+    def _draw_paths(self, q: np.ndarray, qd: np.ndarray | None, actual: bool = True) -> None:
+        """The actual (red, if ``actual``) and desired (blue) tip paths through at most 2000 samples."""
         sel = np.unique(np.linspace(0, len(q) - 1, min(len(q), 2000)).astype(int))
+        self._vis[f"{_ROOT}/paths/actual"].delete()
+        self._vis[f"{_ROOT}/paths/trail"].delete()
         if len(sel) > 1:
-            self.show_path(self.ee_positions(q[sel]), name="actual", color=geo.ACTUAL_PATH_COLOR)
+            if actual:
+                self.show_path(self.ee_positions(q[sel]), name="actual", color=geo.ACTUAL_PATH_COLOR)
             if qd is not None:
                 self.show_path(self.ee_positions(qd[sel]), name="desired", color=geo.DESIRED_PATH_COLOR)
+
+    def _draw_trail(self, anim: Any, tip: np.ndarray) -> None:
+        """The actual tip path ``tip`` (one point per frame) in pieces, each shown from its last frame."""
+        for c, (start, stop) in enumerate(trail_chunks(len(tip))):
+            node = f"{_ROOT}/paths/trail/{c}"
+            self._vis[node].set_object(geo.polyline(tip[start : stop + 1], geo.ACTUAL_PATH_COLOR, 2.0))
+            with anim.at_frame(self._vis, 0) as frame:
+                frame[node].set_property("visible", "boolean", False)
+            with anim.at_frame(self._vis, stop) as frame:
+                frame[node].set_property("visible", "boolean", True)
 
     def _animation(
         self, idx: np.ndarray, fps: float, q: np.ndarray, qd: np.ndarray | None, scale: np.ndarray | None

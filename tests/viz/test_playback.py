@@ -11,6 +11,7 @@ import pytest
 
 from arc_pin.errors import ShapeError, ViewerError
 from arc_pin.viz import frame_samples, robot_of_result, serve_results
+from arc_pin.viz.playback import trail_chunks
 
 
 def erd_urdf(name: str) -> Path:
@@ -32,6 +33,21 @@ def test_frames_show_the_sample_at_the_real_time_base():
     # too many frames: the frame rate drops so that the run still lasts duration seconds
     idx, fps, duration = frame_samples(t, 0.01, 30.0, 100)
     assert len(idx) == 100 and fps == pytest.approx(99 / 98.0) and idx[0] == 0 and idx[-1] == 49
+
+
+@pytest.mark.parametrize("n_frames", [2, 3, 100, 101, 102, 6000])
+def test_trail_pieces_cover_the_path_and_lag_the_tip_by_less_than_one_piece(n_frames):
+    pieces = trail_chunks(n_frames, max_chunks=100)
+    assert 1 <= len(pieces) <= 100
+    starts, stops = np.array(pieces).T
+    assert starts[0] == 0 and stops[-1] == n_frames - 1
+    np.testing.assert_array_equal(starts[1:], stops[:-1])  # consecutive pieces share an end point
+    k = int(np.max(stops - starts))
+    for i in range(n_frames):  # at frame i the pieces revealed so far (stop <= i) end within k frames of i
+        shown = stops[stops <= i]
+        reach = int(shown.max()) if len(shown) else 0
+        assert 0 <= i - reach < k
+    assert trail_chunks(1) == []
 
 
 def test_serve_results_plays_and_leaves_no_server(robot, probe):

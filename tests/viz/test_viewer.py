@@ -18,6 +18,7 @@ def test_play_at_real_time_base_and_overlays(robot, probe):
         v.play(res, payload_mass=np.linspace(0.0, robot.payload.mass, len(res.t)))
         with pytest.raises(ShapeError):
             v.play(res, payload_mass=np.ones(3))
+        v.play(res, trail=False)  # the actual path in full instead of growing
         duration = v.play(res, speed=2.0)
         assert math.isclose(duration, (res.t[-1] - res.t[0]) / 2.0)
         np.testing.assert_allclose(v.q, res.q[-1])
