@@ -183,3 +183,20 @@ def test_fixed_only_robot_is_a_named_error_naming_the_file(kit, tmp_path):
     path = kit.write(tmp_path, text, "statue.urdf")
     with pytest.raises(errors.NoMovingJointError, match="statue.urdf"):
         load_robot(path, geometry=False)
+
+
+def test_mobile_manipulator_arm_by_locking_wheels_torso_and_head():
+    base = ["torso_lift_joint", "head_1_joint", "head_2_joint", "wheel_left_joint", "wheel_right_joint"]
+    full = load_robot("tiago_no_hand", geometry=False)
+    arm = load_robot("tiago_no_hand", lock_joints=base, geometry=False)
+    assert arm.joint_names == [f"arm_{k}_joint" for k in range(1, 8)]
+    assert set(arm.locked_joints) == set(base)
+    # the continuous wheels are unbounded, so their neutral 0 is kept; the torso sits at its lower limit 0
+    q_full = np.zeros(full.nq)
+    keep = [full.joint_names.index(n) for n in arm.joint_names]
+    q = np.array([0.3, -0.2, 0.5, 1.0, -0.4, 0.2, 0.1])
+    q_full[keep] = q
+    g_full = pin.computeGeneralizedGravity(full.model, full.model.createData(), q_full)[keep]
+    np.testing.assert_allclose(
+        pin.computeGeneralizedGravity(arm.model, arm.model.createData(), q), g_full, atol=1e-10
+    )
