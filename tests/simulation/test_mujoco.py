@@ -16,11 +16,11 @@ from arc_pin.errors import (  # noqa: E402
     SimulationError,
     TimingError,
 )
-from arc_pin.experiments.run_arm import arm_trajectory  # noqa: E402
 from arc_pin.protocols import Plant as PlantProtocol  # noqa: E402
-from arc_pin.simulation.plant import Plant as PinocchioPlant  # noqa: E402
+from arc_pin.robots.load import EXAMPLE_ROBOT_DATA_ARMS  # noqa: E402
 from arc_pin.simulation.plants.mujoco import MujocoPlant  # noqa: E402
-from arc_pin.trajectories import chapter7_trajectory  # noqa: E402
+from arc_pin.simulation.plants.pinocchio import PinocchioPlant  # noqa: E402
+from arc_pin.trajectories import Sinusoid, chapter7_trajectory  # noqa: E402
 
 DT = 1e-3
 
@@ -35,30 +35,6 @@ def panda():
     return arc_pin.load_robot("panda", geometry=False)
 
 
-def _closed_loop(plant, controller, q0, dq0, t_final):
-    """Positions (N+1, nv) of ``controller`` on ``plant``: torque held over each 1 ms period.
-
-    ``plant`` is a :class:`MujocoPlant` (the Plant protocol) or the Pinocchio plant
-    ``(q, dq) = step(t, q, dq, u, dt)``.
-    """
-    q, dq = q0.copy(), dq0.copy()
-    controller.reset(0.0, q, dq)
-    if isinstance(plant, MujocoPlant):
-        plant.reset(0.0, (q, dq))
-    out = [q]
-    for k in range(round(t_final / DT)):
-        t = k * DT
-        u = plant.saturate(controller.step(t, q, dq))
-        if isinstance(plant, MujocoPlant):
-            plant.step(t, u, DT)
-            y = plant.measure()
-            q, dq = y.q, y.dq
-        else:
-            q, dq = plant.step(t, q, dq, u, DT)
-        out.append(q)
-    return np.array(out)
-
-
 @pytest.mark.parametrize("name", ["ucb_nsk_scara", "panda"])
 def test_dcarc_gives_the_pinocchio_plants_trajectory(name):
     """Issue 9's acceptance test: DCARC, true payload 1 kg, 2 s, the two plants agree to 1e-6 rad.
@@ -70,18 +46,23 @@ def test_dcarc_gives_the_pinocchio_plants_trajectory(name):
         friction, traj = True, chapter7_trajectory()
     else:
         true = arc_pin.load_robot(name, payload_mass=1.0, geometry=False)
-        friction, traj = False, arm_trajectory(true)
+        # 0.3 rad at 0.5 Hz about a pose away from the limits, gravity loading every joint
+        traj = Sinusoid(np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]), 0.3, 0.5)
+        friction = False
     nominal = arc_pin.load_robot(name, geometry=False)
-    qd, dqd, _ = traj(0.0)
-    q0, dq0 = np.asarray(qd, float), np.asarray(dqd, float)
-    runs = []
-    for plant in (PinocchioPlant(true, friction=friction), MujocoPlant(true, friction=friction)):
-        controller = arc_pin.make_controller("DCARC", nominal, traj, uncertain="payload")
-        runs.append(_closed_loop(plant, controller, q0, dq0, 2.0))
-    pin_q, mj_q = runs
-    # the payload is felt: the run is not the trajectory itself
-    assert np.abs(pin_q[1:] - pin_q[0]).max() > 0.1
-    assert np.abs(mj_q - pin_q).max() < 1e-6
+
+    def dcarc():
+        # force: at the worst payload of the box (10 kg) the arms would need more than their effort
+        # limits (SCARA joint 2: 40 N·m > 39.2 N·m); the true payload here is 1 kg
+        return arc_pin.make_controller("DCARC", nominal, traj, uncertain="payload", force=True)
+
+    on_pin = arc_pin.simulate(true, dcarc(), 2.0, friction=friction, progress=False)
+    on_mujoco = arc_pin.simulate(MujocoPlant(true, friction=friction), dcarc(), 2.0, progress=False)
+    assert on_pin.q.shape == on_mujoco.q.shape == (2001, true.nv)
+    # the arm really moves (over 0.1 rad) and tracks its reference; then the two plants agree
+    assert np.ptp(on_pin.q, axis=0).max() > 0.1
+    assert np.abs(on_pin.q - on_pin.qd).max() < 0.05
+    assert np.abs(on_mujoco.q - on_pin.q).max() < 1e-6
 
 
 def test_protocol_and_mapping(scara):
@@ -101,6 +82,28 @@ def test_protocol_and_mapping(scara):
     assert not off.dof_damping.any() and not off.dof_frictionloss.any()
 
 
+@pytest.mark.filterwarnings("ignore:.*no effort limit")  # the double pendulum: unlimited, not clipped
+@pytest.mark.parametrize("name", ["ucb_nsk_scara", *EXAMPLE_ROBOT_DATA_ARMS])
+def test_every_arm_compiles_to_the_same_mass_matrix_and_gravity(name):
+    """M(q) (armature included) and G(q) of MuJoCo's model are Pinocchio's, payload 2 kg on the tip."""
+    robot = arc_pin.load_robot(name, geometry=False).with_payload_mass(2.0)
+    plant = MujocoPlant(robot)
+    m, d = plant.model, plant.data
+    rng = np.random.default_rng(7)
+    pdata = robot.model.createData()
+    for _ in range(3):
+        q = rng.uniform(-1.5, 1.5, robot.nq)
+        plant.reset(0.0, (q, np.zeros(robot.nv)))
+        mujoco.mj_forward(m, d)
+        M = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, M)
+        M_pin = pin.crba(robot.model, pdata, q)
+        M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
+        np.testing.assert_allclose(M, M_pin, rtol=0, atol=1e-10 * np.abs(M_pin).max())
+        G = pin.computeGeneralizedGravity(robot.model, pdata, q)
+        np.testing.assert_allclose(d.qfrc_bias, G, rtol=0, atol=1e-10 * max(1.0, np.abs(G).max()))
+
+
 def test_substeps_are_pinocchio_rk4_substeps(panda):
     """step(dt = 4 h) with physics_dt = h is four RK4 steps of h (gravity acts on the Panda)."""
     h = DT / 4
@@ -114,8 +117,8 @@ def test_substeps_are_pinocchio_rk4_substeps(panda):
     for k in range(50):
         plant.step(k * DT, u, DT)
         for i in range(4):
-            q_fine, dq_fine = pin_plant.step(k * DT + i * h, q_fine, dq_fine, u, h)
-        q_coarse, dq_coarse = pin_plant.step(k * DT, q_coarse, dq_coarse, u, DT)
+            q_fine, dq_fine = pin_plant.advance(k * DT + i * h, q_fine, dq_fine, u, h)
+        q_coarse, dq_coarse = pin_plant.advance(k * DT, q_coarse, dq_coarse, u, DT)
     y = plant.measure()
     fine = np.abs(y.q - q_fine).max()
     assert fine < 1e-10
@@ -176,7 +179,7 @@ def test_coulomb_frictionloss_holds_below_and_slides_above(scara):
     q, dq = rest
     pin_plant = PinocchioPlant(robot)
     for k in range(300):
-        q, dq = pin_plant.step(k * DT, q, dq, push, DT)
+        q, dq = pin_plant.advance(k * DT, q, dq, push, DT)
     mj_q, free_q = run_mujoco(push, True), run_mujoco(push, False)
     assert np.all(np.abs(mj_q - q) < 0.01 * np.abs(free_q - q))
 
@@ -225,8 +228,9 @@ def test_bad_inputs(scara):
         MujocoPlant(bare)
 
 
-def test_divergence_is_raised_not_reset(scara):
+def test_divergence_is_raised_not_reset(scara, tmp_path, monkeypatch):
     """MuJoCo would reset a huge acceleration silently; the plant raises DivergenceError."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to ./MUJOCO_LOG.TXT
     plant = MujocoPlant(scara, saturate=False)
     plant.reset(0.0)
     with pytest.raises(DivergenceError) as info:  # q̈ ≈ 1e10 / 0.1 exceeds MuJoCo's mjMAXVAL
