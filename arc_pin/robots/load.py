@@ -357,9 +357,11 @@ def _geometry_factory(xml: str, dirs: list[str], kin: Kinematics):
                     f"cannot build the {kind} geometry: {exc} {err.getvalue().strip()}", stacklevel=3
                 )
                 geoms.append(None)
-        if kin.lock_ids and all(g is not None for g in geoms):
-            _, reduced = pin.buildReducedModel(kin.full, geoms, kin.lock_ids, kin.q_ref)
-            geoms = list(reduced)
+        if kin.lock_ids:  # each one reduced like the model (one may have failed to build)
+            geoms = [
+                g if g is None else pin.buildReducedModel(kin.full, g, kin.lock_ids, kin.q_ref)[1]
+                for g in geoms
+            ]
         return tuple(geoms)
 
     return build

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import logging
 import math
 import os
 import re
@@ -49,6 +50,8 @@ __all__ = [
     "read_description",
     "resolve_mesh",
 ]
+
+_log = logging.getLogger("arc_pin.robots")
 
 #: URDF joint types that move (one degree of freedom each).
 MOVING_TYPES = ("revolute", "continuous", "prismatic")
@@ -162,6 +165,8 @@ def expand_xacro(path: Path, args: Mapping[str, str] | None = None, package_dirs
         ) from None
     finally:
         subst._eval_find = ament_find
+    if err.getvalue().strip():
+        _log.info("xacro messages for %s:\n%s", path.name, err.getvalue().strip())
     return doc.toxml()
 
 

@@ -90,3 +90,18 @@ def test_every_example_robot_data_robot_loads_or_is_refused_by_name(name):
     q = np.clip(pin.neutral(r.model), r.model.lowerPositionLimit, r.model.upperPositionLimit)
     tau = pin.aba(r.model, r.model.createData(), q, np.zeros(r.nv), np.zeros(r.nv))
     assert np.all(np.isfinite(tau))
+
+
+def test_a_geometry_that_cannot_be_built_warns_and_the_other_is_still_reduced(kit, tmp_path):
+    (tmp_path / "part.stl").write_text("not a mesh")
+    vis = '<visual><geometry><mesh filename="part.stl"/></geometry></visual>'
+    col = '<collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision>'
+    text = kit.robot(
+        kit.link("base", m=None), kit.link("l0", extra=vis + col), kit.link("l1"),
+        kit.joint("j0", "base", "l0"), kit.joint("j1", "l0", "l1"),
+    )  # fmt: skip
+    r = load_robot(kit.write(tmp_path, text), lock_joints=["j1"])
+    with pytest.warns(UserWarning, match="cannot build the VISUAL geometry"):
+        assert r.visual_model is None
+    (box,) = r.collision_model.geometryObjects
+    assert box.parentJoint == 1 and r.model.njoints == 2
