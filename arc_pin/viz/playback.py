@@ -19,7 +19,16 @@ import numpy as np
 
 from arc_pin.errors import NonFiniteError, ShapeError, TimingError, ViewerError
 
-__all__ = ["checked_motion", "frame_samples", "robot_of_result", "serve_results", "trail_chunks"]
+__all__ = [
+    "add_trail",
+    "animation",
+    "checked_motion",
+    "frame_samples",
+    "robot_of_result",
+    "scale_keys",
+    "serve_results",
+    "trail_chunks",
+]
 
 #: Shortest time [s] one result occupies in :func:`serve_results`.
 MIN_CYCLE_S = 0.1
@@ -59,6 +68,53 @@ def trail_chunks(n_frames: int, max_chunks: int = 100) -> list[tuple[int, int]]:
         return []
     k = math.ceil((n_frames - 1) / max(1, max_chunks))
     return [(s, min(s + k, n_frames - 1)) for s in range(0, n_frames - 1, k)]
+
+
+def animation(vis: Any, idx: np.ndarray, fps: float, robot: tuple[Any, np.ndarray], ghost: Any = None) -> Any:
+    """A Meshcat animation whose frame i shows sample ``idx[i]`` of the robot (and of the ghost).
+
+    Args:
+        vis: the ``meshcat.Visualizer`` of the scene.
+        idx: sample shown by each frame (see :func:`frame_samples`).
+        fps: frames per second [1/s].
+        robot: ``(MeshcatVisualizer of the robot, q (N, nq))``.
+        ghost: optional ``(MeshcatVisualizer of the ghost, q_d (N, nq))``.
+    """
+    from meshcat.animation import Animation
+
+    anim = Animation(default_framerate=fps)
+    pairs = [robot] + ([ghost] if ghost is not None else [])
+    try:
+        for i, k in enumerate(idx):
+            with anim.at_frame(vis, i) as frame:
+                for viz, q in pairs:
+                    viz.viewer = frame  # pinocchio's display() then writes keyframes, not the scene
+                    viz.display(q[k])
+    finally:
+        for viz, _ in pairs:
+            viz.viewer = vis
+    return anim
+
+
+def scale_keys(anim: Any, vis: Any, node: str, scale: np.ndarray) -> None:
+    """Keyframes of a uniform scale ``scale[i]`` of ``node`` at frame i (e.g. the payload sphere)."""
+    for i, s in enumerate(np.asarray(scale, dtype=float)):
+        with anim.at_frame(vis, i) as frame:
+            frame[node].set_property("scale", "vector3", [float(s)] * 3)
+
+
+def add_trail(anim: Any, vis: Any, node: str, tip: np.ndarray) -> None:
+    """The tip path ``tip`` (N frames, 3) [m] as pieces under ``node``, each shown from its last frame."""
+    from arc_pin.viz import geometry as geo
+
+    vis[node].delete()
+    for c, (start, stop) in enumerate(trail_chunks(len(tip))):
+        piece = f"{node}/{c}"
+        vis[piece].set_object(geo.polyline(tip[start : stop + 1], geo.ACTUAL_PATH_COLOR, 2.0))
+        with anim.at_frame(vis, 0) as frame:
+            frame[piece].set_property("visible", "boolean", False)
+        with anim.at_frame(vis, stop) as frame:
+            frame[piece].set_property("visible", "boolean", True)
 
 
 def _playable(result: Any) -> bool:

@@ -23,7 +23,7 @@ from arc_pin.errors import FrameError, NonFiniteError, ShapeError, ViewerError
 from arc_pin.io import atomic_path
 from arc_pin.viz import geometry as geo
 from arc_pin.viz.browser import headless_chromium
-from arc_pin.viz.playback import checked_motion, frame_samples, trail_chunks
+from arc_pin.viz.playback import add_trail, animation, checked_motion, frame_samples, scale_keys
 from arc_pin.viz.server import Connection, import_meshcat
 
 __all__ = ["Viewer"]
@@ -389,9 +389,11 @@ class Viewer:
             self._vis[f"{_ROOT}/ghost"].set_property("visible", bool(show_ghost))
             if paths:
                 self._draw_paths(q, qd, actual=not trail)
-            anim = self._animation(idx, fps, q, qd if show_ghost else None, scale)
+            anim = animation(self._vis, idx, fps, (self._viz, q), (self._ghost, qd) if show_ghost else None)
+            if scale is not None:
+                scale_keys(anim, self._vis, f"{_ROOT}/robot/visuals/payload/<object>", scale[idx])
             if paths and trail:
-                self._draw_trail(anim, self.ee_positions(q[idx]))
+                add_trail(anim, self._vis, f"{_ROOT}/paths/trail", self.ee_positions(q[idx]))
             self.q = q[-1].copy()
             self._vis.set_animation(anim, play=True, repetitions=repetitions)
         return duration
@@ -419,41 +421,6 @@ class Viewer:
                 self.show_path(self.ee_positions(q[sel]), name="actual", color=geo.ACTUAL_PATH_COLOR)
             if qd is not None:
                 self.show_path(self.ee_positions(qd[sel]), name="desired", color=geo.DESIRED_PATH_COLOR)
-
-    def _draw_trail(self, anim: Any, tip: np.ndarray) -> None:
-        """The actual tip path ``tip`` (one point per frame) in pieces, each shown from its last frame."""
-        for c, (start, stop) in enumerate(trail_chunks(len(tip))):
-            node = f"{_ROOT}/paths/trail/{c}"
-            self._vis[node].set_object(geo.polyline(tip[start : stop + 1], geo.ACTUAL_PATH_COLOR, 2.0))
-            with anim.at_frame(self._vis, 0) as frame:
-                frame[node].set_property("visible", "boolean", False)
-            with anim.at_frame(self._vis, stop) as frame:
-                frame[node].set_property("visible", "boolean", True)
-
-    def _animation(
-        self, idx: np.ndarray, fps: float, q: np.ndarray, qd: np.ndarray | None, scale: np.ndarray | None
-    ) -> Any:
-        """A Meshcat animation whose frame i shows sample ``idx[i]`` (robot, ghost at qd, payload size)."""
-        from meshcat.animation import Animation
-
-        anim = Animation(default_framerate=fps)
-        try:
-            for i, k in enumerate(idx):
-                with anim.at_frame(self._vis, i) as frame:
-                    self._viz.viewer = frame
-                    self._viz.display(q[k])
-                    if scale is not None:
-                        s = float(scale[k])
-                        node = frame[f"{_ROOT}/robot/visuals/payload/<object>"]
-                        node.set_property("scale", "vector3", [s, s, s])
-                    if qd is not None:
-                        self._ghost.viewer = frame
-                        self._ghost.display(qd[k])
-        finally:
-            self._viz.viewer = self._vis
-            if self._ghost is not None:
-                self._ghost.viewer = self._vis
-        return anim
 
     # -- export, Jupyter, browser ------------------------------------------------------------------
     def static_html(self) -> str:
