@@ -34,9 +34,9 @@ def test_gravity_matters_for_the_payload(panda):
             pin.computeGeneralizedGravity(loaded.model, d1, traj(t)[0])
             - pin.computeGeneralizedGravity(panda.model, d0, traj(t)[0])
         ).max()
-        for t in (0.0, 1.0, 2.0)
+        for t in np.arange(0.0, 5.0, 0.25)  # one period of the 0.2 Hz multi-sine
     )
-    assert g > 5.0
+    assert g > 3.0  # the run starts at the least-gravity offset (arm_setup), 2 kg still weighs > 3 N·m
 
 
 def test_panda_dcarc_payload_estimate_converges():
