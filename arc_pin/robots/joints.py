@@ -9,7 +9,9 @@ r"""The kinematic structure of a description: continuous, mimic and locked joint
 * mimic joints and the joints they mimic are locked (Pinocchio 4.1's ``aba`` and
   ``computeJointTorqueRegressor`` refuse ``JointModelMimic``), as are the ``lock_joints``, by
   ``pin.buildReducedModel`` at the mimicked joint's neutral value clipped into its limits
-  (the mimic joint at multiplier·q + offset): their bodies merge into their parents;
+  (the mimic joint at multiplier·q + offset): their bodies merge into their parents. A joint
+  mimicked only by fixed joints (talos_arm's gripper drive) is locked too, as a gripper, unless
+  ``keep_mimic=True``, which keeps it (and raises only for moving mimic joints);
 * a floating or planar joint left unlocked (:class:`FloatingBaseError`), any other joint that is not
   1-DoF (:class:`JointError`) or nothing left moving (:class:`NoMovingJointError`) is refused.
 """
@@ -129,24 +131,28 @@ def _lock_values(
             )
         values[name] = v
     mimic = _urdf.mimic_joints(desc)
-    if mimic and keep_mimic:
-        pairs = ", ".join(f"{s} mimics {m}" for s, (m, _, _) in mimic.items())
-        raise MimicJointError(
-            f"{what} has mimic joints ({pairs}): Pinocchio 4.1 cannot simulate or regress mimic joints "
-            "(aba and computeJointTorqueRegressor refuse JointModelMimic), and driving them as independent "
-            "joints would be a different robot. Load without keep_mimic/keep_fingers (they are then locked "
-            "at their neutral value) or lock them where you want: lock_joints={'<joint>': value}"
-        )
+    if keep_mimic:
+        if mimic:
+            pairs = ", ".join(f"{s} mimics {m}" for s, (m, _, _) in mimic.items())
+            raise MimicJointError(
+                f"{what} has mimic joints ({pairs}): Pinocchio 4.1 cannot simulate or regress mimic joints "
+                "(aba and computeJointTorqueRegressor refuse JointModelMimic), and driving them as "
+                "independent joints would be a different robot. Load without keep_mimic/keep_fingers (they "
+                "are then locked at their neutral value) or lock them where you want: "
+                "lock_joints={'<joint>': value}"
+            )
+        return values
     auto = []
+    for master in _urdf.mimicked_joints(desc):  # a gripper's drive, also when only fixed joints mimic it
+        if master not in values and model.existJointName(master):
+            values[master] = neutral[_joint_q(model, master)].copy()
+            auto.append(master)
     for slave, (master, mult, off) in mimic.items():
-        for name in (master, slave):
-            if name not in values and model.existJointName(name):
-                if name == slave and master in values:
-                    v = mult * values[master] + off
-                    values[name] = np.clip(v, lo[_joint_q(model, name)], hi[_joint_q(model, name)])
-                else:
-                    values[name] = neutral[_joint_q(model, name)].copy()
-                auto.append(name)
+        if slave not in values and model.existJointName(slave):
+            sl = _joint_q(model, slave)
+            v = mult * values[master] + off if master in values else neutral[sl]
+            values[slave] = np.clip(v, lo[sl], hi[sl])
+            auto.append(slave)
     if auto:
         _log.info(
             "%s: mimic joints and the joints they mimic are locked (Pinocchio 4.1 cannot simulate them): %s",
@@ -193,7 +199,7 @@ def build_kinematics(
         name: the robot's name for the messages.
         free_flyer: add a free-flyer root joint :data:`ROOT_JOINT` (example-robot-data's floating bases).
         lock_joints: names, or name -> value; see :func:`arc_pin.robots.load_robot`.
-        keep_mimic: raise :class:`MimicJointError` if there are mimic joints.
+        keep_mimic: do not lock mimic groups; :class:`MimicJointError` if a moving joint mimics another.
     """
     what = f"robot {name!r}"
     user = _user_locks(lock_joints)

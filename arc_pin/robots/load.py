@@ -250,8 +250,10 @@ def load_robot(
             mapping name -> value [rad or m; a free-flyer takes 7 numbers], removed with
             ``pin.buildReducedModel`` (their bodies merge into their parents). An example-robot-data
             robot with a floating base has a free-flyer ``"root_joint"``: lock it to bolt the base.
-        keep_mimic: mimic joints are always locked with the joint they mimic (Pinocchio 4.1 cannot
-            simulate or regress them); ``True`` raises :class:`MimicJointError` if there are any.
+        keep_mimic: by default mimic joints are locked with the joint they mimic (Pinocchio 4.1
+            cannot simulate or regress them; a joint mimicked only by fixed joints, a gripper's
+            drive, is locked too). ``True`` keeps them, and raises :class:`MimicJointError` if a
+            moving joint mimics another.
         keep_fingers: the former name of ``keep_mimic`` (the Panda's fingers are a mimic pair).
         xacro_args: ``<xacro:arg>`` values for a xacro file.
         package_dirs: extra folders for ``package://`` and relative mesh names (searched first).

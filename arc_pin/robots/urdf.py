@@ -45,6 +45,7 @@ __all__ = [
     "expand_xacro",
     "is_xacro",
     "mimic_joints",
+    "mimicked_joints",
     "moving_joints",
     "pinocchio_xml",
     "read_description",
@@ -384,6 +385,12 @@ def mimic_joints(desc: Description) -> dict[str, tuple[str, float, float]]:
             off = 0.0 if j.mimic.offset is None else float(j.mimic.offset)
             out[j.name] = (str(j.mimic.joint), mult, off)
     return out
+
+
+def mimicked_joints(desc: Description) -> list[str]:
+    """Moving joints that some joint mimics (a fixed one too: a gripper's drive), in file order."""
+    masters = {str(j.mimic.joint) for j in desc.robot.joints if j.mimic is not None}
+    return [j.name for j in desc.robot.joints if j.type in MOVING_TYPES and j.name in masters]
 
 
 # --------------------------------------------------------------------------------------------

@@ -200,3 +200,10 @@ def test_mobile_manipulator_arm_by_locking_wheels_torso_and_head():
     np.testing.assert_allclose(
         pin.computeGeneralizedGravity(arm.model, arm.model.createData(), q), g_full, atol=1e-10
     )
+
+
+def test_a_joint_mimicked_only_by_fixed_joints_is_a_gripper_drive_and_locked():
+    """talos_arm: the fingers are fixed joints that mimic gripper_left_joint."""
+    arm = load_robot("talos_arm", geometry=False)
+    assert "gripper_left_joint" in arm.locked_joints and arm.nv == 6
+    assert load_robot("talos_arm", keep_mimic=True, geometry=False).nv == 7  # no moving mimic joint: kept
