@@ -3,10 +3,12 @@
 For each robot (the bundled SCARA, the UR5, the 7-DoF Panda) this times, in the same run:
 
 * one ``pin.computeJointTorqueRegressor`` call (the reference, ``ratio`` = 1);
-* one :meth:`~arc_pin.simulation.plant.Plant.step` of 1 ms with RK4 (4 ABA calls) and with
-  semi-implicit Euler (1 ABA call), friction on;
+* one :meth:`~arc_pin.simulation.plants.pinocchio.PinocchioPlant.advance` of 1 ms with RK4 (4 ABA
+  calls) and with semi-implicit Euler (1 ABA call), friction on;
 * one control period of :func:`~arc_pin.simulate` with a zero-torque controller and an encoder
-  sensor (the loop overhead every experiment pays on top of its controller).
+  sensor (the loop overhead every experiment pays on top of its controller);
+* with mujoco installed, MuJoCo's bare RK4 ``mj_step`` of 1 ms and
+  :meth:`~arc_pin.simulation.plants.mujoco.MujocoPlant.step` on the same arm (:func:`mujoco_rows`).
 
 The real-time factor is ``1 ms / (time of one 1 ms step)``. Goal (issue 2): Panda RK4 1 ms plant
 step ≥ 40× faster than real time. Nothing here is asserted in tests.
@@ -58,7 +60,7 @@ class _ZeroController:
 
 def run(quick: bool = False, progress: bool = True) -> list[dict]:
     """Benchmark rows (``name, robot, us_p50, us_p99, ratio`` + ``rtf``, ``goal``, ``note``)."""
-    from arc_pin.simulation import Plant, Sensor, simulate
+    from arc_pin.simulation import PinocchioPlant, Sensor, simulate
     from arc_pin.trajectories import Sinusoid
 
     batch, repeats = (200, 15) if quick else (1000, 40)
@@ -103,11 +105,12 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
             }
         )
         tau = pin.computeGeneralizedGravity(model, data, q).copy()
+        rk4_us = float("nan")
         for integ in ("rk4", "semi_implicit"):
-            plant = Plant(robot, integrator=integ)
+            plant = PinocchioPlant(robot, integrator=integ)
 
             def plant_step(p=plant, q=q, v=v, tau=tau):
-                return p.step(0.0, q, v, tau, 1e-3)
+                return p.advance(0.0, q, v, tau, 1e-3)
 
             times = _time_per_call(plant_step, batch=batch, repeats=repeats)
             p50 = float(np.median(times))
@@ -126,6 +129,9 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
                 row["goal_met"] = bool(rtf >= RTF_GOAL)
                 row["note"] += f" (goal >= {RTF_GOAL:.0f}x: {'met' if rtf >= RTF_GOAL else 'NOT met'})"
             rows.append(row)
+            if integ == "rk4":
+                rk4_us = p50
+        rows += mujoco_rows(robot, q, v, tau, ref50=ref50, pin_rk4_us=rk4_us, batch=batch, repeats=repeats)
         # full loop overhead: simulate() with a zero-torque controller and an encoder sensor
         if model.nq == model.nv:
             q0 = pin.neutral(model)
@@ -155,4 +161,44 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
                     "note": f"{1e3 / p50:.0f}x real time, loop + sensor + records",
                 }
             )
+    return rows
+
+
+def mujoco_rows(robot, q, v, tau, *, ref50: float, pin_rk4_us: float, batch: int, repeats: int) -> list[dict]:
+    """MuJoCo's bare RK4 ``mj_step`` of 1 ms and ``MujocoPlant.step``, same arm compiled from the URDF.
+
+    Rows are empty when mujoco is not installed. ``ratio`` is against the regressor call as in the
+    other rows; the note gives the time as a multiple of the Pinocchio plant's RK4 step measured
+    in the same run (``pin_rk4_us``).
+    """
+    try:
+        import mujoco
+
+        from arc_pin.simulation.plants.mujoco import MujocoPlant
+    except ImportError:
+        return []
+    version = mujoco.__version__
+    plant = MujocoPlant(robot, physics_dt=1e-3)
+    plant.reset(0.0, (q, v))
+    model, data = plant.model, plant.data
+    data.ctrl[:] = tau
+    rows = []
+    for name, fn in (
+        ("mujoco mj_step rk4 dt=1ms", lambda: mujoco.mj_step(model, data)),
+        ("MujocoPlant.step rk4 dt=1ms", lambda: plant.step(0.0, tau, 1e-3)),
+    ):
+        plant.reset(0.0, (q, v))  # the same state as the Pinocchio rows (the arm drifts a little)
+        times = _time_per_call(fn, batch=batch, repeats=repeats)
+        p50 = float(np.median(times))
+        rows.append(
+            {
+                "name": name,
+                "robot": getattr(robot, "name", "?"),
+                "us_p50": p50,
+                "us_p99": float(np.percentile(times, 99)),
+                "ratio": p50 / ref50,
+                "rtf": 1e3 / p50,
+                "note": f"{p50 / pin_rk4_us:.2f}x the Pinocchio plant's rk4 step (mujoco {version})",
+            }
+        )
     return rows
