@@ -1,7 +1,8 @@
 """Figures of §8.1.3 (Figs 8.2–8.9): position/force errors, forces, estimates, torques.
 
 Each function takes one :class:`~arc_pin.simulation.result.Result` of
-:func:`arc_pin.constrained.simulate_constrained` or a mapping ``label -> Result`` and returns
+a :class:`~arc_pin.constrained.plant.ConstrainedPlant` run by :func:`arc_pin.simulate` or a
+mapping ``label -> Result`` and returns
 ``(fig, axes)``; the signals come from ``Result.internal`` (``e_p`` [m], ``e_f`` [N], ``lam`` [N],
 ``lam_d`` [N], ``friction`` [N], ``theta_hat_pi``).
 """

@@ -1,6 +1,7 @@
 """Figures of the §8.3 demonstration (unknown-stiffness environment, ``fig-8.3``).
 
-Each function takes a mapping ``label -> Result`` of :func:`arc_pin.constrained.compliant.simulate_compliant`
+Each function takes a mapping ``label -> Result`` of a run of the
+:class:`~arc_pin.constrained.compliant.CompliantPlant` by :func:`arc_pin.simulate`
 (signals from ``Result.internal``: ``f_n``, ``f_nd``, ``e_f`` [N], ``e_p`` [m], ``K_e_hat`` [N/m]) and
 returns ``(fig, axes)``; :func:`all_figures` writes the PNG files.
 """

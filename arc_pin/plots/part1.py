@@ -1,4 +1,4 @@
-r"""Figures of Part I: Figs 3.1-3.9 (§3.5) and 6.1-6.13 (§6.3), from :class:`SampledResult` objects.
+r"""Figures of Part I: Figs 3.1-3.9 (§3.5) and 6.1-6.13 (§6.3), one Result per controller.
 
 Each function draws one figure of the dissertation's kind (a signal of several controllers over
 time) and writes it as PNG with matplotlib's Agg backend (no display needed). The caption line under
@@ -68,7 +68,7 @@ def plot_signal(
     """One component of a recorded signal (``"z"`` or ``"u"`` or any ``signals`` key) per controller.
 
     Args:
-        results: controller name -> :class:`~arc_pin.theory.sampled.SampledResult`.
+        results: controller name -> :class:`~arc_pin.simulation.result.Result`.
         signal: ``"u"``, ``"x"`` or a key of ``result.signals``.
         index: component to draw.
         path: output PNG file.
