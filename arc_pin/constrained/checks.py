@@ -1,9 +1,9 @@
-"""Boundary checks shared by the chapter-8 modules: vectors and scalar/diagonal gains.
+"""Boundary checks of the chapter-8 modules: what chapter 8 adds to :mod:`arc_pin._checks`.
 
-Symmetric positive-definite gain matrices use :func:`arc_pin.control.controller.as_gain_matrix`
-(re-exported here); this module adds what chapter 8 needs besides: state/measurement vectors of a
-given length, scalar gains of the single contact direction (:math:`m = 1`) and diagonal gains of
-the :math:`m` force channels.
+Vectors (:func:`~arc_pin._checks.as_vector`) and symmetric positive-definite gain matrices
+(:func:`~arc_pin._checks.as_gain_matrix`) are the package's one checks module, re-exported here;
+this module adds several vectors at once, scalar gains of the single contact direction
+(:math:`m = 1`) and diagonal gains of the :math:`m` force channels.
 """
 
 from __future__ import annotations
@@ -12,25 +12,10 @@ import math
 
 import numpy as np
 
-from arc_pin.control.controller import as_gain_matrix
-from arc_pin.errors import GainError, NonFiniteError, ShapeError
+from arc_pin._checks import as_gain_matrix, as_vector
+from arc_pin.errors import GainError
 
 __all__ = ["as_vector", "as_vectors", "gain_scalar", "gain_diagonal", "as_gain_matrix"]
-
-
-def as_vector(x, n: int, what: str) -> np.ndarray:
-    """``x`` as a finite float vector of shape ``(n,)`` (a scalar is accepted for ``n = 1``).
-
-    Raises:
-        ShapeError: if ``x`` is not of shape ``(n,)``.
-        NonFiniteError: if an entry is NaN or infinite.
-    """
-    a = np.asarray(x, dtype=float).reshape(-1) if np.ndim(x) <= 1 else np.asarray(x, dtype=float)
-    if a.shape != (n,):
-        raise ShapeError(f"{what} must have shape ({n},); got {np.shape(x)}")
-    if not np.all(np.isfinite(a)):
-        raise NonFiniteError(f"{what} must be finite; got {a}")
-    return a
 
 
 def as_vectors(*items) -> list[np.ndarray]:

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
@@ -111,6 +112,7 @@ class CompliantPlant:
         self.surface = surface
         self.nv = self.model.nv
         self.stiffness = _finite_pos("stiffness K_e [N/m]", stiffness)
+        self._r_fe: Callable[[float], float] | None
         if callable(r_fe):
             self._r_fe = r_fe
             self.r_fe_constant = None
@@ -138,6 +140,7 @@ class CompliantPlant:
     def r_fe(self, t: float) -> float:
         r"""Equilibrium :math:`r_{fe}(t)` [m] of the undeformed environment."""
         if self._r_fe is None:
+            assert self.r_fe_constant is not None  # one of the two is set in __init__
             return self.r_fe_constant
         v = float(self._r_fe(t))
         if not math.isfinite(v):
@@ -218,7 +221,7 @@ class CompliantPlant:
     def reset(self, t0: float, state0: object = None) -> None:
         """Time ``t0`` [s] and the state ``state0 = (q, dq)`` [rad, rad/s] (``dq = None``: at rest)."""
         try:
-            q, dq = state0  # type: ignore[misc]
+            q, dq = cast("tuple[Any, Any]", state0)
         except (TypeError, ValueError):
             raise ShapeError("CompliantPlant.reset needs state0 = (q, dq)") from None
         self._q, self._dq = (

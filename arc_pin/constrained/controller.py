@@ -152,13 +152,14 @@ class ConstrainedARC:
         self.friction = friction
         p = model.p if friction == "adaptive" else model.p - 1
         self.theta_c0 = as_vector(theta_c0, p, "theta_c0")
+        self.proj: SmoothProjection | BoxProjection
         if projection == "smooth":
-            self.proj = SmoothProjection(lower, upper, eps_theta)
-            margin = self.proj.eps
+            smooth = SmoothProjection(lower, upper, eps_theta)
+            self.proj, margin = smooth, smooth.eps
         elif projection == "box":
-            self.proj = BoxProjection(lower, upper)
-            margin = np.zeros(p)
-            if not self.proj.contains(self.theta_c0):
+            box = BoxProjection(lower, upper)
+            self.proj, margin = box, np.zeros(p)
+            if not box.contains(self.theta_c0):
                 raise GainError(
                     f"theta_c0 = {self.theta_c0.tolist()} must lie in the box for projection='box'"
                 )
@@ -190,7 +191,9 @@ class ConstrainedARC:
 
         :math:`\hat\theta_{c\pi} = \pi(\hat\theta_c)` (smooth), or :math:`\hat\theta_c` itself (box).
         """
-        return self.proj(self.theta_hat) if self.projection == "smooth" else self.theta_hat.copy()
+        if isinstance(self.proj, SmoothProjection):
+            return self.proj(self.theta_hat)
+        return self.theta_hat.copy()
 
     def reset(self, t0: float, y: Measurement) -> None:
         r"""Set the initial states from the first measurement ``y = (q, dq, [λ, F_t])``.
@@ -277,7 +280,7 @@ class ConstrainedARC:
         self.I_f += dt * e_f
         if self.adapt:
             rate = -self.gamma * (Y_c.T @ sigma)
-            if self.projection == "box":
+            if isinstance(self.proj, BoxProjection):
                 self.theta_hat = self.proj.step(self.theta_hat, self.proj.rate(self.theta_hat, rate), dt)
             else:
                 self.theta_hat = self.theta_hat + dt * rate

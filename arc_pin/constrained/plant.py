@@ -37,6 +37,7 @@ would (``Measurement.force`` = :math:`[\lambda, F_t]`).
 from __future__ import annotations
 
 import math
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
@@ -51,7 +52,7 @@ from arc_pin.simulation.integrators import arm_state_add, rk4
 
 __all__ = ["ConstrainedPlant", "static_preload"]
 
-#: :math:`|\Phi|` [m] beyond which the end effector has left the rigid surface (a DivergenceError, signal "phi")
+#: :math:`|\Phi|` [m] beyond which the end effector has left the surface (DivergenceError, signal "phi")
 LEFT_SURFACE = 1e-2
 
 
@@ -188,7 +189,7 @@ class ConstrainedPlant:
         if state0 is None:
             raise ShapeError("ConstrainedPlant.reset needs state0 = (q, dq[, u_held]) on the surface")
         try:
-            q, dq, *rest = state0  # type: ignore[misc]
+            q, dq, *rest = cast("tuple[Any, ...]", state0)
         except (TypeError, ValueError):
             raise ShapeError("state0 must be (q, dq) or (q, dq, u_held)") from None
         if len(rest) > 1:

@@ -330,6 +330,7 @@ class StiffnessARC:
         dqr = Ji @ b
         ddqr = Ji @ (a - s.dJq @ dqr)
         sp, m, d = self.model.space, self.model.model, self.model.data
+        assert sp is not None  # checked in __init__
         f0, Y = sp.regressor(m, d, s.q, s.dq, dqr, ddqr, check=False)
         return Ji.T @ f0, Ji.T @ Y
 
@@ -337,6 +338,7 @@ class StiffnessARC:
         r""":math:`M_r a = f_{0a} + Y_a\theta` (gravity removed by a second call at zero acceleration)."""
         Ji = s.Jq_inv
         sp, m, d = self.model.space, self.model.model, self.model.data
+        assert sp is not None  # checked in __init__
         z = np.zeros(self.nv)
         f1, Y1 = sp.regressor(m, d, s.q, z, z, Ji @ a, check=False)
         f0, Y0 = sp.regressor(m, d, s.q, z, z, z, check=False)

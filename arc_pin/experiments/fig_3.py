@@ -20,6 +20,7 @@ Readings of values the text lost (U1, U2 of docs/readings.md):
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -47,7 +48,7 @@ def make_controllers(
     r"""The three controllers of §3.5 with :math:`\varepsilon = (0.5\eta, \eta)` (reading of U1)."""
     S = section_3_5_system(d1M, d2M)
     yd = 0.1 * sp.sin(0.5 * sp.pi * S.ts)
-    common = dict(
+    common: dict[str, Any] = dict(
         k=[5.0, 5.0],
         eps=[0.5 * eta, eta],
         w=[1.0, 0.5],
@@ -116,7 +117,8 @@ def run_all(
 ) -> tuple[dict, dict]:
     """All cases × controllers: returns (data, results) keyed ``[case][controller]``."""
     ctrls = make_controllers(eta)
-    data, results = {}, {}
+    data: dict[str, dict] = {}
+    results: dict[str, dict] = {}
     for key, d in (cases or CASES).items():
         data[key], results[key] = {}, {}
         for name, c in ctrls.items():
@@ -134,7 +136,7 @@ def check_claims(data: dict, quick_horizon: float | None = None) -> list[tuple[s
         quick_horizon: horizon [s] of a quick run (the claims about the final accuracy and the
             convergence of the estimates are then ``None``), or ``None`` for the full runs.
     """
-    out = []
+    out: list[tuple] = []
 
     def g(c, m, k):
         return data[c][m][k]

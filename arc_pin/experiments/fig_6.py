@@ -25,6 +25,7 @@ The sensitivity check repeats all runs on a 4 s horizon (compared with the first
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -44,7 +45,7 @@ T_FINAL = 8.0
 T_QUICK = 1.0
 T_SENSITIVITY = 4.0
 #: readings of the lost values (U6): default and the alternative used by the sensitivity check
-READINGS = {
+READINGS: dict[str, dict[str, Any]] = {
     "default": {"theta_hat0": [0.0, 12.5], "dM": 2.0, "eps_theta": [1.0, 1.0]},
     "alternative": {"theta_hat0": [-1.0, 10.0], "dM": 3.0, "eps_theta": [0.5, 0.5]},
 }
@@ -127,7 +128,9 @@ def run_all(
     """All cases × controllers: (data, results) keyed ``[case][controller]``."""
     kinds = {kind for kind, _ in (cases or CASES).values()}
     ctrls = {(m, k): make_controller(m, k, reading) for m in CONTROLLERS for k in kinds}
-    data, results = {"_theta_hat0": list((reading or READINGS["default"])["theta_hat0"])}, {}
+    th0: Any = (reading or READINGS["default"])["theta_hat0"]
+    data: dict[str, Any] = {"_theta_hat0": list(th0)}
+    results: dict[str, dict] = {}
     for key, (kind, d) in (cases or CASES).items():
         data[key], results[key] = {}, {}
         for m in CONTROLLERS:
@@ -149,7 +152,7 @@ def check_claims(data: dict, quick_horizon: float | None = None) -> list[tuple[s
         quick_horizon: horizon [s] of a quick run (the claims about the final accuracy, the
             convergence of the estimates and divergence are then ``None``), or ``None``.
     """
-    out = []
+    out: list[tuple] = []
 
     def g(c, m, k):
         return data[c][m][k]
@@ -400,6 +403,7 @@ def reproduce(
     if sensitivity:
         if job is not None:
             data2 = job.get()
+            assert pool is not None  # the pool runs the job
             pool.close()
             pool.join()
         else:

@@ -35,6 +35,7 @@ Plant: RK4 at 0.5 ms, Baumgarte rate 100 rad/s, friction direction smoothed over
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -267,7 +268,11 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     """
     t_final = 0.5 if quick else T_FINAL
     jobs = [(c, d, t_final, CONTROL_DT) for d in (False, True) for c in ("ARC", "DRC")]
-    bar = {"desc": f"fig-8.1 {t_final:g} s", "progress": None if progress else False, "total": len(jobs)}
+    bar: dict[str, Any] = {
+        "desc": f"fig-8.1 {t_final:g} s",
+        "progress": None if progress else False,
+        "total": len(jobs),
+    }
     if quick:
         outs = list(track(map(_one, jobs), unit="run", **bar))
     else:
@@ -314,17 +319,17 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         + ", ".join(f"{case}/{c} {runs[case][c]['max_e_f']:.3g}" for case in runs for c in runs[case]),
     )
     for case in runs:
-        a, d = runs[case]["ARC"], runs[case]["DRC"]
+        a, b = runs[case]["ARC"], runs[case]["DRC"]
         check(
             f"ARC better than DRC in motion ({case}, RMS e_p over the second half)",
-            a["late_rms_e_p"] < d["late_rms_e_p"],
-            f"ARC {a['late_rms_e_p']:.3g} m vs DRC {d['late_rms_e_p']:.3g} m",
+            a["late_rms_e_p"] < b["late_rms_e_p"],
+            f"ARC {a['late_rms_e_p']:.3g} m vs DRC {b['late_rms_e_p']:.3g} m",
             full_horizon=True,
         )
         check(
             f"ARC better than DRC in force ({case}, RMS e_f over the second half)",
-            a["late_rms_e_f"] < d["late_rms_e_f"],
-            f"ARC {a['late_rms_e_f']:.3g} N vs DRC {d['late_rms_e_f']:.3g} N",
+            a["late_rms_e_f"] < b["late_rms_e_f"],
+            f"ARC {a['late_rms_e_f']:.3g} N vs DRC {b['late_rms_e_f']:.3g} N",
             full_horizon=True,
         )
     if jumps or quick:

@@ -21,6 +21,7 @@ errors enter a small ball exponentially and the torque stays bounded; (b) with c
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -118,7 +119,7 @@ def setup(
     )
     model = ConstrainedModel(robot, wall, space, friction_smoothing=1e-3)
     comp = DynamicCompensator(1, Dz=40.0, Az=[[0.0]], Bz=[[1.0]], Cz=[[400.0]])
-    options = dict(
+    options: dict[str, Any] = dict(
         stiffness_bounds=K_E_BOUNDS,
         stiffness0=K_E0,
         theta0=THETA0,

@@ -135,7 +135,7 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     arc = results["ARC"]
     e_f = np.linalg.norm(arc.internal["e_f"], axis=1)
     n = max(1, arc.t.size // 4)
-    checks = {
+    measured = {
         "torque_finite": bool(np.all(np.isfinite(arc.u))),
         "arc_internal_force_error_decays": bool(e_f[-n:].max() < e_f[:n].max()),
         "arc_final_errors_below_drc": bool(
@@ -144,7 +144,9 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
         ),
     }
     # on a quick run the claims about the final accuracy are not judged (None / "n/a")
-    checks, status, verdicts = judge_checks(checks, FULL_HORIZON_CHECKS, t_final if quick else None, T_FINAL)
+    checks, status, verdicts = judge_checks(
+        measured, FULL_HORIZON_CHECKS, t_final if quick else None, T_FINAL
+    )
     lines = [
         f"{NAME}: {DESCRIPTION}",
         f"horizon {t_final} s; object mass {OBJECT_MASS} kg (estimated from {THETA0[-1]} kg)",

@@ -139,12 +139,12 @@ class Result:
         meta = dict(self.meta)
         if self.diverged_at is not None and self.diverged_at > t_end:
             meta["diverged_at"] = meta["diverged_signal"] = None
-        opt = {k: (None if getattr(self, k) is None else getattr(self, k)[m]) for k in _OPTIONAL}
         return Result(
             **{k: getattr(self, k)[m] for k in _ARRAYS},
             internal={k: v[m] for k, v in self.internal.items()},
             meta=meta,
-            **opt,
+            u_cmd=None if self.u_cmd is None else self.u_cmd[m],
+            force=None if self.force is None else self.force[m],
         )
 
     @property
@@ -243,7 +243,8 @@ class Result:
                 **{k: arrays[k] for k in _ARRAYS},
                 internal=internal,
                 meta=side.get("meta", {}),
-                **{k: arrays.get(k) for k in _OPTIONAL},
+                u_cmd=arrays.get("u_cmd"),
+                force=arrays.get("force"),
             )
         except ShapeError as exc:
             raise ResultFileError(f"{npz}: inconsistent arrays: {exc}") from None

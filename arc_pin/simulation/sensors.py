@@ -149,6 +149,7 @@ class Sensor:
             self._res = self._inv_res = None
         else:
             c = _per_joint(self.counts_per_rev, self.nq, "counts_per_rev")
+            assert c is not None  # counts_per_rev is not None here
             if not np.all(np.isfinite(c)) or np.any(c <= 0):
                 raise SimulationError(f"counts_per_rev must be positive [counts/rev], got {c}")
             self._res = 2.0 * math.pi / c

@@ -63,8 +63,8 @@ from arc_pin.control.projection import SmoothProjection, SmoothProjectionCk
 from arc_pin.control.robust import KAPPA
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, ShapeError, SystemDefinitionError
 from arc_pin.protocols import state_of
-from arc_pin.simulation.plants.statespace import StateSpacePlant
 from arc_pin.simulation.integrators import rk4
+from arc_pin.simulation.plants.statespace import StateSpacePlant
 
 MODES = ("ARC", "DRC", "AC")
 
@@ -303,7 +303,7 @@ class BacksteppingController:
                 raise ShapeError(f"filter_beta must have n = {n} entries; got {fb.shape}")
             if np.any(np.real(np.roots(np.r_[1.0, fb])) >= 0):
                 raise GainError(f"reference filter s^n + beta_1 s^(n-1) + ... must be Hurwitz; got {fb}")
-            self.filter_beta = fb
+            self.filter_beta: np.ndarray | None = fb
         else:
             self.filter_beta = None
         self.initialize = initialize
@@ -378,7 +378,11 @@ class BacksteppingController:
             """Known time derivative through t and the reference states (3.43)."""
             return sp.diff(a, ts) + sum(sp.diff(a, R[m]) * R[m + 1] for m in range(n))
 
-        z, omega, alphas, dalpha_dth, h_list = [], [], [], [], []
+        z: list[sp.Expr] = []
+        omega: list = []
+        alphas: list[sp.Expr] = []
+        dalpha_dth: list = []
+        h_list: list[sp.Expr] = []
         tau = [sp.Integer(0)] * p
         alpha_prev = R[0]
         for i in range(n):
@@ -497,8 +501,9 @@ class BacksteppingController:
     def _ref_rhs(self, t: float, r: np.ndarray) -> np.ndarray:
         """Reference filter (3.43): x1d^(n) = yd^(n) + Σ β_k (yd^(n-k) - x1d^(n-k))."""
         y = self._yd(t)
-        n = self.n
-        top = y[n] + sum(self.filter_beta[k - 1] * (y[n - k] - r[n - k]) for k in range(1, n + 1))
+        n, beta = self.n, self.filter_beta
+        assert beta is not None  # the filter exists only with filter_beta
+        top = y[n] + sum(beta[k - 1] * (y[n - k] - r[n - k]) for k in range(1, n + 1))
         return np.r_[r[1:], top]
 
     def _R_full(self, t: float) -> np.ndarray:
@@ -532,7 +537,7 @@ class BacksteppingController:
                     R[i] = 1.0
                     a1 = self._alpha_num(*self._arg_values(x, self.theta_hat, R, t0))[i - 1]
                     self.r[i] = (x[i] - a0) / (a1 - a0)
-        self._sig = {}
+        self._sig: dict[str, np.ndarray] = {}
         self._reset_done = True
 
     def control(self, t: float, x) -> tuple[float, dict]:

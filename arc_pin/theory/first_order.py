@@ -84,7 +84,7 @@ class FirstOrderSystem:
     phi: Callable
     theta_min: np.ndarray
     theta_max: np.ndarray
-    delta: Callable | float = 0.0
+    delta: Callable | float = 0.0  # a callable (x, t) -> float after __post_init__
 
     def __post_init__(self):
         if not callable(self.phi):
@@ -117,7 +117,7 @@ class FirstOrderSystem:
         return np.atleast_1d(np.asarray(self.phi(x, t), dtype=float))
 
     def plant(self, theta, disturbance: Callable | None = None) -> Callable:
-        r"""The true plant :math:`f(t, x, u)` (the right-hand side of a state-space plant, see :meth:`as_plant`).
+        r"""The true plant :math:`f(t, x, u)` (the right-hand side of a state-space plant; :meth:`as_plant`).
 
         Args:
             theta: true parameters, shape (p,).
@@ -246,13 +246,13 @@ class FirstOrderController:
                 f"its bound (2.9); got theta_hat0 = {th0}"
             )
         if projection == "box":
-            self.box = BoxProjection(system.theta_min, system.theta_max)
+            self.box: BoxProjection | None = BoxProjection(system.theta_min, system.theta_max)
             if not self.box.contains(th0):
                 raise BoundsError(
                     f"with the discontinuous projection (7.28) theta_hat0 must lie in "
                     f"[{system.theta_min}, {system.theta_max}]; got {th0}"
                 )
-            self.pi = None
+            self.pi: SmoothProjection | None = None
             self.theta_M = system.theta_max - system.theta_min
         else:
             self.box = None
@@ -293,7 +293,9 @@ class FirstOrderController:
         if self.mode == "AC":
             return 0.0
         thM = self.theta_M if self.mode == "ARC" else self.system.theta_max - self.system.theta_min
-        return float(thM @ np.abs(self.system.regressor(x, t)) + self.system.delta(x, t))
+        delta = self.system.delta
+        assert callable(delta)
+        return float(thM @ np.abs(self.system.regressor(x, t)) + delta(x, t))
 
     def epsilon(self, t: float) -> float:
         r"""The accuracy :math:`\varepsilon(t)` of the robust term."""
@@ -324,7 +326,7 @@ class FirstOrderController:
             self.xc = corollary1_initial_state(self.Cc, x - xd)
         else:
             self.xc = np.zeros(nc)
-        self._sig = {}
+        self._sig: dict[str, np.ndarray] = {}
         self._reset_done = True
 
     def control(self, t: float, x: float) -> tuple[float, dict]:

@@ -57,6 +57,7 @@ Controllers: ``"ARC"``, ``"DRC"`` (no adaptation), ``"AC"`` (:math:`h_i = 0`, :m
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -64,8 +65,8 @@ import sympy as sp
 from arc_pin.control.projection import SmoothProjection
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, ShapeError, SystemDefinitionError
 from arc_pin.protocols import state_of
-from arc_pin.simulation.plants.statespace import StateSpacePlant
 from arc_pin.simulation.integrators import rk4
+from arc_pin.simulation.plants.statespace import StateSpacePlant
 
 MODES = ("ARC", "DRC", "AC")
 
@@ -232,10 +233,11 @@ class MimoSemiStrictSystem:
             raise SystemDefinitionError(f"D{layer} depends on {sorted(map(str, M.free_symbols - allowed))}")
         return M
 
-    def evaluate(self, x1, x2, t: float) -> dict[str, np.ndarray]:
+    def evaluate(self, x1, x2, t: float) -> dict[str, Any]:
         """All model matrices at (x, t) as float arrays (``B1j`` a list of (m1, m1))."""
         vals = self._flat(list(map(float, x1)), list(map(float, x2)), float(t))
-        out, i = {}, 0
+        out: dict[str, Any] = {}
+        i = 0
         for name, shape in self._parts:
             n = shape[0] * shape[1]
             out[name] = np.asarray(vals[i : i + n], dtype=float).reshape(shape)
@@ -553,7 +555,7 @@ class MimoController:
         else:
             yd1, dyd1, _, yd2, _ = self._yd(t0)
             self.s = np.concatenate([yd1, dyd1, yd2])
-        self._sig = {}
+        self._sig: dict[str, np.ndarray] = {}
         self._reset_done = True
 
     def control(self, t: float, x) -> tuple[np.ndarray, dict]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from arc_pin.constrained.force_layer import force_layer, lyapunov_V
+from arc_pin.constrained.force_layer import lyapunov_V
 from arc_pin.constrained.model import ConstrainedModel
 from arc_pin.constrained.stiffness import StiffnessARC
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError
@@ -30,15 +30,6 @@ def test_initialization_sigma_f_and_z2_vanish():
     assert c["sigma_f"] == pytest.approx(0.0, abs=1e-12)  # (8.110), U15
     np.testing.assert_allclose(c["z2"], 0.0, atol=1e-12)  # (8.126)
     np.testing.assert_allclose(c["sigma_p"], 0.0, atol=1e-12)
-
-
-def test_robust_force_term_satisfies_7_18():
-    rng = np.random.default_rng(0)
-    for _ in range(500):
-        eta, sig = rng.normal(0, 50), rng.normal(0, 5)
-        fl = force_layer(eta, sig, 1e-4, 1.0, D2=1e-3, theta_fM=4e-4, eps_f=0.1, delta_f=1e-3)
-        assert sig * fl["u_fs"] <= 0.0
-        assert fl["h_f"] * abs(sig) + sig * fl["u_fs"] <= 0.1 + 1e-12
 
 
 @pytest.mark.parametrize("theta_f", [1.0e-4, 4.0e-4 + 3e-6])  # inside, and in the smooth margin

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
@@ -129,7 +130,7 @@ class PinocchioPlant:
             q, v = pin.neutral(self.model), np.zeros(self.nv)
         else:
             try:
-                q_in, v_in = state0  # type: ignore[misc]
+                q_in, v_in = cast("tuple[Any, Any]", state0)
             except (TypeError, ValueError):
                 raise ShapeError("state0 must be None or a pair (q, dq)") from None
             q, v = as_vector(q_in, self.nq, "q0").copy(), as_vector(v_in, self.nv, "dq0").copy()
