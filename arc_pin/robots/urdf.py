@@ -328,6 +328,16 @@ def check_description(desc: Description) -> None:
             )
     names = {j.name for j in desc.robot.joints}
     for j in desc.robot.joints:
+        if not _finite(j.origin):
+            raise JointError(
+                f"{where}: joint {j.name!r} has a non-finite <origin>; expected finite xyz [m] and rpy [rad]"
+            )
+        dyn = j.dynamics
+        if dyn is not None and not (_finite(dyn.damping) and _finite(dyn.friction)):
+            raise JointError(
+                f"{where}: joint {j.name!r} <dynamics> damping={dyn.damping} friction={dyn.friction}, "
+                "expected finite numbers"
+            )
         if j.type not in MOVING_TYPES:
             continue
         axis = np.asarray(j.axis if j.axis is not None else [1.0, 0.0, 0.0], dtype=float)

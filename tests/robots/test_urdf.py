@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 
 import pytest
 
@@ -160,3 +161,21 @@ def test_missing_mesh_is_reported_and_dropped(kit, tmp_path):
     with pytest.warns(UserWarning, match="mesh.*not found.*package://nowhere/x.stl"):
         r = load_robot(kit.write(tmp_path, urdf))
     assert r.missing_meshes == ["package://nowhere/x.stl"] and r.visual_model.ngeoms == 0
+
+
+@pytest.mark.parametrize(
+    "joint_extra, match",
+    [
+        ('<origin xyz="0.3 nan 0"/>', "non-finite <origin>"),
+        ('<dynamics damping="nan"/>', "<dynamics> damping=nan"),
+    ],
+)
+def test_nan_in_a_joint_names_the_joint(kit, tmp_path, joint_extra, match):
+    j = (
+        '<joint name="bad_joint" type="revolute"><parent link="base"/><child link="l0"/>'
+        f'{joint_extra}<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+    )
+    with pytest.raises(errors.JointError, match=f"'bad_joint' .*{re.escape(match)}"):
+        load_robot(
+            kit.write(tmp_path, kit.robot(kit.link("base", m=None), kit.link("l0"), j)), geometry=False
+        )
