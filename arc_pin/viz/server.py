@@ -199,10 +199,10 @@ class Connection:
     def __init__(self, zmq_url: str, web_url: str, proc: subprocess.Popen | None = None):
         import zmq
 
-        meshcat = import_meshcat()
-        window = meshcat.visualizer.ViewerWindow.__new__(meshcat.visualizer.ViewerWindow)
-        window.server_proc, window.zmq_url, window.web_url = None, zmq_url, web_url
-        try:
+        try:  # never leave the server behind a failed connection
+            meshcat = import_meshcat()
+            window = meshcat.visualizer.ViewerWindow.__new__(meshcat.visualizer.ViewerWindow)
+            window.server_proc, window.zmq_url, window.web_url = None, zmq_url, web_url
             window.connect_zmq()
             window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(ZMQ_TIMEOUT_S * 1000))
         except BaseException:
