@@ -56,8 +56,6 @@ _log = logging.getLogger("arc_pin.robots")
 
 #: URDF joint types that move (one degree of freedom each).
 MOVING_TYPES = ("revolute", "continuous", "prismatic")
-#: URDF joint types of a mobile base (refused unless locked).
-BASE_TYPES = ("floating", "planar")
 
 
 @dataclass(frozen=True)
@@ -70,6 +68,7 @@ class Description:
         robot: yourdfpy's parse (``robot.links``, ``robot.joints``).
         package_dirs: the folders that resolve ``package://`` and relative mesh names.
         xacro: whether the file was expanded by xacro.
+        meshes: every mesh file name of the description -> the file it resolves to, or ``None``.
     """
 
     path: Path
@@ -83,15 +82,6 @@ class Description:
     def name(self) -> str:
         """The ``<robot name>``."""
         return str(self.robot.name)
-
-    def joint(self, name: str) -> yourdfpy.Joint:
-        """The joint called ``name``."""
-        for j in self.robot.joints:
-            if j.name == name:
-                return j
-        raise JointError(
-            f"{self.path.name}: no joint {name!r}; joints: {[j.name for j in self.robot.joints]}"
-        )
 
     @property
     def missing_meshes(self) -> list[str]:
@@ -127,7 +117,7 @@ def captured_stderr() -> Iterator[io.StringIO]:
 # --------------------------------------------------------------------------------------------
 def is_xacro(path: Path, text: str) -> bool:
     """Whether the file needs xacro: a ``.xacro`` name, or ``xacro:`` tags in its text."""
-    return path.suffix == ".xacro" or path.name.endswith(".urdf.xacro") or "<xacro:" in text
+    return path.suffix == ".xacro" or "<xacro:" in text
 
 
 def expand_xacro(path: Path, args: Mapping[str, str] | None = None, package_dirs: Sequence[str] = ()) -> str:
