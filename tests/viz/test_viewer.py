@@ -128,3 +128,15 @@ def test_viewer_is_closed_when_garbage_collected(robot, probe):
     del v
     gc.collect()
     assert not probe.alive(pid)
+
+
+def test_an_example_robot_data_wrapper_is_drawn_from_its_own_geometry():
+    import example_robot_data as erd
+
+    wrapper = erd.load("double_pendulum")  # a pinocchio RobotWrapper: model, visual_model, collision_model
+    with Viewer(wrapper, ghost=False) as v:
+        assert [g.name for g in v.visual_model.geometryObjects] == [
+            g.name for g in wrapper.visual_model.geometryObjects
+        ]
+        v.display(np.array([0.4, -0.7]))
+        np.testing.assert_allclose(v.q, [0.4, -0.7])
