@@ -4,7 +4,9 @@ every example-robot-data robot by name."""
 from __future__ import annotations
 
 import os
+import re
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -72,8 +74,27 @@ def test_example_robot_data_urdf_by_path_keeps_its_meshes(panda):
         assert g.parentJoint < r.model.njoints  # the geometry of the reduced (7-joint) model
 
 
+def _documented() -> dict[str, str]:
+    """docs/robots.md's table of every example-robot-data robot: name -> "nq, nv" or the error class."""
+    text = (Path(__file__).parents[2] / "docs" / "robots.md").read_text()
+    table = text[text.index("**Every example-robot-data robot, loaded by name**") :]
+    rows = {}
+    for line in table.splitlines()[1:]:
+        if line.startswith("| `"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            outcome = cells[2] if cells[1] == "loads" else re.match(r"`(\w+)`", cells[3]).group(1)
+            for name in re.findall(r"`([\w-]+)`", cells[0]):
+                rows[name] = outcome
+        elif rows and not line.strip():
+            break
+    return rows
+
+
+DOCUMENTED = _documented()
+
+
 @pytest.mark.parametrize("name", example_robot_data_names())
-def test_every_example_robot_data_robot_loads_or_is_refused_by_name(name):
+def test_every_example_robot_data_robot_loads_or_is_refused_as_documented(name):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
@@ -83,7 +104,9 @@ def test_every_example_robot_data_robot_loads_or_is_refused_by_name(name):
                 exc, (errors.FloatingBaseError, errors.URDFError, errors.JointError, errors.InertiaError)
             )
             assert name in str(exc) or ".urdf" in str(exc)
+            assert DOCUMENTED[name] == type(exc).__name__
             return
+    assert DOCUMENTED[name] == f"{r.nq}, {r.nv}"
     assert r.nq == r.nv >= 1
     for i in range(1, r.model.njoints):
         assert r.model.joints[i].nq == 1
