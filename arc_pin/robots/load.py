@@ -22,7 +22,7 @@ import logging
 import os
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -298,7 +298,7 @@ def load_robot(
     side = _sidecar(src.path)
     _joint_data(model, side, src.path.name, armature=armature, viscous=viscous, coulomb=coulomb)
     given = _set_limits(model, effort_limit, velocity_limit, what)
-    check_model_inertias(model, strict=strict, what=what)
+    repairs = check_model_inertias(model, strict=strict, what=what)
     check_mass_matrix(
         model, np.clip(pin.neutral(model), model.lowerPositionLimit, model.upperPositionLimit), what
     )
@@ -307,6 +307,8 @@ def load_robot(
     law_spec = side.get("payload_law")
     metadata = dict(side.get("metadata", {}))
     metadata.update(source=src.kind, urdf=str(src.path))
+    if repairs:  # a run on a repaired model says so
+        metadata["inertia_repairs"] = [asdict(r) for r in repairs]
     if law_spec is not None:
         metadata["payload_law"] = law_spec
     if desc.missing_meshes:

@@ -82,3 +82,5 @@ def test_lenient_load_repairs_an_inconsistent_moving_link(tmp_path):
     with pytest.warns(UserWarning, match=r"j1: relative change \d\.\d+e-\d+, mass 1 -> "):
         r = load_robot(path, strict=False, geometry=False)
     assert pseudo_inertia_min_eigenvalue(r.model.inertias[1]) > -1e-12
+    (rep,) = r.metadata["inertia_repairs"]
+    assert rep["joint"] == "j1" and rep["relative_change"] > 0 and rep["mass_before"] == pytest.approx(1.0)
