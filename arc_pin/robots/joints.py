@@ -231,5 +231,5 @@ def build_kinematics(
         model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
     except ValueError as exc:  # e.g. a joint and a link with the same name
         raise JointError(f"{what}: Pinocchio cannot lock {sorted(locks)}: {exc}") from None
-    _check_joints(model, f"{what} ({desc.path.name})", list(locks))
+    _check_joints(model, f"{what} ({desc.path.name})", [*bolted, *locks])
     return Kinematics(full, model, {**bolted, **locks}, lock_ids, q_ref)
