@@ -60,8 +60,13 @@ def arm_setup(robot, seed: int = 0, payload_bound: float | None = None):
     """The run's payload box [0, m̄] and its exciting trajectory, feasible at m̄ by construction.
 
     m̄ is ``payload_bound`` or the largest of :data:`PAYLOAD_LADDER` for which
-    :func:`~arc_pin.trajectories.exciting_trajectory` finds a trajectory whose worst-case torque
-    over [0, m̄] stays within 60 % of every effort limit.
+
+    * :func:`~arc_pin.trajectories.exciting_trajectory` finds a trajectory whose worst-case torque
+      over [0, m̄] stays within 60 % of every effort limit (*feasible*), and
+    * the default-gain rule (:func:`~arc_pin.control.defaults.gain_inertia`, at DCARC's rates)
+      reaches the feedback stiffness that the model mismatch at m̄ asks on every joint within the
+      sampling limit (*controllable*: no "stiffness below" note). If no feasible bound is
+      controllable, the smallest feasible one is used (the run's verdict will tell).
 
     Returns:
         ``(trajectory, m̄)``.
@@ -69,21 +74,31 @@ def arm_setup(robot, seed: int = 0, payload_bound: float | None = None):
     Raises:
         InfeasibleError: not even the smallest bound of the ladder (or the given one) is feasible.
     """
+    from arc_pin.control.defaults import SCARA_M11, gain_inertia
     from arc_pin.errors import InfeasibleError
     from arc_pin.parameters import make_parameter_space
     from arc_pin.trajectories import exciting_trajectory
 
     ladder = (float(payload_bound),) if payload_bound is not None else PAYLOAD_LADDER
-    err = None
+    err, fallback = None, None
     for m in ladder:
         space = make_parameter_space(robot, "payload", lower=0.0, upper=m, nominal=0.0)
         try:
-            return exciting_trajectory(robot, space=space, seed=seed), m
+            traj = exciting_trajectory(robot, space=space, seed=seed)
         except InfeasibleError as exc:
             err = exc
+            continue
+        if payload_bound is not None:
+            return traj, m
+        gi = gain_inertia(robot, traj, space, rate=160.0 / SCARA_M11, kp=40.0)
+        fallback = (traj, m)
+        if np.all(gi.stiffness >= 0.95 * gi.stiffness_needed):
+            return traj, m
+    if fallback is not None:
+        return fallback
     raise InfeasibleError(
         f"{robot.name} cannot carry even {ladder[-1]} kg along an exciting trajectory: {err}"
-    )
+    )  # noqa: E501
 
 
 def arm_trajectory(robot, seed: int = 0):

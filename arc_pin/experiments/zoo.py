@@ -110,8 +110,12 @@ def table(rows: list[dict]) -> str:
         runs = r["runs"]
 
         def ef(c, runs=runs):
-            v = runs.get(c, {}).get("eF")
-            return f"{v:.4f}" if v is not None else runs.get(c, {}).get("error", "–")
+            run_c = runs.get(c, {})
+            if run_c.get("eF") is not None:
+                return f"{run_c['eF']:.4f}"
+            if any(r.startswith("diverged") for r in run_c.get("reasons", [])):
+                return "diverged"
+            return run_c.get("error", "–")
 
         est = runs.get("DCARC", {}).get("payload_final")
         outcome = "**accepted**" if r["accepted"] else "fails the acceptance"
