@@ -47,6 +47,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -55,6 +56,9 @@ import pinocchio as pin
 from arc_pin._checks import effort_limits
 from arc_pin.errors import DivergenceError, NonFiniteError, ShapeError, SimulationError, TimingError
 from arc_pin.protocols import Measurement
+
+if TYPE_CHECKING:
+    from arc_pin.robot import Robot
 
 __all__ = ["MujocoPlant", "mujoco_spec"]
 
@@ -89,11 +93,10 @@ def _fix_joint(joint: ET.Element, value: float) -> None:
     joint.set("type", "fixed")
 
 
-def _urdf_xml(robot) -> str:
+def _urdf_xml(robot: Robot) -> str:
     """The robot's URDF without geometry, its locked joints fixed, with MuJoCo compiler options."""
-    text = getattr(robot, "urdf_text", None)  # the text Pinocchio parsed (xacro expanded), if kept
-    if text is not None:
-        root = ET.fromstring(text)
+    if robot.urdf_text is not None:  # the description as loaded (xacro expanded, meshes resolved)
+        root = ET.fromstring(robot.urdf_text)
     elif robot.urdf_path is not None:
         root = ET.parse(robot.urdf_path).getroot()
     else:
@@ -112,11 +115,11 @@ def _urdf_xml(robot) -> str:
         raise SimulationError(
             f"joints {sorted(missing)} of robot {robot.name!r} are not moving joints of its URDF"
         )
-    locked = getattr(robot, "locked_joints", None) or {}
+    locked = robot.locked_joints
     for joint in root.findall("joint"):
         for mimic in joint.findall("mimic"):  # pin.buildModelFromUrdf ignores <mimic>: a free joint
             joint.remove(mimic)
-        name = joint.get("name")
+        name = joint.get("name", "")
         if joint.get("type") in _MOVING and name not in keep:
             # a joint the Robot locked (pin.buildReducedModel), at its value (default 0, the neutral)
             _fix_joint(joint, float(np.ravel(locked.get(name, 0.0))[0]))
@@ -134,7 +137,7 @@ def _urdf_xml(robot) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def _add_payload(spec: mujoco.MjSpec, robot) -> None:
+def _add_payload(spec: mujoco.MjSpec, robot: Robot) -> None:
     """The payload as a body on its frame, a child of the body of the frame's parent joint."""
     payload = robot.payload
     if payload is None or payload.mass == 0.0:
@@ -161,7 +164,7 @@ def _add_payload(spec: mujoco.MjSpec, robot) -> None:
         body.inertia = np.diag(I).copy()
 
 
-def mujoco_spec(robot, *, physics_dt: float = 1e-3, friction: bool = True) -> mujoco.MjSpec:
+def mujoco_spec(robot: Robot, *, physics_dt: float = 1e-3, friction: bool = True) -> mujoco.MjSpec:
     r"""The ``mujoco.MjSpec`` of a Robot: its URDF plus payload, armature, friction, limits, gravity.
 
     Args:
@@ -223,7 +226,7 @@ class MujocoPlant:
 
     def __init__(
         self,
-        robot,
+        robot: Robot,
         *,
         physics_dt: float = 1e-3,
         friction: bool = True,
@@ -309,7 +312,7 @@ class MujocoPlant:
             self.data.qpos[self._qadr] = q
             self.data.qvel[self._vadr] = dq
 
-    def _verify(self, robot, friction: bool) -> None:
+    def _verify(self, robot: Robot, friction: bool) -> None:
         """MuJoCo's q̈(q, q̇, u) against ``pin.aba`` at a seeded random state (frictionloss off)."""
         rng = np.random.default_rng(0)
         q = rng.uniform(-1.0, 1.0, self.nq)
