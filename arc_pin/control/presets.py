@@ -23,12 +23,15 @@ ARCAG      desired (7.65)    Proj (7.28), (7.36)  integrator   (7.22)       K̂�
 :math:`D_z = \omega_\sigma I` (the same corner), :math:`x_\sigma = e`.
 
 **Default gains on any arm** (every one can be overridden, per joint or as a matrix, through
-``**gains``). The §7.4.2 gains were tuned on the SCARA's joint 1, whose inertia is
-:math:`M_{11}(0) = 3.508` kg·m². The defaults keep the same closed-loop *rates* on any arm by
-shaping every torque-valued gain matrix with the mean joint-space inertia
-:math:`\bar M = \frac1N\sum_k M(q_d(t_k))` of the nominal model along the first 10 s of the desired
-trajectory (:func:`inertia_scale`; armature included), and scalar gains with its extreme eigenvalues
-:math:`\underline m = \lambda_{min}(\bar M)`, :math:`\overline m = \lambda_{max}(\bar M)`:
+``options=ControllerOptions(...)`` or the keyword form). The §7.4.2 gains were tuned on the
+SCARA's joint 1, whose inertia is :math:`M_{11}(0) = 3.508` kg·m². The defaults keep the same
+closed-loop *rates* on any arm by shaping every torque-valued gain matrix with the **gain
+inertia** :math:`M_g` of :func:`arc_pin.control.defaults.gain_inertia` (written :math:`\bar M`
+below): the mean inertia along the trajectory, plus the diagonal that the model mismatch at the
+parameter bound asks on light joints, within the sampling / velocity-filter rate limit and the
+effort headroom of the feasibility report (docs/robots.md, "Default gains"). Scalar gains use
+its extreme eigenvalues :math:`\underline m = \lambda_{min}(\bar M)`,
+:math:`\overline m = \lambda_{max}(\bar M)`:
 
 * :math:`K_\sigma = k_\sigma\bar M` with :math:`k_\sigma` [1/s] = 40/3.508 (ASMC), 180/3.508 (SLAC),
   100/3.508 (DCARC, DCRC), 170/3.508 (DCAL), 160/3.508 (NPID);

@@ -2,16 +2,18 @@ r"""One chapter-7 controller on any arm: an unknown payload carried along an exc
 
 ``arc-pin run --robot panda --controller DCARC --uncertain payload`` calls :func:`run`:
 
-* the **plant** is ``load_robot(robot, payload_mass=payload_mass)`` (true payload, 2 kg by default,
-  on the robot's payload law at its tip frame), with the friction of its model;
+* the **payload box** is [0, m̄] with m̄ from :func:`arm_setup` (the largest of 10 ... 0.2 kg that
+  is feasible and controllable on this arm); the **plant** carries the true payload, min(2 kg,
+  m̄/2) by default, on the robot's payload law at its tip frame, with the friction of its model;
 * the **controller** is :func:`~arc_pin.control.presets.make_controller` on the robot *without*
   payload, with θ from ``uncertain`` (``"payload"``: θ = m_p, estimate starting at 0 kg;
   ``"links"``: the standard inertial parameters, estimate starting at the payload-free values),
   the default gains (scaled with the arm's inertia, see :mod:`arc_pin.control.presets`) and the
   model's friction compensated as known when the 1 kHz loop can (see :func:`friction_rate`);
 * the **trajectory** is :func:`~arc_pin.trajectories.exciting_trajectory` (a seeded multi-sine
-  inside the joint position and velocity limits; persistently exciting for the payload), starting
-  from zero tracking error;
+  feasible at m̄ by construction; persistently exciting for the payload), starting from zero
+  tracking error; ``make_controller`` refuses an infeasible run unless ``force``;
+* the report carries a **verdict** (:mod:`arc_pin.verdict`); a diverged run is a failed verdict;
 * ideal sensing (no quantization) at 1 ms, torques saturated at the effort limits; physics
   sub-steps and the friction model chosen by :func:`friction_rate`.
 
