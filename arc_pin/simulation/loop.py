@@ -439,14 +439,18 @@ def _run(
             u_cmd = u_cmd.reshape(-1)
             if u_cmd.shape != (nu,):
                 raise ShapeError(f"controller.step must return shape ({nu},), got {u_cmd.shape}")
-        if not (float(np.abs(u_cmd).max()) <= limit):
+        if not (float(u_cmd @ u_cmd) <= lim2):
             _diverged("u", u_cmd, t, limit)
         u = sat(u_cmd)
         sig = signals()
-        for key, val in sig.items():
-            v = np.asarray(val, dtype=float)
-            if not (float(np.abs(v).max(initial=0.0)) <= limit):
-                _diverged(key, v, t, limit)
+        # the same guard on every signal: the sum of squares first, entry by entry only if it fails
+        ss = 0.0
+        for val in sig.values():
+            v = np.ravel(val)
+            ss += float(v @ v)
+        if not (ss <= lim2):
+            for key, val in sig.items():
+                _diverged(key, np.asarray(val, dtype=float), t, limit)
         put(k, "q", q, t)
         if dq is not None:
             put(k, "dq", dq, t)

@@ -109,3 +109,59 @@ def test_a_mixed_up_pair_is_refused(tmp_path):
     (tmp_path / "b.json").replace(tmp_path / "a.json")  # a.npz with the side-car of another save
     with pytest.raises(ResultFileError, match="not one pair"):
         Result.load(tmp_path / "a")
+
+
+def _state_space_result(n=11, *, force=False, diverged=None):
+    t = np.arange(n) * 0.1
+    x = np.column_stack((np.cos(t), np.sin(t)))
+    meta = {} if diverged is None else {"diverged_at": diverged, "diverged_signal": "x"}
+    return Result(
+        t=t,
+        q=x,
+        dq=np.zeros((n, 0)),
+        q_meas=x,
+        dq_meas=np.zeros((n, 0)),
+        qd=np.full_like(x, np.nan),
+        dqd=np.zeros((n, 0)),
+        u=t[:, None],
+        theta_hat=np.column_stack((t, 2 * t)),
+        internal={"z": x - 1.0, "h": t[:, None] ** 2},
+        meta=meta,
+        force=np.column_stack((-t,)) if force else None,
+    )
+
+
+def test_state_space_views():
+    r = _state_space_result()
+    np.testing.assert_array_equal(r.x, r.q)  # no velocities: x is the state itself
+    np.testing.assert_array_equal(r.z, r.internal["z"])
+    assert sorted(r.signals) == ["h", "theta_hat", "z"]
+    np.testing.assert_array_equal(r.signals["theta_hat"], r.theta_hat)
+    assert r.diverged_at is None and r.diverged_signal is None
+    arm = _state_space_result()
+    arm.dq = arm.q.copy()
+    np.testing.assert_array_equal(arm.x, np.hstack((arm.q, arm.q)))
+    empty = _state_space_result()
+    empty.internal = {}
+    assert empty.z.shape == (11, 0)
+
+
+def test_until_keeps_the_samples_up_to_a_time_and_the_divergence_only_before_it():
+    r = _state_space_result(force=True, diverged=0.75)
+    a = r.until(0.5)
+    assert a.n_samples == 6 and a.t[-1] == pytest.approx(0.5)
+    np.testing.assert_array_equal(a.force, r.force[:6])
+    np.testing.assert_array_equal(a.internal["h"], r.internal["h"][:6])
+    assert a.diverged_at is None  # the divergence at 0.75 s is after the window
+    assert r.until(1.0).diverged_at == 0.75 and r.until(1.0).diverged_signal == "x"
+
+
+def test_forces_round_trip_and_files_without_forces_still_load(tmp_path):
+    r = _state_space_result(force=True, diverged=0.75)
+    back = Result.load(r.save(tmp_path / "f"))
+    np.testing.assert_array_equal(back.force, r.force)
+    assert back.diverged_at == 0.75 and back.u_cmd is None
+    plain = Result.load(_state_space_result().save(tmp_path / "g"))
+    assert plain.force is None
+    with pytest.raises(ShapeError):
+        _state_space_result().__class__(**{**_state_space_result().__dict__, "force": np.zeros((3, 1))})

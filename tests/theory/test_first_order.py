@@ -210,3 +210,27 @@ def test_divergence_is_reported_with_time_and_signal():
 
 def test_kappa_matches_robust_module():
     assert KAPPA == pytest.approx(0.2785)
+
+
+def test_controller_protocol_takes_a_measurement_or_the_state():
+    """step(t, Measurement(x)) and step(t, x) are the same law; as_plant is ẋ = f(t, x, u)."""
+    from arc_pin.protocols import Controller, Measurement
+
+    s = system()
+    a = FirstOrderController(
+        s, desired, mode="ARC", k=3.0, gamma=[20.0, 20.0], eps=0.05, eps_theta=0.2, dt=1e-3
+    )
+    b = FirstOrderController(
+        s, desired, mode="ARC", k=3.0, gamma=[20.0, 20.0], eps=0.05, eps_theta=0.2, dt=1e-3
+    )
+    assert isinstance(a, Controller) and a.control_dt == 1e-3
+    a.reset(0.0, Measurement(np.array([0.6])))
+    b.reset(0.0, np.array([0.6]))
+    for k in range(5):
+        x = np.array([0.6 + 0.01 * k])
+        np.testing.assert_array_equal(a.step(k * 1e-3, Measurement(x)), b.step(k * 1e-3, x))
+    np.testing.assert_array_equal(a.theta_hat, b.theta_hat)
+    plant = s.as_plant(THETA, disturbance)
+    assert (plant.n, plant.nu) == (1, 1)
+    x, u, t = np.array([0.3]), np.array([0.2]), 0.7
+    np.testing.assert_allclose(plant.f(t, x, u), THETA @ phi(0.3, t) + disturbance(0.3, t) + 0.2, rtol=1e-15)
