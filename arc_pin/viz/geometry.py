@@ -134,13 +134,26 @@ def _usable(go: Any) -> bool:
     return isinstance(go.geometry, coal.BVHModelBase) and go.geometry.num_vertices > 0
 
 
+def _misplaced(go: Any, model: Any) -> bool:
+    """True if ``go`` cannot hang on ``model``.
+
+    That is: its joint is not one of the model's, or its parent frame (when it names one) belongs to
+    another joint, as for a geometry model built before joints were locked.
+    """
+    if go.parentJoint >= model.njoints:
+        return True
+    f = go.parentFrame
+    unset = f >= 2**63  # GeometryObject(name, joint, placement, shape) leaves the frame unset
+    return not unset and (f >= len(model.frames) or model.frames[f].parentJoint != go.parentJoint)
+
+
 def _check_belongs(gm: Any, model: Any, what: str, name: str) -> None:
-    bad = [go.name for go in gm.geometryObjects if go.parentJoint >= model.njoints]
+    bad = [go.name for go in gm.geometryObjects if _misplaced(go, model)]
     if bad:
         raise ViewerError(
             f"the {what} model of robot {name!r} does not belong to its kinematic model: geometry "
-            f"{bad[:3]} hangs on joints beyond its {model.njoints - 1} joints (expected the "
-            f"GeometryModel built for the same model, e.g. after locking joints)"
+            f"{bad[:3]} hangs on joints or frames of another model (expected the GeometryModel "
+            f"built for the same model, e.g. reduced with the same locked joints)"
         )
 
 

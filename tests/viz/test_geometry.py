@@ -100,6 +100,18 @@ def test_geometry_of_another_model_is_a_viewer_error(panda, scara):
         geo.drawable_visuals(other, scara.model, "scara")
 
 
+def test_geometry_of_the_unlocked_model_on_a_locked_one_is_a_viewer_error(ur5):
+    """The full UR5's geometry on the UR5 with its shoulder locked: joints shift by one below it."""
+    from arc_pin.robot import load_robot
+
+    locked = load_robot("ur5", lock_joints={"shoulder_lift_joint": 0.0})
+    assert locked.model.nq == 5
+    geo.drawable_visuals(locked, locked.model, "ur5-locked")  # its own geometry fits
+    other = SimpleNamespace(visual_model=ur5.visual_model, collision_model=None)
+    with pytest.raises(ViewerError, match="upper_arm_link"):
+        geo.drawable_visuals(other, locked.model, "ur5-locked")
+
+
 def test_payload_sphere_has_the_volume_of_its_mass_in_steel(scara):
     r = 0.05  # m: a steel ball of this radius weighs 4/3 pi r^3 rho
     robot = scara.with_payload_mass(4.0 / 3.0 * math.pi * r**3 * geo.PAYLOAD_DENSITY)
