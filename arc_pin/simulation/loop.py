@@ -356,25 +356,21 @@ def simulate(
     finally:
         if bar is not None:
             bar.close()
+    meta = _meta(true_robot if from_robot else plant, controller, plant, sensor, from_robot)
+    meta.update(t_final=t_final, control_dt=control_dt, physics_dt=float(h), substeps=n_sub)
+    if diverged is not None:
+        meta.update(diverged_at=diverged.t, diverged_signal=diverged.signal)
+    result = _result(T, rec, meta)
+    result.meta["wall_time_s"] = time.perf_counter() - wall0
+    return result
+
+
+def _result(T: np.ndarray, rec: _Recorder, meta: dict) -> Result:
+    """The :class:`Result` of the ``rec.k`` samples recorded (the named rows as fields, the rest internal)."""
     n_done = rec.k
     rows = rec.stacked(n_done)
     u, u_cmd = rows.pop("u"), rows.pop("u_cmd")
-    n_sat = int(np.any(u != u_cmd, axis=1).sum()) if u.size else 0
-    meta = _meta(true_robot if from_robot else plant, controller, plant, sensor, from_robot)
-    meta.update(
-        t_final=t_final,
-        control_dt=control_dt,
-        physics_dt=float(h),
-        substeps=n_sub,
-        sensor=sensor.describe(),
-        n_samples=n_done,
-        n_saturated_samples=n_sat,
-    )
-    for k, v in getattr(plant, "describe", dict)().items():
-        meta.setdefault(k, v)
-    if diverged is not None:
-        meta.update(diverged_at=diverged.t, diverged_signal=diverged.signal)
-    meta["wall_time_s"] = time.perf_counter() - wall0
+    meta.update(n_samples=n_done, n_saturated_samples=int(np.any(u != u_cmd, axis=1).sum()) if u.size else 0)
     q = rows.pop("q")
     dq = rows.pop("dq", np.zeros((n_done, 0)))
     return Result(
@@ -395,6 +391,7 @@ def simulate(
 
 
 def _meta(source, controller, plant, sensor, from_robot: bool) -> dict:
+    """What was simulated: the robot (or plant), the controller, the sensor and the plant's settings."""
     meta: dict = {}
     if from_robot:
         meta["robot"] = getattr(source, "name", type(source).__name__)
@@ -402,6 +399,9 @@ def _meta(source, controller, plant, sensor, from_robot: bool) -> dict:
     else:
         meta["plant"] = type(plant).__name__
     meta["controller"] = getattr(controller, "name", type(controller).__name__)
+    meta["sensor"] = sensor.describe()
+    for k, v in getattr(plant, "describe", dict)().items():
+        meta.setdefault(k, v)
     return meta
 
 

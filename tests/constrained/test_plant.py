@@ -111,7 +111,7 @@ class _Hold:
         return {}
 
 
-def test_simulate_constrained_measures_lambda(robot):
+def test_the_loop_measures_lambda_under_the_held_torque(robot):
     plant = ConstrainedPlant(robot, Circle([0.5, 0.0], 0.2), mu=0.2)
     q0 = plant.kin.configuration([-0.1], np.array([-0.3, 1.8]))
     res = simulate(
