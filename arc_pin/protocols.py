@@ -76,8 +76,18 @@ class Plant(Protocol):
     limits; the loop calls it once per control period and records both); ``step(t, u, dt)``
     integrates over :math:`[t, t + dt]` with the delivered :math:`u` held (friction and disturbances
     are the plant's business; the loop calls it ``control_dt / physics_dt`` times per period);
-    ``measure()`` returns the *true* outputs (a sensor model, if any, is applied by the loop) and
-    ``state`` is the true state as a flat copy for the records.
+    ``measure()`` returns the outputs at the current state: the *true* joint state (the joint
+    encoders' model, :class:`~arc_pin.simulation.sensors.Sensor`, is applied by the loop) and, for a
+    plant in contact, what its force sensor reads (a plant may model that sensor's seeded noise,
+    e.g. the chapter-8 plants' ``force_noise_std``); the loop calls it exactly once per sample.
+    ``state`` is the true state as a flat copy (readable from construction on: ``isinstance`` reads
+    every member).
+
+    Two optional methods are used by :func:`arc_pin.simulate` when a plant has them:
+    ``record(t, y, reference) -> Mapping[str, array]``, further signals of the sample (after the
+    controller's step; e.g. the true contact force, task errors against ``reference``, and ``qd`` /
+    ``dqd`` if the plant knows a joint-space reference), and ``describe() -> dict``, JSON-able
+    settings for the result's ``meta`` (read at the end of the run).
     """
 
     nu: int
