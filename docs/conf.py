@@ -8,6 +8,7 @@ moves or appears is documented without editing these files.
 from __future__ import annotations
 
 import importlib.metadata
+import importlib.util
 
 project = "arc_pin"
 author = "arc_pin contributors"
@@ -44,6 +45,8 @@ napoleon_numpy_docstring = False
 napoleon_use_rtype = False
 # "Attributes:" sections as fields of the class (a dataclass/NamedTuple field is not described twice)
 napoleon_use_ivar = True
+# optional extras ([viz], [mujoco], [fast]) need not be installed to build the site: mock those missing
+autodoc_mock_imports = [m for m in ("meshcat", "mujoco", "numba") if importlib.util.find_spec(m) is None]
 
 # --- Markdown pages -----------------------------------------------------------------------------------
 myst_enable_extensions = ["dollarmath", "amsmath"]
