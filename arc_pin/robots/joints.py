@@ -227,6 +227,12 @@ def build_kinematics(
     q_ref = np.clip(pin.neutral(full), full.lowerPositionLimit, full.upperPositionLimit)
     for n, v in locks.items():
         q_ref[_joint_q(full, n)] = v
+    if not pin.isNormalized(full, q_ref, 1e-9):
+        raise JointError(
+            f"{what}: the lock values { ({n: v.tolist() for n, v in locks.items()}) } are not a valid "
+            "configuration; expected a unit quaternion (x, y, z, qx, qy, qz, qw) for a free-flyer and a "
+            "unit (cos, sin) for a planar joint"
+        )
     try:
         model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
     except ValueError as exc:  # e.g. a joint and a link with the same name

@@ -164,6 +164,9 @@ def test_floating_or_planar_base_is_refused_with_the_fix(kit, tmp_path, jtype):
         load_robot(path, geometry=False)
     r = load_robot(path, lock_joints=["base_joint"], geometry=False)
     assert r.joint_names == ["j0"]
+    bad = {"floating": [0, 0, 0, 0.5, 0, 0, 0.5], "planar": [0, 0, 0.5, 0.5]}[jtype]  # within the limits
+    with pytest.raises(errors.JointError, match="unit quaternion"):
+        load_robot(path, lock_joints={"base_joint": bad}, geometry=False)
 
 
 def test_example_robot_data_floating_base_is_refused_and_bolted_by_locking_root_joint():
