@@ -35,6 +35,7 @@ _LAZY = {
     "dynamics": "arc_pin.dynamics",
     "experiments": "arc_pin.experiments",
     "Viewer": "arc_pin.viz",
+    "sweep": "arc_pin.sweeps",
 }
 
 __all__ = ["ArcPinError", *_LAZY]

@@ -1,4 +1,4 @@
-"""The ``arc-pin`` console script: ``list``, ``reproduce``, ``run``, ``bench``.
+"""The ``arc-pin`` console script: ``list``, ``reproduce``, ``run``, ``sweep``, ``bench``.
 
 Every sub-command is a thin layer over the Python API (experiments, ``run_arm``, ``bench``), so
 the numbers printed here are the ones notebooks and tests get from the same functions.
@@ -81,6 +81,10 @@ def _cmd_reproduce(args) -> int:
     if out is None and json_path is None:  # the default: everything under ./arc-pin-out/NAME/
         out = DEFAULT_OUT / mod.NAME
         json_path = out / f"{mod.NAME}.json"
+    if args.monte_carlo is not None:  # the sweep of arc_pin.sweeps.monte_carlo (figures in its store)
+        from arc_pin.sweeps.cli import monte_carlo
+
+        return _finish(monte_carlo(args), args, Path(args.json) if args.json else None)
     report = mod.reproduce(out, quick=args.quick, progress=not args.no_progress)
     code = _finish(report, args, json_path)
     if out is not None:
@@ -172,7 +176,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="exit 1 when a check's verdict differs from the documented one (e.g. an unexpected FAIL)",
     )
     s.add_argument("--no-progress", action="store_true", help="no progress bar (drawn only on a terminal)")
+    from arc_pin.sweeps.cli import add_monte_carlo_arguments, add_sweep_parser
+
+    add_monte_carlo_arguments(s)
     s.set_defaults(func=_cmd_reproduce)
+    add_sweep_parser(sub)
 
     s = sub.add_parser("run", help="one controller on any arm (bundled, example-robot-data or URDF path)")
     s.add_argument("--robot", required=True, help="bundled or example-robot-data name, or URDF/xacro path")

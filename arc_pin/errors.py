@@ -147,3 +147,12 @@ class UnknownExperimentError(ArcPinError, KeyError):
 
     def __str__(self) -> str:
         return str(self.args[0]) if self.args else ""
+
+
+# --- sweeps ------------------------------------------------------------------------------------
+class SweepError(ArcPinError, RuntimeError):
+    """A sweep cannot run: a bad backend option, a missing optional package, an unreadable store."""
+
+
+class SweepSpecError(SweepError, ValueError):
+    """A sweep specification (TOML or Python) names an unknown field or gives a bad value."""

@@ -336,7 +336,9 @@ def _check(label: str, ok: bool, detail: str) -> dict:
     return {"claim": label, "pass": bool(ok), "detail": detail}
 
 
-def conclusions(rows: dict, payload_final: dict, gains_final: dict) -> list[dict]:
+def conclusions(
+    rows: dict, payload_final: dict, gains_final: dict, *, true_payload: float = TRUE_PAYLOAD
+) -> list[dict]:
     r"""Check §7.4.3 (a)–(d) and the fairness claim on the simulated indexes (PASS/FAIL with numbers).
 
     Each check encodes the dissertation's own claim, with its own factor where it states one:
@@ -346,7 +348,8 @@ def conclusions(rows: dict, payload_final: dict, gains_final: dict) -> list[dict
     compensation improves every index, with less chattering; (d) gain adaptation gives a poorer
     transient and gains that rise to end slightly above the fixed ones; fairness: the same effort and
     the same degree of chattering for all ten (checked: max/min below 1.25 for L[u1] and 1.5 for cu;
-    the paper's cu spans 0.40-0.55, a ratio of 1.4).
+    the paper's cu spans 0.40-0.55, a ratio of 1.4). ``true_payload`` [kg] is the plant's payload
+    of the convergence check (a Monte-Carlo plant's, :mod:`arc_pin.sweeps.monte_carlo`).
     """
     out = []
 
@@ -368,10 +371,11 @@ def conclusions(rows: dict, payload_final: dict, gains_final: dict) -> list[dict
         )
         ok, d = ratios(a, b, ("eM",))
         out.append(_check(f"(a) adaptation gives a better transient too: {a} vs {b}", ok, d))
-    ok = all(abs(payload_final[n] - TRUE_PAYLOAD) < 0.5 for n in ADAPTIVE)
+    ok = all(abs(payload_final[n] - true_payload) < 0.5 for n in ADAPTIVE)
+    truth = "1 kg" if true_payload == TRUE_PAYLOAD else "payload of the plant"
     out.append(
         _check(
-            "(a) payload estimates converge from 9 kg to the true 1 kg (within 0.5 kg at Tf)",
+            f"(a) payload estimates converge from 9 kg to the true {truth} (within 0.5 kg at Tf)",
             ok,
             ", ".join(f"{n} {payload_final[n]:.2f} kg" for n in ADAPTIVE),
         )
