@@ -55,6 +55,7 @@ class Kinematics:
         locked: locked joint name -> value (the joint's nq numbers) [rad or m].
         lock_ids: joint indices of ``full`` that were locked.
         q_ref: the configuration of ``full`` the locked joints sit at.
+        requested: the names of ``lock_joints`` (the rest of ``locked`` are mimic groups).
     """
 
     full: pin.Model
@@ -62,6 +63,7 @@ class Kinematics:
     locked: dict[str, np.ndarray] = field(default_factory=dict)
     lock_ids: list[int] = field(default_factory=list)
     q_ref: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    requested: list[str] = field(default_factory=list)
 
 
 def _build(xml: str, path: Path, free_flyer: bool) -> pin.Model:
@@ -203,6 +205,7 @@ def build_kinematics(
     """
     what = f"robot {name!r}"
     user = _user_locks(lock_joints)
+    requested = list(user)
     bolted: dict[str, np.ndarray] = {}
     identity = pin.neutral(_free_flyer_model())
     root = user.get(ROOT_JOINT)
@@ -238,4 +241,4 @@ def build_kinematics(
     except ValueError as exc:  # e.g. a joint and a link with the same name
         raise JointError(f"{what}: Pinocchio cannot lock {sorted(locks)}: {exc}") from None
     _check_joints(model, f"{what} ({desc.path.name})", [*bolted, *locks])
-    return Kinematics(full, model, {**bolted, **locks}, lock_ids, q_ref)
+    return Kinematics(full, model, {**bolted, **locks}, lock_ids, q_ref, requested)

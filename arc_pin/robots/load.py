@@ -307,6 +307,13 @@ def load_robot(
     law_spec = side.get("payload_law")
     metadata = dict(side.get("metadata", {}))
     metadata.update(source=src.kind, urdf=str(src.path))
+    # what reproduces this model: load_robot(metadata["urdf"] or the name, **metadata["load_options"])
+    metadata["load_options"] = {
+        "lock_joints": {k: v.tolist() for k, v in kin.locked.items() if k in kin.requested} or None,
+        "xacro_args": dict(xacro_args) if xacro_args else None,
+        "package_dirs": [str(d) for d in package_dirs] if package_dirs else None,
+        "strict": strict,
+    }
     if repairs:  # a run on a repaired model says so
         metadata["inertia_repairs"] = [asdict(r) for r in repairs]
     if law_spec is not None:

@@ -194,6 +194,8 @@ def test_mobile_manipulator_arm_by_locking_wheels_torso_and_head():
     arm = load_robot("tiago_no_hand", lock_joints=base, geometry=False)
     assert arm.joint_names == [f"arm_{k}_joint" for k in range(1, 8)]
     assert set(arm.locked_joints) == set(base)
+    again = load_robot("tiago_no_hand", **arm.metadata["load_options"], geometry=False)  # JSON-able recipe
+    assert again.joint_names == arm.joint_names
     # the continuous wheels are unbounded, so their neutral 0 is kept; the torso sits at its lower limit 0
     q_full = np.zeros(full.nq)
     keep = [full.joint_names.index(n) for n in arm.joint_names]
