@@ -7,17 +7,29 @@ variable ``ARC_PIN_NO_NUMBA`` is unset, empty or ``0``; otherwise it returns the
 unchanged. The compiled path is therefore the *same source*, never a hand-kept twin; a compiled
 function keeps its Python original as ``fn.py_func`` (the tests run both and compare).
 
+Four primitives, :func:`matvec` (:math:`Ax`), :func:`rmatvec` (:math:`A^Tx`), :func:`dot`
+(:math:`a^Tb`) and :func:`clip`, are what the law's functions use for products and clips: in
+Python they are NumPy's (BLAS) operations; in compiled code numba uses their registered loop implementations
+(``numba.extending.overload``, the mechanism by which numba itself implements NumPy functions),
+because for the 2–70-element arrays of an arm a plain loop is several times faster than numba's
+call into BLAS. Sums are accumulated in another order than BLAS's, so the two paths agree to
+rounding (``tests/control/test_law.py``).
+
 ``ARC_PIN_NO_NUMBA`` is read once, when :mod:`arc_pin` modules are first imported (set it before
 ``import arc_pin``; a subprocess is the way to compare both paths in one test run).
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 from collections.abc import Callable
-from typing import TypeVar
+from pathlib import Path
+from typing import Any, TypeVar
 
-__all__ = ["jit", "NUMBA", "compiled_entry"]
+import numpy as np
+
+__all__ = ["jit", "NUMBA", "compiled_entry", "matvec", "rmatvec", "dot", "clip"]
 
 F = TypeVar("F", bound=Callable)
 
@@ -34,6 +46,43 @@ def _numba():
 
 _NB = _numba()
 
+#: the modules whose functions are compiled; they call each other, and numba's on-disk cache of a
+#: function is invalidated only by a change of its *own* file, so a change in any of them clears
+#: the cached machine code of all of them (see :func:`_refresh_cache`)
+_JIT_MODULES = (
+    "_jit.py",
+    "parameters.py",
+    "control/projection.py",
+    "control/robust.py",
+    "control/gains.py",
+    "control/sliding.py",
+    "control/law.py",
+)
+
+
+def _refresh_cache() -> None:
+    """Delete numba's cache files of :data:`_JIT_MODULES` when any of their sources changed."""
+    root = Path(__file__).parent
+    try:
+        digest = hashlib.sha256(b"".join((root / m).read_bytes() for m in _JIT_MODULES)).hexdigest()
+        stamp = root / "__pycache__" / "arc_pin_jit.stamp"
+        if stamp.exists() and stamp.read_text() == digest:
+            return
+        for m in _JIT_MODULES:
+            path = root / m
+            for f in (path.parent / "__pycache__").glob(f"{path.stem}.*.nb[ci]"):
+                f.unlink(missing_ok=True)
+        stamp.parent.mkdir(exist_ok=True)
+        tmp = stamp.with_name(f"{stamp.name}.{os.getpid()}.tmp")
+        tmp.write_text(digest)
+        os.replace(tmp, stamp)
+    except OSError:  # a read-only install: numba then caches elsewhere (or not at all)
+        pass
+
+
+if _NB is not None:
+    _refresh_cache()
+
 #: True when :func:`jit` compiles (numba importable and ``ARC_PIN_NO_NUMBA`` unset).
 NUMBA = _NB is not None
 
@@ -43,6 +92,83 @@ def jit(fn: F) -> F:
     if _NB is None:
         return fn
     return _NB.njit(cache=True, nogil=True)(fn)
+
+
+def matvec(A, x, out):
+    """``out`` :math:`= A x` (2-D ``A``, 1-D ``x`` and ``out``, not aliasing ``x``); returns ``out``."""
+    return np.matmul(A, x, out=out)
+
+
+def rmatvec(A, x, out):
+    """``out`` :math:`= A^T x` (2-D ``A``, 1-D ``x`` and ``out``, not aliasing ``x``); returns ``out``."""
+    return np.matmul(A.T, x, out=out)
+
+
+def clip(x, lo, hi, out):
+    r"""``out`` :math:`= \min(\max(x, lo), hi)` elementwise (1-D; ``out`` may be ``x``); returns ``out``."""
+    np.maximum(x, lo, out=out)
+    return np.minimum(out, hi, out=out)
+
+
+def dot(a, b):
+    """:math:`a^T b` of two 1-D arrays (a float)."""
+    return float(a @ b)
+
+
+if _NB is not None:
+    from numba.extending import overload
+
+    _FAST: Any = {"fastmath": {"reassoc"}}  # sums may be reassociated (vectorized); NaN/inf kept
+
+    @overload(matvec, jit_options=_FAST)
+    def _matvec(A, x, out):
+        def impl(A, x, out):
+            n, m = A.shape
+            for i in range(n):
+                s = 0.0
+                for j in range(m):
+                    s += A[i, j] * x[j]
+                out[i] = s
+            return out
+
+        return impl
+
+    @overload(rmatvec, jit_options=_FAST)
+    def _rmatvec(A, x, out):
+        def impl(A, x, out):
+            n, m = A.shape
+            out[:] = 0.0
+            for i in range(n):
+                xi = x[i]
+                for j in range(m):
+                    out[j] += A[i, j] * xi
+            return out
+
+        return impl
+
+    @overload(clip, jit_options=_FAST)
+    def _clip(x, lo, hi, out):
+        def impl(x, lo, hi, out):
+            for i in range(x.shape[0]):
+                v = x[i]
+                if v < lo[i]:
+                    v = lo[i]
+                if v > hi[i]:
+                    v = hi[i]
+                out[i] = v
+            return out
+
+        return impl
+
+    @overload(dot, jit_options=_FAST)
+    def _dot(a, b):
+        def impl(a, b):
+            s = 0.0
+            for i in range(a.shape[0]):
+                s += a[i] * b[i]
+            return s
+
+        return impl
 
 
 def compiled_entry(fn: Callable, *args) -> Callable:

@@ -30,7 +30,7 @@ import pinocchio as pin
 import scipy.linalg
 
 from arc_pin._checks import as_vector
-from arc_pin._jit import jit
+from arc_pin._jit import jit, matvec
 from arc_pin.dynamics import (
     SlotineLiRegressor,
     check_state,
@@ -85,7 +85,7 @@ def map_columns(Ysl, dq, ddqr, identity, rows, P_rows, phi0_rb, nominal, tail_ki
         Y = Ysl[:, rows] @ P_rows
     else:
         Y = np.zeros((n, p))
-    f0 = Ysl @ phi0_rb if phi0_rb.shape[0] else np.zeros(n)
+    f0 = matvec(Ysl, phi0_rb, np.empty(n)) if phi0_rb.shape[0] else np.zeros(n)
     if nominal[0].any():  # the terms that are identically zero are skipped
         f0 = f0 + nominal[0] * ddqr
     if nominal[1].any():

@@ -299,6 +299,7 @@ class ARCController:
         self.cache_mb = 64.0
         self._cache_cap: int | None = None
         self._t0: float | None = None
+        self._hot: tuple | None = None
         self._setup_step()
 
     # --- construction -------------------------------------------------------------------------------
@@ -368,7 +369,7 @@ class ARCController:
         self._ref_fn: Any = None
         self._torque_fn: Any = None
         if self.compensation != "actual":
-            self._step_fn = compiled_entry(law.step, *scratch, z, z, tr, self._Y0, self._f00, np.empty(n))
+            self._step_fn = compiled_entry(law.step, *scratch, z, z, tr, np.empty(n))
             return
         self._ref_fn = compiled_entry(law.reference, *scratch, z, z, tr)
         if self._sl is None:
@@ -508,6 +509,18 @@ class ARCController:
         st.gains[:] = 0.0 if self.gain_adaptation is None else self.gain_adaptation.initial_state()
         st.y[:] = 0.0
         st.scalars[:] = 0.0
+        fused = None if self._sl is None else (*self._pin, self._L)
+        self._hot = (
+            self._t0,
+            self.control_dt,
+            self._cache,
+            (n,),
+            *self._cx,
+            self._step_fn,
+            self._ref_fn,
+            self._torque_fn,
+            fused,
+        )
 
     def step(self, t: float, q, dq=None) -> np.ndarray:
         r"""The torque :math:`u(t_k)` [N·m], shape (n,), from the measurement ``y`` (or ``q, dq``).
@@ -521,9 +534,10 @@ class ARCController:
         """
         if dq is None:  # a Measurement (q, dq, force)
             q, dq = q[0], q[1]
-        t0 = self._t0
-        if t0 is None:
+        hot = self._hot  # everything the step needs, as locals (set at reset)
+        if hot is None:
             raise NotResetError(f"{self.name}: call reset(t0, q, dq) before step")
+        t0, dt, cache, shp, codes, blob, x, step_fn, ref_fn, torque_fn, fused = hot
         if (  # float64 C-contiguous (n,) vectors (the compiled signature), else converted and checked
             type(q) is not _ND
             or type(dq) is not _ND
@@ -531,33 +545,32 @@ class ARCController:
             or dq.dtype is not _F64
             or q.strides != _S8
             or dq.strides != _S8
-            or q.shape != dq.shape
-            or q.shape[0] != self.nv
+            or q.shape != shp
+            or dq.shape != shp
         ):
             q, dq = self._vectors(q, dq)
-        kf = (t - t0) / self.control_dt  # the grid lookup of _at, inlined
+        kf = (t - t0) / dt  # the grid lookup of _at, inlined
         k = round(kf) if kf == kf else 0
-        tr = self._cache.get(k) if abs(kf - k) < 1e-6 else None
+        tr = cache.get(k) if abs(kf - k) < 1e-6 else None
         if tr is None:
             if not math.isfinite(t):
                 raise NonFiniteError(f"{self.name}: t must be finite; got {t}")
             tr = self._at(t)
-        u = np.empty(self.nv)
-        codes, blob, x = self._cx
-        if self._step_fn is not None:
-            status = self._step_fn(codes, blob, x, q, dq, tr, self._Y0, self._f00, u)
+        u = np.empty(shp)
+        if step_fn is not None:
+            status = step_fn(codes, blob, x, q, dq, tr, u)
         else:
-            status = self._ref_fn(codes, blob, x, q, dq, tr)
+            status = ref_fn(codes, blob, x, q, dq, tr)
             if not status:
-                if self._sl is not None:  # the two Pinocchio calls of slotine_li_regressor
-                    model, data, m0, d0, zeros, ru, rdd, rw = self._pin
+                if fused is not None:  # the two Pinocchio calls of slotine_li_regressor
+                    model, data, m0, d0, zeros, ru, rdd, rw, L = fused
                     Ya = _pin_regressor(model, data, q, ru, rdd)
                     Yb = _pin_regressor(m0, d0, q, rw, zeros)
-                    status = self._torque_fn(codes, blob, x, dq, tr, Ya, Yb, self._L, u)
+                    status = torque_fn(codes, blob, x, dq, tr, Ya, Yb, L, u)
                 else:
                     ref = self.law_state.ref
                     f0, Y = self._call_regressor(q, dq, ref[law.DQR].copy(), ref[law.DDQR].copy())
-                    status = self._torque_fn(codes, blob, x, dq, tr, Y, f0, u)
+                    status = torque_fn(codes, blob, x, dq, tr, Y, f0, u)
         if status:
             self._raise_status(status, t, q, dq)
         return u

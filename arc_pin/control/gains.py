@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from arc_pin._jit import jit
+from arc_pin._jit import dot, jit, matvec
 from arc_pin.errors import GainError
 
 __all__ = ["GainAdaptation", "gain_feedback", "gain_step"]
@@ -51,7 +51,7 @@ def gain_feedback(x, sigma, T):
     n = sigma.shape[0]
     if T.shape[0] == 0:
         return x[:n] * sigma
-    return T @ (x[:n] * (T @ sigma))
+    return matvec(T, x[:n] * matvec(T, sigma, np.empty(n)), np.empty(n))
 
 
 @jit
@@ -80,11 +80,11 @@ def gain_step(x, sigma, xs2, dt, T, K0, rate_K, leak_K, g5, fc0, rate_fc, leak_f
         leak_fc: :math:`\Gamma''_f` (n,) or empty.
     """
     n = sigma.shape[0]
-    ts = sigma if T.shape[0] == 0 else T @ sigma
+    ts = sigma if T.shape[0] == 0 else matvec(T, sigma, np.empty(n))
     K = x[:n]
     x[:n] = K + (dt * rate_K) * (ts * ts - leak_K * (K - K0))
     g5h = x[n]
-    x[n] = g5h + dt * g5[1] * (xs2 * (sigma @ sigma) - g5[2] * (g5h - g5[0]))
+    x[n] = g5h + dt * g5[1] * (xs2 * dot(sigma, sigma) - g5[2] * (g5h - g5[0]))
     if fc0.shape[0] != 0:
         f = x[n + 1 :]
         x[n + 1 :] = f + (dt * rate_fc) * (-leak_fc * (f - fc0) - sigma)

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arc_pin._jit import jit
+from arc_pin._jit import clip, dot, jit, matvec, rmatvec
 from arc_pin.control.gains import gain_feedback, gain_step
 from arc_pin.control.projection import box_clip, smooth_project
 from arc_pin.control.robust import boundary_layer, modified_boundary_layer, tanh_robust
@@ -231,6 +231,27 @@ class LawState:
         self.w, self.theta, self.gains, self.y, self.ref, self.scalars = state_views(c, self.x)
 
 
+# --- the model compensation, one pass over Y ------------------------------------------------------------
+@jit
+def compensation(Y, theta_pi, f0, lin, theta_M, sigma, u, tau, bound, adapt):
+    r"""Model compensation (7.17)/(7.34), its bound (7.14) and the adaptation function (7.24).
+
+    Writes :math:`u = f_0 + Y\hat\theta_\pi - \text{lin}` and, when ``adapt``,
+    :math:`\tau = Y^T\sigma`; returns :math:`h_\theta = \lVert\,|Y|\,\theta_M\rVert` when
+    ``bound`` (a valid :math:`h_\theta \ge \lVert Y\tilde\theta_\pi\rVert` for every
+    :math:`\hat\theta_\pi \in \hat\Omega_\theta`, equal to (7.15) for p = 1), else 0.
+    """
+    matvec(Y, theta_pi, u)
+    u += f0
+    u -= lin
+    if adapt:
+        rmatvec(Y, sigma, tau)
+    if not bound:
+        return 0.0
+    hv = matvec(np.abs(Y), theta_M, np.empty(Y.shape[0]))
+    return math.sqrt(dot(hv, hv))
+
+
 # --- the step ------------------------------------------------------------------------------------------
 @jit
 def reference(codes, blob, x, q, dq, tr):
@@ -238,20 +259,23 @@ def reference(codes, blob, x, q, dq, tr):
 
     Returns 0, or 1 when q or q̇ is not finite (nothing else is touched then).
     """
-    H = spec_views(codes, blob)[0]
+    nh, m = codes[C_NH], 2 * codes[C_N] + codes[C_NC]
+    H = blob[: nh * m].reshape((nh, m))  # the first view of spec_views
     w, _, _, y, ref, st = state_views(codes, x)
     n = q.shape[0]
     xs2, de2 = sliding_errors(w, q, dq, tr[:n], tr[n : 2 * n])
     if not math.isfinite(xs2 + de2):  # NaN or inf in q or dq (z is finite)
         return 1
     st[XS2] = xs2
-    y[:] = sliding_signals(H, w)
-    if codes[C_COMP] == ACTUAL:  # the reference and the regressor's polarization
-        dqr = tr[n : 2 * n] - y[2 * n : 3 * n]
-        ref[DQR, :] = dqr
-        ref[DDQR, :] = tr[2 * n : 3 * n] - y[3 * n : 4 * n]
-        ref[U_POL, :] = (dq + dqr) * 0.5
-        ref[W_POL, :] = ref[U_POL] - dqr
+    sliding_signals(H, w, y)
+    if codes[C_COMP] == ACTUAL:  # the reference (7.6) and the regressor's polarization
+        dqr = ref[DQR]
+        np.subtract(tr[n : 2 * n], y[2 * n : 3 * n], dqr)
+        np.subtract(tr[2 * n : 3 * n], y[3 * n : 4 * n], ref[DDQR])
+        up = ref[U_POL]
+        np.add(dq, dqr, up)
+        np.multiply(up, 0.5, up)
+        np.subtract(up, dqr, ref[W_POL])
     return 0
 
 
@@ -265,28 +289,34 @@ def torque(codes, blob, x, dq, tr, Y, f0, u):
     """
     _, ABd, box, joint, Ks, T, sc = spec_views(codes, blob)
     w, th, gx, y, _, st = state_views(codes, x)
+    return _torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, st, dq, tr, Y, f0, u)
+
+
+@jit
+def _torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, st, dq, tr, Y, f0, u):
+    """:func:`torque` on the views of the spec and the state."""
     n = dq.shape[0]
     p = th.shape[0]
     comp = codes[C_COMP]
     adapt = codes[C_ADAPT]
     rob = codes[C_ROBUST]
     sigma = y[:n]
+    lin = y[n : 2 * n]
     xs2 = st[XS2]
     th_pi = smooth_project(th, box[LOWER], box[UPPER], box[EPS_THETA]) if adapt == SMOOTH else th
     # model compensation f0 + Y theta_pi (7.17) / (7.34), and h_theta >= ||Y theta_tilde|| (7.14)
     h_th = 0.0
-    if comp == DESIRED:
+    tau = np.empty(p)
+    if comp == DESIRED:  # Y(qd, ...), f0 and h_theta cached with the sample (7.32)
         oY, of0, oh = 3 * n, 3 * n + n * p, 3 * n + n * p + n
         Yd = tr[oY:of0].reshape((n, p))
-        u[:] = Yd @ th_pi + tr[of0:oh] - y[n : 2 * n]
+        compensation(Yd, th_pi, tr[of0:oh], lin, box[THETA_M], sigma, u, tau, False, False)
         h_th = tr[oh]
     elif comp == ACTUAL:
-        u[:] = Y @ th_pi + f0 - y[n : 2 * n]
-        if rob != R_NONE:
-            hv = np.abs(Y) @ box[THETA_M]
-            h_th = math.sqrt(hv @ hv)
+        bound = rob != R_NONE
+        h_th = compensation(Y, th_pi, f0, lin, box[THETA_M], sigma, u, tau, bound, adapt != OFF)
     else:
-        u[:] = -y[n : 2 * n]
+        np.negative(lin, u)
     # feedback: -K_sigma sigma (adapted (7.54)), -gamma5 ||x_sigma||^2 sigma, f_c (7.48)
     g5 = sc[GAMMA5]
     if codes[C_GAINS]:
@@ -305,20 +335,21 @@ def torque(codes, blob, x, dq, tr, Y, f0, u):
         u += boundary_layer(sigma, h_s, sc[DELTA], sc[BETA1])
     elif rob == R_TANH:
         u += tanh_robust(sigma, h_s, joint[TANH_EPS])
-    if not math.isfinite(u @ u):
+    if not math.isfinite(dot(u, u)):
         return 2
     lim = joint[TORQUE_LIMIT]
-    u[:] = np.maximum(np.minimum(u, lim), -lim)
+    clip(u, -lim, lim, u)
     # --- advance the states to t + dt ---
     zoh_advance(w, ABd)
     if adapt != OFF:
         if comp == DESIRED:  # dt Gamma Y^T(qd, ...) sigma, cached (7.36)
             oG = 3 * n + n * p + n + 1
-            th -= tr[oG : oG + p * n].reshape((p, n)) @ sigma
+            th -= matvec(tr[oG : oG + p * n].reshape((p, n)), sigma, tau)
         else:  # dt Gamma Y^T sigma (7.24)
-            th -= box[DT_GAMMA] * (Y.T @ sigma)
+            np.multiply(tau, box[DT_GAMMA], tau)
+            th -= tau
         if adapt == PROJECTION:  # discrete (7.28): clip onto the closed box
-            th[:] = box_clip(th, box[LOWER], box[UPPER])
+            box_clip(th, box[LOWER], box[UPPER], th)
     if codes[C_GAINS]:
         fc_rows = n if codes[C_FC_HAT] else 0
         gain_step(
@@ -345,16 +376,20 @@ def torque_sl(codes, blob, x, dq, tr, Ya, Yb, L, u):
 
     :math:`Y_{SL} = Y(q, u, \ddot q_r) - Y^0(q, w, 0)` (:func:`arc_pin.dynamics.slotine_li_regressor`),
     then :func:`arc_pin.parameters.map_columns` with the layout arguments ``L`` (a tuple).
+    ``Ya`` is overwritten by :math:`Y_{SL}` (both are fresh arrays of the two calls).
     """
-    ddqr = state_views(codes, x)[4][DDQR]
-    f0, Y = map_columns(Ya - Yb, dq, ddqr, L[0], L[1], L[2], L[3], L[4], L[5], L[6], L[7])
-    return torque(codes, blob, x, dq, tr, Y, f0, u)
+    _, ABd, box, joint, Ks, T, sc = spec_views(codes, blob)
+    w, th, gx, y, ref, st = state_views(codes, x)
+    Ya -= Yb  # in place, no temporary
+    f0, Y = map_columns(Ya, dq, ref[DDQR], L[0], L[1], L[2], L[3], L[4], L[5], L[6], L[7])
+    return _torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, st, dq, tr, Y, f0, u)
 
 
 @jit
-def step(codes, blob, x, q, dq, tr, Y, f0, u):
+def step(codes, blob, x, q, dq, tr, u):
     """A whole step when no regressor is called in it (``"none"`` or ``"desired"`` compensation)."""
     status = reference(codes, blob, x, q, dq, tr)
     if status:
         return status
-    return torque(codes, blob, x, dq, tr, Y, f0, u)
+    n = q.shape[0]
+    return torque(codes, blob, x, dq, tr, np.zeros((n, 0)), np.zeros(n), u)

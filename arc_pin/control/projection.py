@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from arc_pin._jit import jit
+from arc_pin._jit import clip, jit
 from arc_pin.errors import BoundsError, NonFiniteError, ParameterError, ShapeError
 
 __all__ = [
@@ -63,13 +63,13 @@ def smooth_project(theta_hat, lower, upper, eps):
 
 
 @jit
-def box_clip(theta, lower, upper):
-    r"""The clip of :math:`\theta` onto the closed box :math:`[\theta_{min}, \theta_{max}]` (a new array).
+def box_clip(theta, lower, upper, out):
+    r"""``out`` = the clip of :math:`\theta` onto the closed box :math:`[\theta_{min}, \theta_{max}]`.
 
     After a forward-Euler step this is the discrete (7.28): a component at its bound with an outward
-    rate stays at the bound.
+    rate stays at the bound. ``out`` may be ``theta`` itself; returns ``out``.
     """
-    return np.minimum(np.maximum(theta, lower), upper)
+    return clip(theta, lower, upper, out)
 
 
 @jit
@@ -217,7 +217,7 @@ class BoxProjection:
         :math:`\hat\theta_{k+1} = \mathrm{clip}(\hat\theta_k + \Delta t\,\mathrm{Proj}(\text{raw\_rate}))`.
         """
         th = np.asarray(theta_hat, dtype=float) + dt * np.asarray(raw_rate, dtype=float)
-        return box_clip(th, self.lower, self.upper)
+        return box_clip(th, self.lower, self.upper, th)
 
     def contains(self, theta_hat, tol: float = 0.0) -> bool:
         """True when ``theta_hat`` lies in the closed box (up to ``tol``)."""

@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from arc_pin._jit import jit
+from arc_pin._jit import dot, jit, matvec
 from arc_pin.errors import GainError
 
 #: The constant of :math:`0 \le |u| - u\tanh(u/\varepsilon) \le \kappa\varepsilon` (2.22).
@@ -55,7 +55,7 @@ def smooth_modification(z, h, eps):
 @jit
 def boundary_layer(sigma, h_s, delta, beta1):
     r""":math:`\bar h = -(1+\beta_1 h_s)\,h_s\,\sigma/(\lVert\sigma\rVert + \Delta)` (7.19) (a new array)."""
-    ns = math.sqrt(sigma @ sigma)
+    ns = math.sqrt(dot(sigma, sigma))
     return -(1.0 + beta1 * h_s) * h_s / (ns + delta) * sigma
 
 
@@ -68,13 +68,13 @@ def tanh_robust(sigma, h_s, eps):
 @jit
 def modified_boundary_layer(sigma, h_s, Ks, delta, eps1, eps2):
     r""":math:`\bar h` of (7.22) with :math:`\Delta_h = \Delta/(h_s + \varepsilon_1)` (a new array)."""
-    ns = math.sqrt(sigma @ sigma)
+    ns = math.sqrt(dot(sigma, sigma))
     dh = delta / (h_s + eps1)
     if ns <= dh:
-        return -(Ks @ sigma)
+        return -matvec(Ks, sigma, np.empty(sigma.shape[0]))
     if ns <= (1.0 + eps2) * dh:
         c1 = (ns - dh) / (eps2 * dh)
-        return -(1.0 - c1) * (Ks @ sigma) - (c1 * h_s / ns) * sigma
+        return -(1.0 - c1) * matvec(Ks, sigma, np.empty(sigma.shape[0])) - (c1 * h_s / ns) * sigma
     return -(h_s / ns) * sigma
 
 

@@ -48,7 +48,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from arc_pin._jit import jit
+from arc_pin._jit import dot, jit, matvec
 from arc_pin.errors import GainError, NonFiniteError, ShapeError
 
 __all__ = ["DynamicCompensator", "solve_lyapunov", "sliding_errors", "sliding_signals", "zoh_advance"]
@@ -64,17 +64,17 @@ def sliding_errors(w, q, dq, qd, dqd):
     """
     n = q.shape[0]
     m = w.shape[0]
-    w[:n] = dq - dqd
-    w[m - n :] = q - qd
+    np.subtract(dq, dqd, w[:n])
+    np.subtract(q, qd, w[m - n :])
     x = w[n:]
     de = w[:n]
-    return x @ x, de @ de
+    return dot(x, x), dot(de, de)
 
 
 @jit
-def sliding_signals(S, w):
-    r"""The linear signals :math:`S w` of the dynamic sliding mode (the rows of ``signal_rows``)."""
-    return S @ w
+def sliding_signals(S, w, out):
+    r"""``out`` = the linear signals :math:`S w` of the dynamic sliding mode (rows of ``signal_rows``)."""
+    return matvec(S, w, out)
 
 
 @jit
@@ -83,7 +83,7 @@ def zoh_advance(w, ABd):
     nc = ABd.shape[0]
     if nc:
         n = (w.shape[0] - nc) // 2
-        w[n : n + nc] = ABd @ w[n:]
+        w[n : n + nc] = matvec(ABd, w[n:], np.empty(nc))  # z+ overwrites z: a temporary
 
 
 def _matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
@@ -250,7 +250,8 @@ class DynamicCompensator:
     def reference(self, z, e, de, dqd, ddqd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r"""(:math:`\sigma`, :math:`\dot q_r`, :math:`\ddot q_r`) of (7.6) at one instant."""
         w = np.concatenate([np.asarray(de, float), np.asarray(z, float).reshape(-1), np.asarray(e, float)])
-        y = sliding_signals(np.ascontiguousarray(np.vstack(self.signal_rows())), w)
+        S = np.ascontiguousarray(np.vstack(self.signal_rows()))
+        y = sliding_signals(S, w, np.empty(S.shape[0]))
         n = self.nv
         return y[:n], np.asarray(dqd, float) - y[n : 2 * n], np.asarray(ddqd, float) - y[2 * n :]
 

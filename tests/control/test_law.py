@@ -114,7 +114,7 @@ def test_part_functions_compiled_equal_python():
     th = 3.0 * rng.standard_normal(6)
     for a, b in (
         _both(smooth_project, th, lo, up, eps),
-        _both(box_clip, th, lo, up),
+        (box_clip(th, lo, up, np.empty(6)), box_clip.py_func(th, lo, up, np.empty(6))),
         _both(box_rate, np.clip(th, -1, 1), rng.standard_normal(6), lo, up),
     ):
         np.testing.assert_array_equal(a, b)

@@ -44,7 +44,21 @@ def test_lyapunov_solution_and_kx():
     P = c.lyapunov(Q)
     np.testing.assert_allclose(c.A_sigma.T @ P + P @ c.A_sigma, -Q, atol=1e-8 * np.abs(Q).max())
     assert np.linalg.eigvalsh(P).min() > 0
-    np.testing.assert_allclose(c.kx_from_lyapunov(Q), c.B_sigma.T @ P)
+
+
+@pytest.mark.parametrize(("kp", "ki", "qz", "qe"), [(40.0, 400.0, 1e5, 1e5), (8.0, 16.0, 3.0, 0.5)])
+def test_kx_equals_the_analytic_lyapunov_solution_of_the_integrator(kp, ki, qz, qe):
+    r"""Per joint x = (z, e), A = [[0, 1], [-ki, -kp]], Q = diag(qz, qe): solving A^T P + P A = -Q by
+    hand gives P12 = qz / (2 ki), P22 = (P12 + qe / 2) / kp, P11 = ki P22 + kp P12, K_x = [P12, P22]."""
+    c = DynamicCompensator.integrator(2, kp, ki)
+    P = c.lyapunov(np.array([qz, qz, qe, qe]))  # x_sigma = [z1, z2, e1, e2]
+    p12 = qz / (2 * ki)
+    p22 = (p12 + qe / 2) / kp
+    p11 = ki * p22 + kp * p12
+    for j in range(2):
+        np.testing.assert_allclose(P[np.ix_([j, 2 + j], [j, 2 + j])], [[p11, p12], [p12, p22]], rtol=1e-10)
+    Kx = c.kx_from_lyapunov(np.array([qz, qz, qe, qe]))
+    np.testing.assert_allclose(Kx, [[p12, 0.0, p22, 0.0], [0.0, p12, 0.0, p22]], rtol=1e-10, atol=1e-12)
 
 
 def test_printed_dcarc_kx_is_the_lyapunov_gain_of_the_int_e_realization():
@@ -78,8 +92,13 @@ def test_initial_state_least_squares_for_a_non_square_cz():
     c = DynamicCompensator(2, np.diag([5.0, 5.0]), Az=[[-1.0]], Bz=[[1.0, 1.0]], Cz=[[1.0], [2.0]])
     e0, de0 = np.array([0.1, -0.2]), np.array([0.3, 0.4])
     z0 = c.initial_state(e0, de0)
-    rhs = -de0 - c.Dz @ e0
-    np.testing.assert_allclose(z0, np.linalg.lstsq(c.Cz, rhs, rcond=None)[0])
+    sigma0 = c.reference(z0, e0, de0, np.zeros(2), np.zeros(2))[0]  # = C_z z0 + de0 + D_z e0
+    # least squares: the residual sigma(0) is orthogonal to the range of C_z (normal equations) ...
+    np.testing.assert_allclose(c.Cz.T @ sigma0, 0.0, atol=1e-12)
+    # ... so no other z(0) gives a smaller |sigma(0)|
+    for dz in (-0.1, 0.05, 0.3):
+        other = c.reference(z0 + dz, e0, de0, np.zeros(2), np.zeros(2))[0]
+        assert np.linalg.norm(other) > np.linalg.norm(sigma0)
 
 
 def test_reference_acceleration_is_the_derivative_of_the_reference_velocity():
@@ -125,3 +144,26 @@ def test_bad_compensators():
         solve_lyapunov(-np.eye(2), -np.eye(2))
     with pytest.raises(GainError, match="Hurwitz"):
         solve_lyapunov(np.eye(2), np.eye(2))
+
+
+def test_sampled_sliding_variable_follows_the_ode_solution():
+    r"""The controller's sigma_k along e(t) = sin(t) a against the closed-form solution of (7.5)-(7.6).
+
+    With z(0) from (7.12) (e(0) = 0, de(0) = a: z(0) = -a / ki) the integrator gives
+    z(t) = -a/ki + (1 - cos t) a and sigma(t) = cos(t) a + ki z(t) + kp sin(t) a; the sampled
+    compensator (ZOH of e, a left Riemann sum) is within ki * t * dt * |a| / 2 of it.
+    """
+    from arc_pin.control.controller import ARCController
+
+    kp, ki, dt = 8.0, 16.0, 1e-3
+    c = DynamicCompensator.integrator(2, kp, ki)
+    a = np.array([0.3, -0.2])
+    zero = np.zeros(2)
+    ctrl = ARCController(2, lambda t: (zero, zero, zero), c, 1.0, control_dt=dt)
+    ctrl.reset(0.0, zero, a)
+    for k in range(1500):
+        t = k * dt
+        ctrl.step(t, np.sin(t) * a, np.cos(t) * a)
+        z = -a / ki + (1.0 - np.cos(t)) * a
+        sigma = np.cos(t) * a + ki * z + kp * np.sin(t) * a
+        np.testing.assert_allclose(ctrl.state()["sigma"], sigma, atol=ki * (t + dt) * dt * 0.5 * 0.3 + 1e-12)
