@@ -1,0 +1,53 @@
+import json
+
+import pytest
+
+from arc_pin.errors import SweepError
+from arc_pin.sweeps.backends import backend_name, execute
+
+from .conftest import run_python
+
+# both backends on the same small sweep, in one fresh interpreter (numba off in it and its workers)
+BOTH = """
+import json, sys
+from arc_pin.sweeps import sweep
+spec, out = sys.argv[1], sys.argv[2]
+p = sweep(spec, out + "/processes", workers=2, progress=False)
+d = sweep(spec, out + "/dask", dask_local=2, progress=False)
+print(json.dumps({"p": p.summaries, "d": d.summaries, "computed": [p.computed, d.computed],
+                  "backends": [p.backend, d.backend]}))
+"""
+
+
+def _without_times(s: dict) -> dict:
+    return {k: v for k, v in s.items() if not k.endswith("wall_s")}
+
+
+def test_dask_local_gives_the_process_backend_summaries(tmp_path, tiny_spec):
+    pytest.importorskip("distributed")
+    proc = run_python(BOTH, str(tiny_spec(2)), str(tmp_path))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out["computed"] == [4, 4]
+    assert "127.0.0.1" in out["backends"][1]
+    assert [_without_times(s) for s in out["p"]] == [_without_times(s) for s in out["d"]]
+    assert all(s["status"] == "ok" for s in out["p"])
+    # the workers wrote the runs: both stores hold the same four keys
+    keys = {s["key"] for s in out["p"]}
+    for sub in ("processes", "dask"):
+        assert {p.stem for p in (tmp_path / sub / "runs").glob("*.json")} == keys
+
+
+@pytest.mark.parametrize(
+    "options", [{"workers": 2, "dask_local": 2}, {"workers": 0}, {"dask_local": -1}, {"workers": True}]
+)
+def test_bad_backend_options(options, tmp_path):
+    with pytest.raises(SweepError):
+        backend_name(options.get("workers"), options.get("dask_local"), options.get("scheduler"))
+    with pytest.raises(SweepError):
+        execute([], str(tmp_path), **options)
+
+
+def test_labels():
+    assert backend_name(3, None, None) == "3 local processes"
+    assert "tcp://10.0.0.1:8786" in backend_name(None, None, "tcp://10.0.0.1:8786")

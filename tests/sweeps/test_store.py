@@ -1,0 +1,75 @@
+import csv
+import json
+
+import numpy as np
+
+from arc_pin.sweeps.spec import RunSpec
+from arc_pin.sweeps.store import Store, flat_row
+
+
+def _summary(spec: RunSpec, e_m: float) -> dict:
+    return {
+        "key": spec.key(),
+        "spec": spec.to_dict(),
+        "status": "ok",
+        "message": "",
+        "eM": e_m,
+        "eF": e_m / 2,
+        "L2e": e_m / 3,
+        "cu": 0.4,
+    }
+
+
+def test_round_trip_and_done(tmp_path):
+    st = Store(tmp_path / "s")
+    a, b = RunSpec(controller="DCARC", friction_scale=[0.5, 1.0]), RunSpec(controller="ASMC")
+    arrays = {
+        "t": np.linspace(0, 1, 5),
+        "e": np.ones((5, 2)),
+        "u": np.zeros((5, 2)),
+        "theta_hat": np.ones((5, 1)),
+    }
+    st.write(a.key(), _summary(a, 0.1), arrays)
+    assert st.done() == {a.key()}
+    # a run whose arrays were written but not its summary (killed in between) is not done
+    np.savez(st.runs_dir / f"{b.key()}.npz", t=np.zeros(2))
+    assert st.done() == {a.key()}
+    st.write(b.key(), _summary(b, 0.2), {})
+    assert st.done() == {a.key(), b.key()}
+    back = st.arrays(a.key())
+    assert set(back) == set(arrays) and np.array_equal(back["e"], arrays["e"])
+    assert st.summary(a.key())["spec"]["friction_scale"] == [0.5, 1.0]
+    with np.load(st.runs_dir / f"{a.key()}.npz", allow_pickle=False) as z:  # no object arrays
+        assert z["u"].dtype == float
+    assert not list(st.runs_dir.glob(".*"))  # no temporary file left
+
+
+def test_table_has_one_row_per_run(tmp_path):
+    st = Store(tmp_path)
+    specs = [RunSpec(controller=c, payload_kg=m) for c in ("DCARC", "ASMC") for m in (0.5, 1.5)]
+    for i, s in enumerate(specs):
+        st.write(s.key(), _summary(s, 0.01 * (i + 1)), {})
+    path = st.write_table(st.summaries())
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4
+    assert {(r["controller"], float(r["payload_kg"])) for r in rows} == {
+        (s.controller, s.payload_kg) for s in specs
+    }
+    by_key = {r["key"]: r for r in rows}
+    assert float(by_key[specs[2].key()]["eM"]) == 0.03
+    assert json.loads(by_key[specs[0].key()]["gains"]) == {}
+    assert flat_row(_summary(specs[0], 1.0))["friction_scale"] == 1.0
+
+
+def test_plots_written(tmp_path):
+    st = Store(tmp_path)
+    ok = [
+        _summary(RunSpec(controller=c, payload_kg=m), m / 10)
+        for c in ("DCARC", "ASMC")
+        for m in (0.5, 1.0, 1.5)
+    ]
+    paths = st.plot(ok, ["payload_kg", "controller"])
+    assert [p.name for p in paths] == ["distributions.png", "against_payload_kg.png"]
+    assert all(p.stat().st_size > 1000 for p in paths)
+    assert st.plot([{**ok[0], "status": "error"}]) == []
