@@ -399,8 +399,9 @@ def test_controllers_of_one_robot_in_threads_equal_sequential_runs():
     robot = load_robot("ucb_nsk_scara", geometry=False)
     traj = chapter7_trajectory()
     names = ["DCARC", "DCARC", "ASMC", "ASMC"]
-    seq = [_closed_loop(robot, make_controller(n, robot, traj, "payload"), traj) for n in names]
-    ctrls = [make_controller(n, robot, traj, "payload") for n in names]
+    # force: with the bundled friction joint 2 needs 40 N·m > 39.2 N·m at the 10 kg bound (feasibility check)
+    seq = [_closed_loop(robot, make_controller(n, robot, traj, "payload", force=True), traj) for n in names]
+    ctrls = [make_controller(n, robot, traj, "payload", force=True) for n in names]
     out: list = [None] * len(names)
 
     def run(i):

@@ -56,7 +56,8 @@ def rollout(robot_name, uncertain, name, extra, n_steps, offgrid) -> dict[str, n
         kw["robust"] = BoundaryLayer(50.0, 0.5)
     elif kw.get("robust") == "tanh":
         kw["robust"] = TanhRobust(np.linspace(1.0, 3.0, robot.nv))
-    c = make_controller(name, robot, traj, uncertain, **kw)
+    # force: the SCARA with its friction needs 40 > 39.2 N·m on joint 2 at the 10 kg bound
+    c = make_controller(name, robot, traj, uncertain, force=True, **kw)
     nv = robot.nv
     rng = np.random.default_rng(3)
     qd, dqd, _ = traj(0.0)
@@ -162,7 +163,7 @@ def scara():
 def test_compiled_at_construction_not_in_step(scara):
     """No new compiled signature appears at the first steps (compiled or loaded when built)."""
     traj = chapter7_trajectory()
-    ctrls = [make_controller(n, scara, traj, "payload") for n in ("ASMC", "DCARC", "PIDAC")]
+    ctrls = [make_controller(n, scara, traj, "payload", force=True) for n in ("ASMC", "DCARC", "PIDAC")]
     disp = (law.step, law.reference, law.torque, law.torque_sl)
     before = [len(d.signatures) for d in disp]
     for c in ctrls:
@@ -179,7 +180,7 @@ def test_compiled_at_construction_not_in_step(scara):
 def test_protocol_and_boundary_errors(scara):
     traj = chapter7_trajectory()
     for name in ("ASMC", "DCARC", "NPID(I)"):
-        c = make_controller(name, scara, traj, "payload")
+        c = make_controller(name, scara, traj, "payload", force=True)
         assert isinstance(c, Controller)
         qd, dqd, _ = traj(0.0)
         c.reset(0.0, Measurement(qd, dqd))
@@ -202,8 +203,8 @@ def test_protocol_and_boundary_errors(scara):
 
 def test_measurement_and_vector_forms_agree(scara):
     traj = chapter7_trajectory()
-    a = make_controller("DCARC", scara, traj, "payload")
-    b = make_controller("DCARC", scara, traj, "payload")
+    a = make_controller("DCARC", scara, traj, "payload", force=True)
+    b = make_controller("DCARC", scara, traj, "payload", force=True)
     qd, dqd, _ = traj(0.0)
     a.reset(0.0, qd, dqd)
     b.reset(0.0, Measurement(qd, dqd))
