@@ -27,7 +27,7 @@ def _cmd_list(args) -> int:
     from arc_pin.parameters import PRESETS as SPACES
     from arc_pin.robot import available_robots
 
-    robots = [r for r in available_robots() if r in VERIFIED or not _is_erd(r)]
+    robots = [r for r in available_robots() if not _is_erd(r)] + list(VERIFIED)
     data: dict[str, Any] = {
         "robots": robots,
         "uncertain": list(SPACES),

@@ -32,8 +32,9 @@ CONTROLLERS = ("DCARC", "ASMC", "DCRC(I)")
 #: acceptance: eF [rad] and the relative payload-estimate error of DCARC at Tf
 EF_MAX, ESTIMATE_TOL = 0.01, 0.10
 
-#: example-robot-data arms that met the acceptance in the measured table (docs/robots.md)
-VERIFIED = ("panda", "ur3", "ur5", "ur10")
+#: example-robot-data arms on which DCARC and ASMC track with a correct estimate in the measured
+#: table (docs/robots.md); DCRC(I)'s 0.01 rad is met only by the UR5 family and bravo7_no_ee
+VERIFIED = ("panda", "ur3", "ur5", "ur10", "kinova", "bravo7_no_ee")
 
 
 def robot_names() -> list[str]:
