@@ -11,10 +11,10 @@ Plant s (s = 0..N−1) is the Table-7.1 plant (:mod:`arc_pin.experiments.table_7
 All ten controllers run on the same plant s. For every claim of §7.4.3 (the checks of
 :func:`arc_pin.experiments.table_7_1.conclusions`, the payload check against plant s's payload) the
 report gives the fraction of plants where it holds, :math:`\hat p = k/n`, with the 95 % Wilson score
-interval (:meth:`scipy.stats.binomtest(k, n).proportion_ci(method="wilson")
-<scipy.stats.binomtest>`); and for every controller and index the median and the 5–95 % band
-beside the dissertation's number. A plant where one of the ten runs diverged or was refused is
-left out of the fractions and counted in ``plants_failed``.
+interval (``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``); and for every
+controller and index the median and the 5–95 % band beside the dissertation's number. A plant
+where one of the ten runs diverged or was refused is left out of the fractions and counted in
+``plants_failed``.
 """
 
 from __future__ import annotations

@@ -134,13 +134,15 @@ def _final_gains(res) -> list[float] | None:
 def run(spec: RunSpec) -> tuple[dict, dict[str, np.ndarray]]:
     """Simulate ``spec``; returns ``(summary, arrays)`` (see the module docstring).
 
-    The summary's indexes are those of :func:`~arc_pin.metrics.tracking_indexes` with the final
-    window min(3 s, 0.3 T_f) of :func:`arc_pin.experiments.table_7_1.indexes`.
+    ``wall_s`` and ``cpu_s`` are the run's wall and CPU time [s] (the only fields that are not a
+    function of ``spec``). The summary's indexes are those of
+    :func:`~arc_pin.metrics.tracking_indexes` with the final window min(3 s, 0.3 T_f) of
+    :func:`arc_pin.experiments.table_7_1.indexes`.
     """
     from arc_pin.experiments.table_7_1 import indexes
     from arc_pin.simulation import simulate
 
-    wall = time.perf_counter()
+    wall, cpu = time.perf_counter(), time.process_time()
     summary: dict = {"key": spec.key(), "spec": spec.to_dict(), "status": "ok", "message": ""}
     arrays: dict[str, np.ndarray] = {}
     try:
@@ -168,4 +170,5 @@ def run(spec: RunSpec) -> tuple[dict, dict[str, np.ndarray]]:
             "theta_hat": th[s],
         }
     summary["wall_s"] = time.perf_counter() - wall
+    summary["cpu_s"] = time.process_time() - cpu
     return summary, arrays

@@ -81,7 +81,7 @@ class Store:
         """Write ``summary.csv`` (and ``summary.parquet`` when pyarrow is installed); returns the CSV path.
 
         Columns: ``key``, ``status``, every RunSpec field (lists as JSON text), the indexes, the
-        final payload estimate, ``wall_s`` and ``message``.
+        final payload estimate, ``wall_s``, ``cpu_s`` and ``message``.
         """
         rows = [flat_row(s) for s in summaries]
         cols: list[str] = []
@@ -129,6 +129,6 @@ def flat_row(summary: dict) -> dict:
         row[k] = json.dumps(v) if isinstance(v, (list, dict)) else v
     for k in INDEX_KEYS:
         row[k] = summary.get(k)
-    for k in ("payload_final", "wall_s", "message"):
+    for k in ("payload_final", "wall_s", "cpu_s", "message"):
         row[k] = summary.get(k)
     return row

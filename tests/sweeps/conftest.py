@@ -34,3 +34,11 @@ def run_python(code: str, *args: str, timeout: float = 300) -> subprocess.Comple
     return subprocess.run(
         [sys.executable, "-c", code, *args], env=env, capture_output=True, text=True, timeout=timeout
     )
+
+
+#: the fields of a run summary that are timings, not a function of the run's spec
+TIMES = ("wall_s", "sim_wall_s", "cpu_s")
+
+
+def timeless(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k not in TIMES}

@@ -5,7 +5,7 @@ import pytest
 from arc_pin.errors import SweepError
 from arc_pin.sweeps.backends import backend_name, execute
 
-from .conftest import run_python
+from .conftest import run_python, timeless
 
 # both backends on the same small sweep, in one fresh interpreter (numba off in it and its workers)
 BOTH = """
@@ -19,10 +19,6 @@ print(json.dumps({"p": p.summaries, "d": d.summaries, "computed": [p.computed, d
 """
 
 
-def _without_times(s: dict) -> dict:
-    return {k: v for k, v in s.items() if not k.endswith("wall_s")}
-
-
 def test_dask_local_gives_the_process_backend_summaries(tmp_path, tiny_spec):
     pytest.importorskip("distributed")
     proc = run_python(BOTH, str(tiny_spec(2)), str(tmp_path))
@@ -30,7 +26,7 @@ def test_dask_local_gives_the_process_backend_summaries(tmp_path, tiny_spec):
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     assert out["computed"] == [4, 4]
     assert "127.0.0.1" in out["backends"][1]
-    assert [_without_times(s) for s in out["p"]] == [_without_times(s) for s in out["d"]]
+    assert [timeless(s) for s in out["p"]] == [timeless(s) for s in out["d"]]
     assert all(s["status"] == "ok" for s in out["p"])
     # the workers wrote the runs: both stores hold the same four keys
     keys = {s["key"] for s in out["p"]}

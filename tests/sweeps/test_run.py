@@ -6,6 +6,8 @@ from arc_pin.experiments import table_7_1 as T
 from arc_pin.sweeps.run import INDEX_KEYS, disturbance, run
 from arc_pin.sweeps.spec import RunSpec
 
+from .conftest import timeless
+
 T_SHORT = 0.2
 
 
@@ -32,9 +34,7 @@ def test_perturbations_change_the_run_and_are_deterministic():
     s1, a1 = run(noisy)
     s2, a2 = run(noisy)
     assert s1["eM"] != s0["eM"]
-    assert {k: v for k, v in s1.items() if "wall" not in k} == {
-        k: v for k, v in s2.items() if "wall" not in k
-    }
+    assert timeless(s1) == timeless(s2)
     assert all(np.array_equal(a1[k], a2[k]) for k in a1)
     assert a0["t"].shape == (int(round(T_SHORT / 1e-3)) // 10 + 1,)  # every 10th sample by default
     assert s0["K_final"] is None and s0["payload_final"] is None  # NPID: fixed gains, no estimate
