@@ -7,13 +7,13 @@ variable ``ARC_PIN_NO_NUMBA`` is unset, empty or ``0``; otherwise it returns the
 unchanged. The compiled path is therefore the *same source*, never a hand-kept twin; a compiled
 function keeps its Python original as ``fn.py_func`` (the tests run both and compare).
 
-Four primitives, :func:`matvec` (:math:`Ax`), :func:`rmatvec` (:math:`A^Tx`), :func:`dot`
-(:math:`a^Tb`) and :func:`clip`, are what the law's functions use for products and clips: in
-Python they are NumPy's (BLAS) operations; in compiled code numba uses their registered loop implementations
-(``numba.extending.overload``, the mechanism by which numba itself implements NumPy functions),
-because for the 2–70-element arrays of an arm a plain loop is several times faster than numba's
-call into BLAS. Sums are accumulated in another order than BLAS's, so the two paths agree to
-rounding (``tests/control/test_law.py``).
+Five primitives, :func:`matvec` (:math:`Ax`), :func:`rmatvec` (:math:`A^Tx`), :func:`absmatvec`
+(:math:`|A|x`), :func:`dot` (:math:`a^Tb`) and :func:`clip`, are what the law's functions use for
+products and clips: in Python they are NumPy's (BLAS) operations; in compiled code numba uses their
+registered loop implementations (``numba.extending.overload``, the mechanism by which numba itself
+implements NumPy functions), because for the 2–70-element arrays of an arm a plain loop is several
+times faster than numba's call into BLAS and needs no temporary. Sums are accumulated in another
+order than BLAS's, so the two paths agree to rounding (``tests/control/test_law.py``).
 
 ``ARC_PIN_NO_NUMBA`` is read once, when :mod:`arc_pin` modules are first imported (set it before
 ``import arc_pin``; a subprocess is the way to compare both paths in one test run).
@@ -29,7 +29,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-__all__ = ["jit", "NUMBA", "compiled_entry", "matvec", "rmatvec", "dot", "clip"]
+__all__ = ["jit", "NUMBA", "compiled_entry", "matvec", "rmatvec", "absmatvec", "dot", "clip"]
 
 F = TypeVar("F", bound=Callable)
 
@@ -110,6 +110,11 @@ def clip(x, lo, hi, out):
     return np.minimum(out, hi, out=out)
 
 
+def absmatvec(A, x, out):
+    r"""``out`` :math:`= |A| x` (elementwise absolute value of ``A``); returns ``out``."""
+    return np.matmul(np.abs(A), x, out=out)
+
+
 def dot(a, b):
     """:math:`a^T b` of two 1-D arrays (a float)."""
     return float(a @ b)
@@ -142,6 +147,19 @@ if _NB is not None:
                 xi = x[i]
                 for j in range(m):
                     out[j] += A[i, j] * xi
+            return out
+
+        return impl
+
+    @overload(absmatvec, jit_options=_FAST)
+    def _absmatvec(A, x, out):
+        def impl(A, x, out):
+            n, m = A.shape
+            for i in range(n):
+                s = 0.0
+                for j in range(m):
+                    s += abs(A[i, j]) * x[j]
+                out[i] = s
             return out
 
         return impl

@@ -87,11 +87,11 @@ def map_columns(Ysl, dq, ddqr, identity, rows, P_rows, phi0_rb, nominal, tail_ki
         Y = np.zeros((n, p))
     f0 = matvec(Ysl, phi0_rb, np.empty(n)) if phi0_rb.shape[0] else np.zeros(n)
     if nominal[0].any():  # the terms that are identically zero are skipped
-        f0 = f0 + nominal[0] * ddqr
+        f0 += nominal[0] * ddqr
     if nominal[1].any():
-        f0 = f0 + nominal[1] * dq
+        f0 += nominal[1] * dq
     if nominal[2].any():
-        f0 = f0 + nominal[2] * np.sign(dq)
+        f0 += nominal[2] * np.sign(dq)
     for t in range(tail_kind.shape[0]):
         j = tail_joint[t]
         k = tail_kind[t]

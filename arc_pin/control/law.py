@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arc_pin._jit import clip, dot, jit, matvec, rmatvec
+from arc_pin._jit import absmatvec, clip, dot, jit, matvec, rmatvec
 from arc_pin.control.gains import gain_feedback, gain_step
 from arc_pin.control.projection import box_clip, smooth_project
 from arc_pin.control.robust import boundary_layer, modified_boundary_layer, tanh_robust
@@ -248,7 +248,7 @@ def compensation(Y, theta_pi, f0, lin, theta_M, sigma, u, tau, bound, adapt):
         rmatvec(Y, sigma, tau)
     if not bound:
         return 0.0
-    hv = matvec(np.abs(Y), theta_M, np.empty(Y.shape[0]))
+    hv = absmatvec(Y, theta_M, np.empty(Y.shape[0]))
     return math.sqrt(dot(hv, hv))
 
 
