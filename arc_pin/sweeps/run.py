@@ -92,9 +92,15 @@ def _table_7_1(spec: RunSpec):
 
 
 def _arm(spec: RunSpec):
-    """(plant, controller, simulate keywords) of ``arc-pin run``'s set-up on any arm (payload box [0, m̄])."""
-    from arc_pin.control.presets import make_controller
-    from arc_pin.experiments.run_arm import arm_setup
+    """(plant, controller, simulate keywords) of ``arc-pin run``'s set-up on any arm (payload box [0, m̄]).
+
+    As :func:`arc_pin.experiments.run_arm.run` builds it (``tests/sweeps/test_run.py`` checks that
+    the two give the same run): the exciting trajectory and m̄ of ``arm_setup``, the true payload
+    min(2 kg, m̄/2) by default, physics sub-steps from the friction rate, friction in θ's model when
+    it is slow or compensated at the desired velocity; then ``spec``'s perturbations.
+    """
+    from arc_pin.control.presets import PARTS, make_controller
+    from arc_pin.experiments.run_arm import arm_setup, friction_rate
     from arc_pin.parameters import make_parameter_space
     from arc_pin.robot import load_robot
     from arc_pin.simulation.sensors import Sensor
@@ -102,28 +108,38 @@ def _arm(spec: RunSpec):
     nominal = load_robot(spec.robot)
     traj, bound = arm_setup(nominal, seed=spec.seed, payload_bound=spec.upper)
     mass = min(2.0, 0.5 * bound) if spec.payload_kg is None else float(spec.payload_kg)
-    plant = load_robot(
-        spec.robot,
-        payload_mass=mass or None,
-        viscous=_scaled(spec.friction_scale, nominal.viscous),
-        coulomb=_scaled(spec.friction_scale, nominal.coulomb),
-    )
+    plant = nominal.with_payload_mass(mass) if mass else nominal
+    if np.any(np.asarray(spec.friction_scale, dtype=float) != 1.0):
+        plant = load_robot(
+            spec.robot,
+            payload_mass=mass or None,
+            viscous=_scaled(spec.friction_scale, nominal.viscous),
+            coulomb=_scaled(spec.friction_scale, nominal.coulomb),
+        )
+    lam = friction_rate(nominal, traj(0.0)[0])
+    n_sub = int(min(50, max(1, np.ceil(lam * 1e-3))))
+    desired = PARTS[spec.controller]["compensation"] == "desired" if spec.controller in PARTS else False
     lower = 0.0 if spec.lower is None else float(spec.lower)
-    space = make_parameter_space(nominal, "payload", lower=lower, upper=bound, nominal=lower)
-    ctrl = make_controller(spec.controller, nominal, traj, space, **spec.gains)
+    space = make_parameter_space(
+        nominal,
+        "payload",
+        include_friction=bool(lam * 1e-3 < 0.5 or desired),
+        lower=lower,
+        upper=bound,
+        nominal=lower,
+    )
+    ctrl = make_controller(spec.controller, nominal, traj, space, control_dt=1e-3, **spec.gains)
     noisy = spec.cutoff_hz is not None or spec.position_noise_std or spec.velocity_noise_std
-    sensor = (
-        Sensor.from_robot(
+    sensor = None
+    if noisy:
+        sensor = Sensor.from_robot(
             plant,
             cutoff_hz=spec.cutoff_hz,
             position_noise_std=spec.position_noise_std or None,
             velocity_noise_std=spec.velocity_noise_std or None,
             seed=spec.seed,
         )
-        if noisy
-        else None
-    )
-    return plant, ctrl, dict(control_dt=1e-3, sensor=sensor)
+    return plant, ctrl, dict(control_dt=1e-3, physics_dt=1e-3 / n_sub, sensor=sensor)
 
 
 def _final_gains(res) -> list[float] | None:

@@ -56,3 +56,15 @@ def test_a_refused_controller_is_a_stored_error_not_a_crash():
     assert "eM" not in summary
     with pytest.raises(SweepSpecError, match="ucb_nsk_scara"):
         run(RunSpec(robot="ur5", t_final=T_SHORT))
+
+
+def test_arm_setup_is_the_run_of_arc_pin_run():
+    from arc_pin.experiments import run_arm
+
+    summary, _ = run(RunSpec(setup="arm", robot="ur5", controller="DCARC", t_final=0.05))
+    data = run_arm.run(robot="ur5", controller="DCARC", t_final=0.05, progress=False).data
+    assert summary["status"] == "ok"
+    for k in ("eM", "eF", "Lef", "L2e", "cu", "payload_final"):
+        assert summary[k] == data[k], k
+    unloaded = run(RunSpec(setup="arm", robot="ur5", controller="DCARC", t_final=0.05, payload_kg=0.0))[0]
+    assert unloaded["eM"] != summary["eM"]
