@@ -160,7 +160,9 @@ def robot_of_result(result: Any) -> Any:
 
     A bundled or example-robot-data name loads with that robot's defaults (the Panda with its
     fingers locked), which is what the experiments simulate; a robot loaded from another file
-    (``urdf_path`` differs) is reloaded from that file.
+    (``urdf_path`` differs) is reloaded from that file. A ``load_options`` dict in the meta (the
+    robot's ``metadata["load_options"]``: locked joints, xacro arguments, ...) is passed to
+    :func:`~arc_pin.robot.load_robot`, so the same model is rebuilt.
 
     Raises:
         ViewerError: the meta names no robot, or the robot cannot be loaded.
@@ -170,6 +172,8 @@ def robot_of_result(result: Any) -> Any:
 
     meta = getattr(result, "meta", None) or {}
     name, path = meta.get("robot"), meta.get("urdf_path") or None
+    given = meta.get("load_options")
+    options: dict[str, Any] = dict(given) if isinstance(given, dict) else {}
     if not (isinstance(name, str) and name) and not path:
         raise ViewerError(
             f"cannot tell which robot a result belongs to: its meta has neither 'robot' nor "
@@ -177,12 +181,12 @@ def robot_of_result(result: Any) -> Any:
         )
     try:
         if isinstance(name, str) and name in available_robots():
-            robot = load_robot(name)
+            robot = load_robot(name, **options)
             same = path is None or Path(str(robot.urdf_path)).resolve() == Path(path).resolve()
             if same:
                 return robot
-        return load_robot(str(path or name))
-    except (ArcPinError, FileNotFoundError) as exc:
+        return load_robot(str(path or name), **options)
+    except (ArcPinError, FileNotFoundError, TypeError) as exc:
         raise ViewerError(
             f"cannot load the robot {path or name!r} named in the result's meta ({exc}); "
             f"pass robot= to serve_results"

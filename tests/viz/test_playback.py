@@ -81,6 +81,12 @@ def test_robot_of_a_result_comes_from_its_meta():
     path = erd_urdf("ur5")
     ur5 = robot_of_result(SimpleNamespace(meta={"robot": path.stem, "urdf_path": str(path)}))
     assert ur5.model.nq == 6 and Path(ur5.urdf_path).resolve() == path.resolve()
+    # the recipe the loader records (robot.metadata["load_options"]) rebuilds the same model
+    locked = {
+        "robot": "ur5",
+        "load_options": {"lock_joints": {"shoulder_lift_joint": [0.0]}, "strict": False},
+    }
+    assert robot_of_result(SimpleNamespace(meta=locked)).model.nq == 5
     with pytest.raises(ViewerError, match="cannot tell which robot"):
         robot_of_result(SimpleNamespace(meta={}))
     with pytest.raises(ViewerError, match="no_such_robot_xyz"):
