@@ -45,7 +45,9 @@ def _trajectory(robot):
 def _time_preset(name, robot, uncertain, traj, n_steps, dt, rng):
     from arc_pin.control.presets import make_controller
 
-    ctrl = make_controller(name, robot, traj, uncertain, control_dt=dt)
+    # force: the bundled SCARA with friction exceeds joint 2's effort limit by 0.8 N·m at the 10 kg
+    # bound of the payload box; a timing benchmark is not about feasibility
+    ctrl = make_controller(name, robot, traj, uncertain, control_dt=dt, force=True)
     qd, dqd, _ = traj.sample(np.arange(n_steps) * dt)
     qs = qd + 1e-3 * rng.standard_normal(qd.shape)
     dqs = dqd + 1e-2 * rng.standard_normal(dqd.shape)
