@@ -17,7 +17,7 @@ def test_list_json_names_controllers_robots_experiments(capsys):
     data = json.loads(capsys.readouterr().out)
     assert "DCARC" in data["controllers"] and len(data["controllers"]) == 10
     assert "ucb_nsk_scara" in data["robots"]
-    assert {"table-7.1", "fig-3", "fig-6", "fig-8.1", "sec-8.2", "fig-8.3"} <= set(data["experiments"])
+    assert {"table-7.1", "fig-3", "fig-6", "fig-8.1", "sec-8.2", "sec-8.3"} <= set(data["experiments"])
 
 
 def test_parser_knows_every_subcommand():
@@ -84,13 +84,20 @@ def test_run_exits_3_and_names_the_reasons_when_the_run_fails_its_verdict(monkey
     assert main(["run", "--robot", "ucb_nsk_scara", "--no-progress"]) == 0
 
 
-def test_list_json_names_the_parameter_spaces_and_only_verified_or_bundled_arms(capsys):
+def test_list_json_names_the_parameter_spaces_and_the_verified_arms(capsys):
     from arc_pin.experiments.zoo import VERIFIED
     from arc_pin.parameters import PRESETS
-    from arc_pin.robot import available_robots
+    from arc_pin.robot import EXAMPLE_ROBOT_DATA_ARMS, available_robots
 
     assert main(["list", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["uncertain"] == list(PRESETS)
-    assert set(data["robots"]) <= set(available_robots())
-    assert set(VERIFIED) & set(available_robots()) <= set(data["robots"])
+    bundled = [r for r in available_robots() if r not in EXAMPLE_ROBOT_DATA_ARMS]
+    unverified = set(EXAMPLE_ROBOT_DATA_ARMS) - set(VERIFIED)
+    assert set(bundled) | set(VERIFIED) == set(data["robots"]) and not unverified & set(data["robots"])
+
+
+def test_the_former_name_fig_8_3_is_an_error_naming_sec_8_3(capsys):
+    assert main(["reproduce", "fig-8.3", "--quick"]) == 2
+    err = capsys.readouterr().err
+    assert "'fig-8.3' is now called 'sec-8.3'" in err and "Fig. 8.3 is a §8.1 force error" in err

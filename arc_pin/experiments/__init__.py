@@ -19,7 +19,16 @@ REGISTRY: dict[str, str] = {
     "fig-6": "fig_6",
     "fig-8.1": "fig_8_1",
     "sec-8.2": "sec_8_2",
-    "fig-8.3": "fig_8_3",
+    "sec-8.3": "sec_8_3",
+}
+
+
+#: former name -> current name; asking for a former name is an error that names the current one
+RENAMED: dict[str, tuple[str, str]] = {
+    "fig-8.3": (
+        "sec-8.3",
+        "it is the §8.3 demonstration; the dissertation's Fig. 8.3 is a §8.1 force error, drawn by fig-8.1",
+    ),
 }
 
 
@@ -29,7 +38,15 @@ def names() -> list[str]:
 
 
 def get(name: str) -> ModuleType:
-    """The module of experiment ``name``; :class:`UnknownExperimentError` lists the valid names."""
+    """The module of experiment ``name``.
+
+    Raises:
+        UnknownExperimentError: ``name`` is not registered (the message lists the valid names) or is a
+            former name (the message gives the current one, :data:`RENAMED`).
+    """
+    if name in RENAMED:
+        new, why = RENAMED[name]
+        raise UnknownExperimentError(f"experiment {name!r} is now called {new!r} ({why})")
     try:
         mod = REGISTRY[name]
     except KeyError:

@@ -1,4 +1,4 @@
-"""Figures of the §8.3 demonstration (unknown-stiffness environment, ``fig-8.3``).
+"""Figures of the §8.3 demonstration (unknown-stiffness environment, ``sec-8.3``).
 
 Each function takes a mapping ``label -> Result`` of a run of the
 :class:`~arc_pin.constrained.compliant.CompliantPlant` by :func:`arc_pin.simulate`
@@ -94,7 +94,7 @@ def plot_torques_8_3(results):
 
 
 def all_figures(results, out_dir, *, K_e_true=None) -> list[Path]:
-    """Write the five figures as ``fig_8_3_<name>.png`` into ``out_dir``; returns the paths."""
+    """Write the five figures as ``sec_8_3_<name>.png`` into ``out_dir``; returns the paths."""
     out = Path(out_dir)
     figs = {
         "force": plot_force_tracking(results)[0],
@@ -103,4 +103,4 @@ def all_figures(results, out_dir, *, K_e_true=None) -> list[Path]:
         "stiffness": plot_stiffness_estimate(results, K_e_true)[0],
         "torques": plot_torques_8_3(results)[0],
     }
-    return [savefig(f, out / f"fig_8_3_{k}.png") for k, f in figs.items()]
+    return [savefig(f, out / f"sec_8_3_{k}.png") for k, f in figs.items()]

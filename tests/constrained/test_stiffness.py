@@ -9,7 +9,7 @@ from arc_pin.constrained.force_layer import lyapunov_V
 from arc_pin.constrained.model import ConstrainedModel
 from arc_pin.constrained.stiffness import StiffnessARC
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError
-from arc_pin.experiments import fig_8_3 as f83
+from arc_pin.experiments import sec_8_3 as f83
 from arc_pin.protocols import Measurement
 from arc_pin.simulation import simulate
 

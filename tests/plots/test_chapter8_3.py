@@ -51,6 +51,6 @@ def test_force_tracking_stiffness_and_torques(runs):
 def test_all_figures_writes_five_pngs(runs, tmp_path):
     paths = chapter8_3.all_figures(runs, tmp_path, K_e_true=2e4)
     assert sorted(p.name for p in paths) == sorted(
-        f"fig_8_3_{k}.png" for k in ("force", "force_error", "position_error", "stiffness", "torques")
+        f"sec_8_3_{k}.png" for k in ("force", "force_error", "position_error", "stiffness", "torques")
     )
     assert all(is_png(p) for p in paths)

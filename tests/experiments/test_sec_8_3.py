@@ -1,4 +1,4 @@
-"""fig-8.3 (the §8.3 demonstration): quick run, report keys, ARC force error decreasing."""
+"""sec-8.3 (the §8.3 demonstration): quick run, report keys, ARC force error decreasing."""
 
 from __future__ import annotations
 
@@ -7,23 +7,23 @@ import json
 import numpy as np
 import pytest
 
-from arc_pin.experiments import fig_8_3
+from arc_pin.experiments import sec_8_3
 from arc_pin.experiments.report import Report
 
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
-    return fig_8_3.reproduce(tmp_path_factory.mktemp("fig83"), quick=True, progress=False)
+    return sec_8_3.reproduce(tmp_path_factory.mktemp("sec83"), quick=True, progress=False)
 
 
 def test_module_interface():
-    assert fig_8_3.NAME == "fig-8.3"
-    assert isinstance(fig_8_3.DESCRIPTION, str) and fig_8_3.DESCRIPTION
+    assert sec_8_3.NAME == "sec-8.3"
+    assert isinstance(sec_8_3.DESCRIPTION, str) and sec_8_3.DESCRIPTION
 
 
 def test_report_keys_and_figures(report):
     assert isinstance(report, Report)
-    assert report.name == "fig-8.3"
+    assert report.name == "sec-8.3"
     assert set(report.results) == {"ARC", "DRC", "exact", "ARC-disturbed"}
     assert set(report.data["table"]) == {"ARC", "DRC", "exact", "ARC-disturbed"}
     for row in report.data["table"].values():
@@ -57,18 +57,18 @@ def test_arc_force_error_decreasing(report):
 def test_drc_keeps_its_stiffness_and_arc_adapts(report):
     arc, drc, exact = (report.results[k] for k in ("ARC", "DRC", "exact"))
     assert np.all(drc.internal["K_e_hat"][:, 0] == drc.internal["K_e_hat"][0, 0])
-    assert np.all(exact.internal["K_e_hat"][:, 0] == pytest.approx(fig_8_3.K_E_TRUE))
+    assert np.all(exact.internal["K_e_hat"][:, 0] == pytest.approx(sec_8_3.K_E_TRUE))
     k = arc.internal["K_e_hat"][:, 0]
-    assert k[0] == pytest.approx(fig_8_3.K_E0)
+    assert k[0] == pytest.approx(sec_8_3.K_E0)
     assert k[-1] > k[0]  # moves from the 4x-too-soft start toward the true stiffness
 
 
 def test_quick_run_judges_only_the_short_horizon_checks(report):
     checks, status = report.data["checks"], report.data["check_status"]
     assert set(status) == set(checks)
-    for key in fig_8_3.FULL_HORIZON_CHECKS:  # final accuracy / ultimate bound: need the 6 s run
+    for key in sec_8_3.FULL_HORIZON_CHECKS:  # final accuracy / ultimate bound: need the 6 s run
         assert checks[key] is None and status[key] == "n/a"
-    judged = {k: v for k, v in checks.items() if k not in fig_8_3.FULL_HORIZON_CHECKS}
+    judged = {k: v for k, v in checks.items() if k not in sec_8_3.FULL_HORIZON_CHECKS}
     assert judged and all(isinstance(v, bool) for v in judged.values())
     assert all(status[k] == ("pass" if v else "fail") for k, v in judged.items())
     # what the short run does show: finite torques, contact kept, the initial errors decay

@@ -36,7 +36,7 @@ from arc_pin.parameters import make_parameter_space
 from arc_pin.robot import load_robot
 from arc_pin.simulation import simulate
 
-NAME = "fig-8.3"
+NAME = "sec-8.3"
 DESCRIPTION = (
     "Sec. 8.3 (demonstration): ARC vs DRC force/motion tracking of a SCARA on a wall of unknown stiffness"
 )
