@@ -58,7 +58,7 @@ def friction_rate(robot, q) -> float:
 PAYLOAD_LADDER = (10.0, 5.0, 2.0, 1.0, 0.5, 0.2)
 
 
-def arm_setup(robot, seed: int = 0, payload_bound: float | None = None):
+def arm_setup(robot, seed: int = 0, payload_bound: float | None = None, at_least: float = 0.0):
     """The run's payload box [0, m̄] and its exciting trajectory, feasible at m̄ by construction.
 
     m̄ is ``payload_bound`` or the largest of :data:`PAYLOAD_LADDER` for which
@@ -69,6 +69,9 @@ def arm_setup(robot, seed: int = 0, payload_bound: float | None = None):
       reaches the feedback stiffness that the model mismatch at m̄ asks on every joint within the
       sampling limit (*controllable*: no "stiffness below" note). If no feasible bound is
       controllable, the smallest feasible one is used (the run's verdict will tell).
+
+    Without ``payload_bound`` only rungs ``>= at_least`` [kg] are tried (the true payload the box
+    must contain); a given ``payload_bound`` is used as it is.
 
     Returns:
         ``(trajectory, m̄)``.
@@ -81,7 +84,10 @@ def arm_setup(robot, seed: int = 0, payload_bound: float | None = None):
     from arc_pin.parameters import make_parameter_space
     from arc_pin.trajectories import exciting_trajectory
 
-    ladder = (float(payload_bound),) if payload_bound is not None else PAYLOAD_LADDER
+    if payload_bound is not None:
+        ladder: tuple[float, ...] = (float(payload_bound),)
+    else:
+        ladder = tuple(m for m in PAYLOAD_LADDER if m >= at_least) or (float(at_least),)
     err, fallback = None, None
     for m in ladder:
         space = make_parameter_space(robot, "payload", lower=0.0, upper=m, nominal=0.0)
@@ -155,7 +161,7 @@ def run(
 
     wall = time.perf_counter()
     nominal = robot if isinstance(robot, Robot) else load_robot(robot)
-    traj, bound = arm_setup(nominal, seed=seed, payload_bound=payload_bound)
+    traj, bound = arm_setup(nominal, seed=seed, payload_bound=payload_bound, at_least=payload_mass or 0.0)
     if payload_mass is None:
         payload_mass = min(2.0, 0.5 * bound)
     plant = nominal.with_payload_mass(payload_mass) if payload_mass else nominal
