@@ -9,9 +9,6 @@ with the measured forces in ``force``) and a Part I state-space plant (the state
 
 from __future__ import annotations
 
-import json
-import os
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,16 +16,15 @@ from typing import Any
 import numpy as np
 
 from arc_pin.errors import ResultFileError, ShapeError
-from arc_pin.io import read_npz, write_json, write_npz
+from arc_pin.io import MAX_BYTES, pair_paths, publish_pair, read_pair
 
 __all__ = ["Result", "FORMAT", "FORMAT_VERSION"]
 
 FORMAT = "arc_pin.Result"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: the .json names a versioned .npz (1: <path>.npz beside it, still read)
 _ARRAYS = ("t", "q", "dq", "q_meas", "dq_meas", "qd", "dqd", "u", "theta_hat")
 _OPTIONAL = ("u_cmd", "force")
 _INTERNAL_PREFIX = "internal__"
-_PAIR = "__pair__"
 
 
 @dataclass
@@ -155,86 +151,63 @@ class Result:
         return float(self.t[1] - self.t[0]) if self.n_samples > 1 else float("nan")
 
     # -- files ---------------------------------------------------------------------------------------
-    @staticmethod
-    def _paths(path) -> tuple[Path, Path]:
-        p = Path(path)
-        base = p.with_suffix("") if p.suffix in (".npz", ".json") else p
-        return base.with_name(base.name + ".npz"), base.with_name(base.name + ".json")
-
     def save(self, path) -> Path:
-        """Write ``<path>.npz`` (arrays) and ``<path>.json`` (metadata side-car), both atomically.
+        """Write the arrays and the metadata as one pair, atomically (:func:`arc_pin.io.publish_pair`).
 
-        Each file is replaced atomically, and the pair shares a fresh random token (array ``__pair__``
-        in the ``.npz``, key ``pair`` in the JSON) that :meth:`load` checks, so a pair mixed up by an
-        interrupted re-save is refused instead of read inconsistently.
+        ``<path>.json`` (the metadata side-car and commit record) names ``<path>.<token>.npz`` (the
+        arrays); everything is validated before the disk is touched, the ``.json`` is renamed last, and
+        at every instant (a SIGKILL included) either the previous pair or the new one loads. Writers of
+        one name take an advisory lock; stale temporaries of killed saves are removed.
 
         Args:
-            path: file name with or without the ``.npz`` suffix.
+            path: the pair's name, with or without a ``.npz``/``.json`` suffix.
 
         Returns:
-            The path of the ``.npz`` file.
+            The path of the ``.json`` record (what :meth:`load` takes).
+
+        Raises:
+            ResultFileError: metadata that is not JSON-serializable, a non-numeric array (nothing written).
         """
-        npz, js = self._paths(path)
         arrays = {name: getattr(self, name) for name in _ARRAYS}
         for name in _OPTIONAL:
             if getattr(self, name) is not None:
                 arrays[name] = getattr(self, name)
         for k, v in self.internal.items():
             arrays[_INTERNAL_PREFIX + k] = v
-        token = int.from_bytes(os.urandom(7), "little")
-        write_npz(npz, {**arrays, _PAIR: np.array(token, dtype=np.int64)})
         side = {
             "format": FORMAT,
             "version": FORMAT_VERSION,
-            "pair": token,
             "n_samples": self.n_samples,
-            "arrays": {k: list(np.shape(v)) for k, v in arrays.items()},
             "internal": list(self.internal),
             "meta": self.meta,
         }
-        write_json(js, side)
-        return npz
+        return publish_pair(path, arrays, side)
 
     @classmethod
-    def load(cls, path) -> Result:
-        """Read a result written by :meth:`save`.
+    def load(cls, path, *, max_bytes: int = MAX_BYTES) -> Result:
+        """Read a result written by :meth:`save` (or by the previous ``<path>.npz`` + ``.json`` format).
+
+        Every header is checked against the side-car before any array is decompressed, and the arrays
+        may not declare more than ``max_bytes`` in total (:data:`arc_pin.io.MAX_BYTES`, 1 GiB).
 
         Raises:
-            ResultFileError: a file is missing, corrupt, of another format/version or inconsistent.
+            ResultFileError: a file is missing, corrupt, of another format/version, inconsistent, or too big.
         """
-        npz, js = cls._paths(path)
-        for p in (npz, js):
-            if not p.is_file():
-                raise ResultFileError(f"result file {p} does not exist (expected {npz.name} and {js.name})")
-        try:
-            side = json.loads(js.read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise ResultFileError(f"{js}: expected a JSON side-car, could not parse it: {exc}") from None
-        if not isinstance(side, dict) or side.get("format") != FORMAT:
-            got = side.get("format") if isinstance(side, dict) else type(side).__name__
-            raise ResultFileError(f"{js}: expected format {FORMAT!r}, got {got!r}")
-        if side.get("version") != FORMAT_VERSION:
-            raise ResultFileError(f"{js}: expected version {FORMAT_VERSION}, got {side.get('version')!r}")
-        try:
-            arrays = read_npz(npz)
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+        arrays, side = read_pair(path, max_bytes=max_bytes)
+        js = pair_paths(path)[0]
+        if side.get("format") != FORMAT:
+            raise ResultFileError(f"{js}: expected format {FORMAT!r}, got {side.get('format')!r}")
+        if side.get("version") not in (1, FORMAT_VERSION):
             raise ResultFileError(
-                f"{npz}: expected a .npz archive without pickled objects, could not read it: {exc}"
-            ) from None
-        token = arrays.pop(_PAIR, None)
-        if token is None or int(token) != side.get("pair"):
-            raise ResultFileError(
-                f"{npz} and {js} are not one pair (expected the same 'pair' token in both; "
-                "one of them was replaced by a later save)"
+                f"{js}: expected version 1 or {FORMAT_VERSION}, got {side.get('version')!r}"
             )
+        meta = side.get("meta", {})
+        if not isinstance(meta, dict):
+            raise ResultFileError(f"{js}: 'meta' must be a JSON object, got {type(meta).__name__}")
         missing = [k for k in _ARRAYS if k not in arrays]
         if missing:
-            raise ResultFileError(f"{npz}: missing arrays {missing}; expected {list(_ARRAYS)}")
-        expected = side.get("arrays", {})
-        for k, shape in expected.items():
-            if k not in arrays or list(arrays[k].shape) != list(shape):
-                got = None if k not in arrays else list(arrays[k].shape)
-                raise ResultFileError(f"{npz}: array {k!r} has shape {got}, the side-car expects {shape}")
+            raise ResultFileError(f"{js}: missing arrays {missing}; expected {list(_ARRAYS)}")
+
         internal = {
             k[len(_INTERNAL_PREFIX) :]: v for k, v in arrays.items() if k.startswith(_INTERNAL_PREFIX)
         }
@@ -242,9 +215,11 @@ class Result:
             return cls(
                 **{k: arrays[k] for k in _ARRAYS},
                 internal=internal,
-                meta=side.get("meta", {}),
+                meta=meta,
                 u_cmd=arrays.get("u_cmd"),
                 force=arrays.get("force"),
             )
         except ShapeError as exc:
-            raise ResultFileError(f"{npz}: inconsistent arrays: {exc}") from None
+            raise ResultFileError(f"{js}: inconsistent arrays: {exc}") from None
+        except (TypeError, ValueError) as exc:  # e.g. a string array where numbers are expected
+            raise ResultFileError(f"{js}: arrays of the wrong kind: {exc}") from None
