@@ -115,7 +115,7 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
             times = _time_per_call(plant_step, batch=batch, repeats=repeats)
             p50 = float(np.median(times))
             rtf = 1e3 / p50
-            row = {
+            row: dict[str, object] = {
                 "name": f"plant step {integ} dt=1ms",
                 "robot": rname,
                 "us_p50": p50,
@@ -127,7 +127,8 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
             if integ == "rk4" and rname == "panda":  # the goal is stated for the 7-DoF Panda
                 row["goal"] = f">= {RTF_GOAL:.0f}x real time"
                 row["goal_met"] = bool(rtf >= RTF_GOAL)
-                row["note"] += f" (goal >= {RTF_GOAL:.0f}x: {'met' if rtf >= RTF_GOAL else 'NOT met'})"
+                met = "met" if rtf >= RTF_GOAL else "NOT met"
+                row["note"] = f"{rtf:.0f}x real time (goal >= {RTF_GOAL:.0f}x: {met})"
             rows.append(row)
             if integ == "rk4":
                 rk4_us = p50
@@ -137,7 +138,7 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
             q0 = pin.neutral(model)
             traj = Sinusoid(q0, 0.1, 0.5)
             t_final = 0.2 if quick else 1.0
-            per = []
+            per_list: list[float] = []
             for _ in range(3):
                 res = simulate(
                     robot,
@@ -147,8 +148,8 @@ def run(quick: bool = False, progress: bool = True) -> list[dict]:
                     q0=q0,
                     dq0=np.zeros(model.nv),
                 )
-                per.append(res.meta["wall_time_s"] / (res.n_samples - 1) * 1e6)
-            per = np.array(per)
+                per_list.append(res.meta["wall_time_s"] / (res.n_samples - 1) * 1e6)
+            per = np.array(per_list)
             p50 = float(np.median(per))
             rows.append(
                 {
