@@ -255,12 +255,32 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _check_outputs(args) -> None:
+    """Refuse an unwritable ``--json FILE`` / ``--out DIR`` before a long run, not after it.
+
+    Raises:
+        OSError: the folder cannot be created or is not writable (reported in one line by :func:`main`).
+    """
+    for name in ("json", "out"):
+        value = getattr(args, name, None)
+        if not isinstance(value, str):
+            continue
+        folder = Path(value) if name == "out" else Path(value).parent
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OSError(f"--{name} {value}: cannot create the folder {folder} ({exc.strerror})") from None
+        if not os.access(folder, os.W_OK):
+            raise PermissionError(f"--{name} {value}: the folder {folder} is not writable")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``arc-pin`` console script."""
     args = build_parser().parse_args(argv)
     try:
+        _check_outputs(args)
         return args.func(args)
-    except ArcPinError as e:
+    except (ArcPinError, OSError) as e:  # a user's mistake (bad input, unwritable path): one line, exit 2
         print(f"arc-pin: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

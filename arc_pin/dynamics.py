@@ -67,6 +67,17 @@ def dynamic_parameters(model: pin.Model) -> np.ndarray:
 _NAMES = ("q", "dq", "dqr", "ddqr")
 
 
+def check_data(model: pin.Model, data) -> None:
+    """Refuse a ``data`` that is not a ``pin.Data`` of ``model`` (Pinocchio would fail in C++).
+
+    Raises:
+        ShapeError: ``data`` is not a ``pin.Data``, or ``model.check(data)`` fails (another model's Data).
+    """
+    if not isinstance(data, pin.Data) or not model.check(data):
+        got = f"a {type(data).__name__}" if not isinstance(data, pin.Data) else "another model's Data"
+        raise ShapeError(f"data must be a pin.Data of this model (model.createData()); got {got}")
+
+
 def check_state(model: pin.Model, q, dq, dqr, ddqr) -> tuple[np.ndarray, ...]:
     """Validate shapes and finiteness of a state/reference tuple; return float arrays.
 
@@ -208,6 +219,7 @@ def slotine_li_regressor(
         ``(nv, 10 * nb)`` array in Pinocchio's column order.
     """
     if check:
+        check_data(model, data)
         q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
     entry = getattr(data, _DATA0_ATTR, None)
     if entry is None or entry[0] is not getattr(model, _MODEL0_ATTR, None):
@@ -250,6 +262,7 @@ def full_regressor(
         check: validate shapes and finiteness.
     """
     if check:
+        check_data(model, data)
         q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
     nv = model.nv
     k = 10 * (model.njoints - 1)

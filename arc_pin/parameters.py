@@ -33,6 +33,7 @@ from arc_pin._checks import as_vector
 from arc_pin._jit import jit, matvec
 from arc_pin.dynamics import (
     SlotineLiRegressor,
+    check_data,
     check_state,
     dynamic_parameters,
     n_phi,
@@ -375,13 +376,21 @@ class ParameterSpace:
                     f"model has nv={model.nv}, nb={model.njoints - 1}; this parameter space "
                     f"expects nv={self.nv}, nb={self.nb}"
                 )
+            check_data(model, data)
             q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
         L = self.layout
         if L.needs_rigid_body:
             Ysl = slotine_li_regressor(model, data, q, dq, dqr, ddqr, check=False)
         else:
             Ysl = np.zeros((self.nv, 0))
-        return map_columns(Ysl, dq, ddqr, *L.args())
+        f0, Y = map_columns(Ysl, dq, ddqr, *L.args())
+        if check and not (np.isfinite(f0).all() and np.isfinite(Y).all()):
+            raise NonFiniteError(
+                "the regressor (f0, Y) overflowed to non-finite values at finite inputs "
+                f"(max |q̇| = {np.max(np.abs(dq)):.3g}, max |q̇r| = {np.max(np.abs(dqr)):.3g}); expected "
+                "velocities and accelerations of a physical motion"
+            )
+        return f0, Y
 
 
 # --------------------------------------------------------------------------------------------

@@ -90,6 +90,7 @@ from arc_pin.control.robust import ModifiedBoundaryLayer
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, TrajectoryError, UnknownControllerError
 from arc_pin.robots.feasibility import FeasibilityReport, check_feasible, feasibility_report
+from arc_pin.trajectories import as_trajectory
 
 #: The ten controllers of Table 7.1, in the table's order.
 PRESET_NAMES = (
@@ -303,8 +304,9 @@ def make_controller(
     if q0.shape != (n,) or not np.all(np.isfinite(q0)):
         raise TrajectoryError(f"trajectory(0) must give a finite qd of shape ({n},); got {q0!r}")
     space_for_box = g.get("space", uncertain)
-    report = _check_feasible(name, robot, trajectory, space_for_box, force)
-    Mbar = _default_inertia(name, parts, robot, trajectory, space_for_box, report, control_dt, g, cutoff)
+    sampled = as_trajectory(trajectory, n)  # every sample taken for the defaults is checked (time named)
+    report = _check_feasible(name, robot, sampled, space_for_box, force)
+    Mbar = _default_inertia(name, parts, robot, sampled, space_for_box, report, control_dt, g, cutoff)
     d = np.diag(Mbar).copy()
     ev = np.linalg.eigvalsh(Mbar)
     dmax, dmin = float(ev[-1]), float(ev[0])

@@ -38,6 +38,10 @@ __all__ = ["simulate", "substeps", "progress_bar", "DIVERGENCE_LIMIT"]
 
 #: Default divergence guard: a state, input or signal entry above this bound stops the run.
 DIVERGENCE_LIMIT = 1e10
+#: bound [bytes] on the records of one run (refused at the first sample, before they are allocated)
+RECORD_LIMIT_BYTES = 2 << 30
+#: bound [bytes] on the joint reference evaluated for the whole horizon in one pass
+GRID_LIMIT_BYTES = 64 << 20
 #: Relative tolerance on "integer" ratios (control_dt/physics_dt, t_final/control_dt); the loop then
 #: uses exactly control_dt / n, so a ratio off by rounding does not change the step.
 _REL_TOL = 1e-6
@@ -177,6 +181,12 @@ def _timing(controller, t_final, control_dt, physics_dt) -> tuple[float, int, in
     return control_dt, n_sub, int(n_steps), tf
 
 
+def _record_every(m) -> int:
+    if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 1:
+        raise SimulationError(f"record_every must be an integer >= 1, got {m!r}")
+    return int(m)
+
+
 def _initial_state(plant, joint_traj, t0, q0, dq0, x0):
     """The ``state0`` given to ``plant.reset``: ``x0``, or ``(q0, dq0)`` defaulting to the reference."""
     if x0 is not None:
@@ -196,10 +206,11 @@ def _initial_state(plant, joint_traj, t0, q0, dq0, x0):
 class _Recorder:
     """Rows of one run: arrays of N samples allocated at the first sample, one per recorded name."""
 
-    def __init__(self, n: int):
-        self.n, self.k = n, 0
+    def __init__(self, n: int, every: int = 1):
+        self.n, self.k, self.every = n, 0, every
         self.rows: dict[str, np.ndarray] = {}
         self.sizes: dict[str, int] = {}
+        self.nbytes = 0
 
     def put(self, k: int, name: str, value, t: float) -> None:
         a = self.rows.get(name)
@@ -207,6 +218,13 @@ class _Recorder:
             if k:
                 raise SimulationError(
                     f"signal {name!r} changed its keys: new at t = {t} s, not at the first sample"
+                )
+            self.nbytes += 8 * self.n * int(np.prod(np.shape(value), dtype=np.int64))
+            if self.nbytes > RECORD_LIMIT_BYTES:
+                raise SimulationError(
+                    f"the records of {self.n} samples would take more than {self.nbytes / 2**30:.2f} GiB, "
+                    f"above the bound of {RECORD_LIMIT_BYTES / 2**30:.0f} GiB (RECORD_LIMIT_BYTES); pass "
+                    f"record_every=k to keep every k-th sample (the controller still runs every period)"
                 )
             a = self.rows[name] = np.empty((self.n, *np.shape(value)), dtype=float)
         a[k] = value
@@ -236,8 +254,9 @@ def simulate(
     coulomb_smoothing: float | None = None,
     disturbance: Callable | None = None,
     saturate: bool = True,
+    record_every: int = 1,
 ) -> Result:
-    r"""Run the sampled-data closed loop and record every control instant.
+    r"""Run the sampled-data closed loop and record every (``record_every``-th) control instant.
 
     At :math:`t_k = t_0 + k\,\Delta T`, k = 0..N-1 with :math:`N = T_f/\Delta T + 1`:
 
@@ -282,6 +301,10 @@ def simulate(
         coulomb_smoothing: None (exact sign) or the tanh velocity scale [rad/s] (Robot only).
         disturbance: callable ``(t, q, dq) -> (nv,)`` [N·m] added to the torque (Robot only).
         saturate: clip the torque at the robot's effort limits (Robot only).
+        record_every: record the instants k = 0, m, 2m, ... only (m = ``record_every``; the
+            controller, the plant and the divergence guard still run every period), so a long run fits
+            in bounded memory: records above :data:`RECORD_LIMIT_BYTES` (2 GiB) are refused at the
+            first sample with a :class:`~arc_pin.errors.SimulationError` suggesting ``record_every``.
 
     Returns:
         A :class:`~arc_pin.simulation.result.Result`.
@@ -328,8 +351,12 @@ def simulate(
         raise SimulationError(f"sensor must be an arc_pin Sensor or None, got {type(sensor).__name__}")
 
     N = n_steps + 1
-    T = t0 + np.arange(N) * control_dt
-    rec = _Recorder(N)
+    every = _record_every(record_every)
+    rec = _Recorder((N - 1) // every + 1, every)  # the records are allocated (and bounded) at k = 0
+    grid = _grid(joint_traj, t0, N, control_dt)
+    pre = getattr(controller, "precompute", None)
+    if grid is not None and callable(pre) and traj is getattr(controller, "trajectory", None):
+        grid = (*grid, lambda: pre(t0 + t_final, grid[:3]))  # after the controller's reset at t0
     name = getattr(controller, "name", type(controller).__name__)
     bar = progress_bar(N, f"simulate {name}", progress)
     diverged = None
@@ -339,9 +366,9 @@ def simulate(
             law,
             sensor,
             recorder,
-            joint_traj,
+            (joint_traj, grid),
             traj,
-            T,
+            (t0, N),
             n_sub,
             h,
             control_dt,
@@ -358,9 +385,11 @@ def simulate(
             bar.close()
     meta = _meta(true_robot if from_robot else plant, controller, plant, sensor, from_robot)
     meta.update(t_final=t_final, control_dt=control_dt, physics_dt=float(h), substeps=n_sub)
+    if every != 1:
+        meta["record_every"] = every
     if diverged is not None:
         meta.update(diverged_at=diverged.t, diverged_signal=diverged.signal)
-    result = _result(T, rec, meta)
+    result = _result(t0 + np.arange(rec.k) * every * control_dt, rec, meta)
     result.meta["wall_time_s"] = time.perf_counter() - wall0
     return result
 
@@ -405,18 +434,31 @@ def _meta(source, controller, plant, sensor, from_robot: bool) -> dict:
     return meta
 
 
+def _grid(joint_traj, t0: float, N: int, control_dt: float):
+    """The joint reference on the whole control grid ``(qd, dqd, ddqd)`` (N, n) in one pass, or None.
+
+    None without a joint trajectory, or when the grid would take more than ``GRID_LIMIT_BYTES``
+    (then the loop evaluates the trajectory once per recorded period instead).
+    """
+    if joint_traj is None or 24 * N * joint_traj.nv > GRID_LIMIT_BYTES:
+        return None
+    return tuple(joint_traj.sample(t0 + np.arange(N) * control_dt))  # = the loop's t_k, bit for bit
+
+
 def _run(
-    plant, law, sensor, recorder, joint_traj, reference, T, n_sub, h, control_dt, limit, rec, bar
+    plant, law, sensor, recorder, reference_grid, reference, times, n_sub, h, control_dt, limit, rec, bar
 ) -> None:
-    """The loop body of :func:`simulate` (records into ``rec``; ``rec.k`` = samples completed)."""
-    N = T.size
+    """The loop body of :func:`simulate` (records into ``rec``; ``rec.k`` = samples recorded)."""
+    t0, N = times
+    joint_traj, grid = reference_grid
+    every = rec.every
     nu = plant.nu
     ideal = sensor.is_ideal
     measure, step, sat, signals, plant_step = plant.measure, law.step, plant.saturate, law.signals, plant.step
     lim2 = limit * limit
     put = rec.put
     for k in range(N):
-        t = float(T[k])
+        t = t0 + float(k) * control_dt  # = t0 + np.arange(N)[k] * control_dt, bit for bit
         y = measure()
         q, dq = y.q, y.dq
         # the guard: cheap test first (q·q + v·v <= L² implies every |x_i| <= L; NaN fails it)
@@ -431,6 +473,8 @@ def _run(
             y = Measurement(qm, vm, y.force)
         if k == 0:
             law.reset(t, y)
+            if grid is not None and len(grid) == 4:
+                grid[3]()  # the controller's desired-trajectory cache, from the same grid
         try:
             u_cmd = np.asarray(step(t, y), dtype=float)
         except NonFiniteError as exc:  # the law itself became undefined (e.g. a singular gain)
@@ -451,23 +495,28 @@ def _run(
         if not (ss <= lim2):
             for key, val in sig.items():
                 _diverged(key, np.asarray(val, dtype=float), t, limit)
-        put(k, "q", q, t)
-        if dq is not None:
-            put(k, "dq", dq, t)
-            put(k, "dq_meas", y.dq, t)
-        put(k, "q_meas", y.q, t)
-        if y.force is not None:
-            put(k, "force", y.force, t)
-        put(k, "u", u, t)
-        put(k, "u_cmd", u_cmd, t)
-        if joint_traj is not None:
-            qd, dqd, _ = joint_traj(t)
-            put(k, "qd", qd, t)
-            put(k, "dqd", dqd, t)
-        if recorder is not None:
-            _put_all(rec, k, recorder(t, y, reference), t, "plant.record()")
-        _put_all(rec, k, sig, t, "controller.signals()")
-        rec.k = k + 1
+        if k % every == 0:  # a recorded instant
+            i = k // every  # the record index
+            put(i, "q", q, t)
+            if dq is not None:
+                put(i, "dq", dq, t)
+                put(i, "dq_meas", y.dq, t)
+            put(i, "q_meas", y.q, t)
+            if y.force is not None:
+                put(i, "force", y.force, t)
+            put(i, "u", u, t)
+            put(i, "u_cmd", u_cmd, t)
+            if grid is not None:
+                put(i, "qd", grid[0][k], t)
+                put(i, "dqd", grid[1][k], t)
+            elif joint_traj is not None:
+                qd, dqd, _ = joint_traj(t)
+                put(i, "qd", qd, t)
+                put(i, "dqd", dqd, t)
+            if recorder is not None:
+                _put_all(rec, i, recorder(t, y, reference), t, "plant.record()")
+            _put_all(rec, i, sig, t, "controller.signals()")
+            rec.k = i + 1
         if k == N - 1:
             break
         for j in range(n_sub):

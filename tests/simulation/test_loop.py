@@ -398,3 +398,42 @@ def test_progress_bar_only_when_asked_or_on_a_terminal(monkeypatch):
     bar = progress_bar(10, "x", True)
     assert bar is not None and bar.total == 10
     bar.close()
+
+
+def test_record_every_keeps_every_kth_sample_of_the_same_run(two_link, pd_controller):
+    """The controller and the plant still run every period: the decimated records are the full ones."""
+    model = two_link()
+    full = simulate(model, pd_controller(model, chapter7_trajectory()), 0.2)
+    dec = simulate(model, pd_controller(model, chapter7_trajectory()), 0.2, record_every=7)
+    assert dec.n_samples == (full.n_samples - 1) // 7 + 1 and dec.meta["record_every"] == 7
+    np.testing.assert_array_equal(dec.t, full.t[::7])
+    for name in ("q", "dq", "q_meas", "qd", "u", "u_cmd", "theta_hat"):
+        np.testing.assert_array_equal(getattr(dec, name), getattr(full, name)[::7])
+    for bad in (0, 1.5, True):
+        with pytest.raises(SimulationError, match="record_every must be an integer"):
+            simulate(model, pd_controller(model, chapter7_trajectory()), 0.01, record_every=bad)
+
+
+def test_records_above_the_bound_are_refused_before_they_are_allocated(two_link, pd_controller):
+    """t_final = 1e7 s at 1 ms (10^10 samples): a SimulationError naming record_every, with a tiny peak."""
+    import tracemalloc
+
+    model = two_link()
+    tracemalloc.start()
+    with pytest.raises(SimulationError, match="record_every=k"):
+        simulate(model, pd_controller(model, chapter7_trajectory()), 1e7)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 50_000_000
+
+
+def test_a_disturbance_that_changes_its_shape_is_a_shape_error(two_link, pd_controller):
+    model = two_link()
+    calls = []
+
+    def disturbance(t, q, dq):
+        calls.append(t)
+        return np.zeros(2 if len(calls) < 5 else 3)
+
+    with pytest.raises(ShapeError, match=r"disturbance\(t=.*must return shape \(2,\)"):
+        simulate(model, pd_controller(model, chapter7_trajectory()), 0.01, disturbance=disturbance)

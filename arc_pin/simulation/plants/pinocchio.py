@@ -107,7 +107,6 @@ class PinocchioPlant:
         self._has_viscous = bool(np.any(self.viscous))
         self._has_coulomb = bool(np.any(self.coulomb))
         self.disturbance = disturbance
-        self._disturbance_checked = False
         self.saturate_enabled = bool(saturate)
         self.effort_limit = effort_limits(self.model.effortLimit)
         self._neg_limit = -self.effort_limit
@@ -190,10 +189,8 @@ class PinocchioPlant:
     def _disturb(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         assert self.disturbance is not None
         d = np.asarray(self.disturbance(t, q, dq), dtype=float)
-        if not self._disturbance_checked:
-            if d.shape != (self.nv,):
-                raise ShapeError(f"disturbance(t, q, dq) must return shape ({self.nv},) [N·m], got {d.shape}")
-            self._disturbance_checked = True
+        if d.shape != (self.nv,):  # at every call: a disturbance may change its shape later
+            raise ShapeError(f"disturbance(t={t}, q, dq) must return shape ({self.nv},) [N·m], got {d.shape}")
         if not np.all(np.isfinite(d)):
             raise NonFiniteError(f"disturbance(t={t}, q, dq) returned non-finite torque {d}")
         return d
