@@ -105,11 +105,25 @@ class Trajectory:
         return self._checked(j, self.nv, "jerk", t)
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Evaluate at every time of ``t`` (N,) [s]; returns arrays (N, nq), (N, nv), (N, nv)."""
-        out = [self(float(tk)) for tk in np.asarray(t, dtype=float).ravel()]
+        """Evaluate at every time of ``t`` (N,) [s]; returns arrays (N, nq), (N, nv), (N, nv).
+
+        Subclasses with a closed form evaluate the whole grid in one vectorized pass
+        (:meth:`_sample_grid`); the others call :meth:`__call__` at each time.
+        """
+        ts = np.asarray(t, dtype=float).ravel()
+        grid = self._sample_grid(ts)
+        if grid is not None:
+            if not all(bool(np.isfinite(a).all()) for a in grid):
+                raise TrajectoryError(f"{type(self).__name__}: non-finite values on the sampled grid")
+            return grid
+        out = [self(float(tk)) for tk in ts]
         if not out:
             return np.zeros((0, self.nq)), np.zeros((0, self.nv)), np.zeros((0, self.nv))
         return tuple(np.array(c) for c in zip(*out, strict=True))  # type: ignore[return-value]
+
+    def _sample_grid(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(qd, dqd, ddqd)`` (N, n) at the times ``t`` (N,) in one pass, or None (no closed form)."""
+        return None
 
     @staticmethod
     def _checked(x: Any, n: int, name: str, t: float) -> np.ndarray:
@@ -182,6 +196,15 @@ class ExpSmoothedCosine(Trajectory):
         arg = self.omega * t - self.phase
         out = self._K0 + self._Ke * math.exp(-self.rate * t) + self._Kc * np.cos(arg) + self._Ks * np.sin(arg)
         return out[0], out[1], out[2], out[3]
+
+    def _sample_grid(self, t: np.ndarray):
+        # the same elementwise operations as _evaluate, on (N, 1, n) grids: equal bit for bit
+        if t.size and not np.isfinite(t).all():
+            raise TrajectoryError("time t must be finite [s]")
+        arg = (self.omega * t[:, None] - self.phase)[:, None, :]
+        e = np.exp(-self.rate * t)[:, None, None]
+        out = self._K0[:3] + self._Ke[:3] * e + self._Kc[:3] * np.cos(arg) + self._Ks[:3] * np.sin(arg)
+        return out[:, 0], out[:, 1], out[:, 2]
 
 
 def chapter7_trajectory(amplitude2: float = 1.0) -> ExpSmoothedCosine:
@@ -403,6 +426,19 @@ class MultiSine(Trajectory):
         ddq = -(a @ (w * w * s) + b @ (w * w * c))
         jerk = -(a @ (w**3 * c)) + b @ (w**3 * s)
         return q, dq, ddq, jerk
+
+    def _sample_grid(self, t: np.ndarray):
+        # one matrix product per output on the (N, L) grid (equal to _evaluate to rounding, ~1e-16)
+        if t.size and not np.isfinite(t).all():
+            raise TrajectoryError("time t must be finite [s]")
+        w = self._w
+        wt = t[:, None] * w
+        s, c = np.sin(wt), np.cos(wt)
+        at, bt = self.a.T, self.b.T
+        q = self.offset + s @ at + c @ bt
+        dq = (c * w) @ at - (s * w) @ bt
+        ddq = -((s * (w * w)) @ at + (c * (w * w)) @ bt)
+        return q, dq, ddq
 
 
 class FunctionTrajectory(Trajectory):

@@ -197,3 +197,21 @@ def test_bad_trajectory_inputs_raise():
         MultiSine([0.0], np.ones((1, 3)), np.ones((1, 2)), 1.0)
     with pytest.raises(TrajectoryError):
         FunctionTrajectory("not callable", nv=2)
+
+
+@pytest.mark.parametrize("kind", ["chapter7", "multisine"])
+def test_sample_grid_equals_the_pointwise_evaluation(kind):
+    """The vectorized grid of ``sample`` is the pointwise ``__call__`` (to rounding)."""
+    if kind == "chapter7":
+        traj = chapter7_trajectory()
+    else:
+        rng = np.random.default_rng(3)
+        traj = MultiSine(rng.normal(size=3), rng.normal(size=(3, 4)), rng.normal(size=(3, 4)), 0.2)
+    t = np.linspace(0.0, 7.0, 701)
+    grid = traj.sample(t)
+    assert traj._sample_grid(t) is not None  # the vectorized path ran
+    for got, want in zip(grid, zip(*(traj(x) for x in t), strict=True), strict=True):
+        want = np.array(want)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * max(1.0, np.abs(want).max()))
+    with pytest.raises(TrajectoryError):
+        traj.sample(np.array([0.0, np.nan]))

@@ -295,6 +295,8 @@ class ARCController:
         self.spec = self._law_spec()
         self.law_state = law.LawState(self.spec)
         self._cache: dict[int, np.ndarray] = {}
+        #: the desired trajectory on the grid, (qd, dqd, ddqd) (N, n) each, given to precompute
+        self._grid: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         #: memory bound of the desired-trajectory cache [MB]
         self.cache_mb = 64.0
         self._cache_cap: int | None = None
@@ -422,6 +424,10 @@ class ARCController:
             raise TrajectoryError(
                 f"trajectory({t}) returned non-finite values: qd={qd}, dqd={dqd}, ddqd={ddqd}"
             )
+        return self._derive(t, qd, dqd, ddqd)
+
+    def _derive(self, t: float, qd: np.ndarray, dqd: np.ndarray, ddqd: np.ndarray) -> np.ndarray:
+        """The cached sample of the checked ``qd, dqd, ddqd`` (n,) at ``t`` (with Y, f0, h_θ, ΔTΓYᵀ)."""
         if self.compensation != "desired":
             return np.concatenate([qd, dqd, ddqd])
         f0, Y = self._call_regressor(qd, dqd, dqd, ddqd)
@@ -451,7 +457,11 @@ class ARCController:
             return self._sample(t)
         tr = self._cache.get(k)
         if tr is None:
-            tr = self._sample(t0 + k * self.control_dt)
+            g = self._grid
+            if g is not None and 0 <= k < g[0].shape[0]:  # a point of the grid given to precompute
+                tr = self._derive(t0 + k * self.control_dt, g[0][k], g[1][k], g[2][k])
+            else:
+                tr = self._sample(t0 + k * self.control_dt)
             self._store(k, tr)
         return tr
 
@@ -464,24 +474,57 @@ class ARCController:
             del cache[next(iter(cache))]
         cache[k] = tr
 
-    def precompute(self, t_final: float) -> None:
+    def precompute(self, t_final: float, samples=None) -> None:
         r"""Fill the cache of the desired trajectory on the control grid up to ``t_final`` [s].
 
         The cache holds :math:`q_d, \dot q_d, \ddot q_d` (and, for ``"desired"`` compensation,
         :math:`f_0, Y, h_\theta` at the desired trajectory).
 
+        Args:
+            t_final: end of the grid [s] (the grid is :math:`t_0 + k\,\Delta T \le t_f`).
+            samples: ``(qd, dqd, ddqd)``, each (N, n), the desired trajectory already evaluated at
+                :math:`t_0 + k\,\Delta T`, k = 0..N-1 (what :func:`~arc_pin.simulate` hands over:
+                it evaluates the grid once for the controller and the records). None: the trajectory's
+                ``sample`` method evaluates the grid in one pass (one call per point without one).
+
         Needs :meth:`reset` first (the grid starts at :math:`t_0`). Without it the same values are
         computed lazily, once per grid point. The cache holds at most :attr:`cache_mb` megabytes
-        (64 by default; about 8 kB per point for the Panda's 70 link parameters); beyond that the
-        oldest points are dropped, so a long run keeps a sliding window.
+        (64 by default; about 8 kB per point for the Panda's 70 link parameters); points of a given
+        grid beyond that are derived lazily, once per period, from ``samples``.
+
+        Raises:
+            NotResetError: before :meth:`reset`.
+            TrajectoryError: ``samples`` of the wrong shape or with non-finite values.
         """
         if self._t0 is None:
             raise NotResetError("precompute needs reset(t0, q, dq) first (the grid starts at t0)")
-        t0 = self._t0
-        N = int(math.floor((t_final - t0) / self.control_dt + 1e-9))
-        for k in range(N + 1):
+        t0, dt, n = self._t0, self.control_dt, self.nv
+        N = int(math.floor((t_final - t0) / dt + 1e-9)) + 1
+        if samples is None:
+            sample = getattr(self.trajectory, "sample", None)
+            ts = t0 + np.arange(N) * dt
+            samples = (
+                sample(ts) if callable(sample) else tuple(zip(*(self.trajectory(t) for t in ts), strict=True))
+            )
+        g = tuple(np.ascontiguousarray(a, dtype=float) for a in samples)
+        if len(g) != 3 or any(a.ndim != 2 or a.shape[1] != n or a.shape[0] != g[0].shape[0] for a in g):
+            raise TrajectoryError(f"samples must be (qd, dqd, ddqd), each of shape (N, {n})")
+        if not all(bool(np.isfinite(a).all()) for a in g):
+            raise TrajectoryError("samples of the desired trajectory must be finite")
+        self._grid = g
+        N = min(N, g[0].shape[0])
+        if self.compensation != "desired":  # rows of one (N, 3n) array: no per-point work
+            rows = np.hstack(g)
+            cap = max(1000, int(self.cache_mb * 1e6 / (rows[0].nbytes + 200)))
+            for k in range(min(N, cap)):
+                if k not in self._cache:
+                    self._store(k, rows[k])
+            return
+        for k in range(N):
             if k not in self._cache:
-                self._store(k, self._sample(t0 + k * self.control_dt))
+                self._store(k, self._derive(t0 + k * dt, g[0][k], g[1][k], g[2][k]))
+                if self._cache_cap is not None and len(self._cache) >= self._cache_cap:
+                    return  # the rest lazily, from the grid
 
     # --- the Controller protocol (arc_pin.protocols) ---------------------------------------------------
     def reset(self, t0: float, q, dq=None) -> None:
@@ -499,6 +542,7 @@ class ARCController:
             raise NonFiniteError(f"t0 must be finite; got {t0}")
         if self._t0 is None or float(t0) != self._t0:
             self._cache = {}
+            self._grid = None
         self._t0 = float(t0)
         tr = self._at(float(t0))
         n, nc = self.nv, self.compensator.nc

@@ -333,10 +333,16 @@ def test_cache_is_bounded():
     ctrl = _law("desired", adaptation="off", theta0=1.0)
     ctrl.cache_mb = 0.01  # tiny: the 1000-entry floor applies
     ctrl.reset(0.0, *traj(0.0)[:2])
-    ctrl.precompute(2.5)
+    ctrl.precompute(2.5)  # the first 1000 points; the rest derived lazily from the given grid
+    assert len(ctrl._cache) == 1000 and max(ctrl._cache) == 999
+    big = _law("desired", adaptation="off", theta0=1.0)
+    big.reset(0.0, *traj(0.0)[:2])
+    big.precompute(2.5)
+    assert len(big._cache) == 2501
+    for k in range(2501):  # the sliding window stays bounded and gives the same torques
+        t = k * 1e-3
+        np.testing.assert_array_equal(ctrl.step(t, *traj(t)[:2]), big.step(t, *traj(t)[:2]))
     assert len(ctrl._cache) == 1000 and min(ctrl._cache) == 1501
-    u = ctrl.step(0.0, *traj(0.0)[:2])  # an evicted point is recomputed, same value
-    assert np.all(np.isfinite(u))
 
 
 def test_a_regressor_returning_nan_is_a_named_error_not_a_nan_torque():
@@ -419,3 +425,34 @@ def test_controllers_of_one_robot_in_threads_equal_sequential_runs():
         sys.setswitchinterval(old)
     for i, name in enumerate(names):
         np.testing.assert_array_equal(out[i], seq[i], err_msg=name)
+
+
+@pytest.mark.parametrize("kind", ["desired", "actual"])
+def test_simulate_evaluates_the_trajectory_once_per_period(plant, kind):
+    """simulate evaluates the reference grid once for the controller's cache and the records."""
+    base = chapter7_trajectory()
+    calls = []
+
+    def traj(t):
+        calls.append(t)
+        return base(t)
+
+    r = simulate(plant, _law(kind, trajectory=traj), 0.2)
+    n = r.n_samples
+    assert len(calls) <= n + 3  # was 2 n (the controller's lazy cache and the records, each once)
+    np.testing.assert_array_equal(r.qd, np.array([base(t)[0] for t in r.t]))
+    lazy = _law(kind, trajectory=traj)  # the online path: no grid given, the same torques
+    lazy.reset(0.0, r.q_meas[0], r.dq_meas[0])
+    u = np.array([lazy.step(r.t[k], r.q_meas[k], r.dq_meas[k]) for k in range(n)])
+    np.testing.assert_array_equal(u, r.u_cmd)
+
+
+def test_precompute_refuses_bad_samples():
+    ctrl = _law("desired")
+    ctrl.reset(0.0, np.zeros(2), np.zeros(2))
+    with pytest.raises(TrajectoryError, match="shape"):
+        ctrl.precompute(0.01, (np.zeros((11, 3)),) * 3)
+    bad = np.zeros((11, 2))
+    bad[4, 1] = np.nan
+    with pytest.raises(TrajectoryError, match="finite"):
+        ctrl.precompute(0.01, (bad, bad, bad))
