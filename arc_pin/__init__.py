@@ -15,9 +15,9 @@ from arc_pin.errors import ArcPinError
 __version__ = "0.1.0"
 
 _LAZY = {
-    "load_robot": "arc_pin.robot",
-    "Robot": "arc_pin.robot",
-    "Payload": "arc_pin.robot",
+    "load_robot": "arc_pin.robots",
+    "Robot": "arc_pin.robots",
+    "Payload": "arc_pin.robots",
     "ParameterSpace": "arc_pin.parameters",
     "make_parameter_space": "arc_pin.parameters",
     "make_controller": "arc_pin.control.presets",

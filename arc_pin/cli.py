@@ -25,7 +25,7 @@ def _cmd_list(args) -> int:
     from arc_pin.control.presets import PRESET_NAMES
     from arc_pin.experiments.zoo import VERIFIED
     from arc_pin.parameters import PRESETS as SPACES
-    from arc_pin.robot import available_robots
+    from arc_pin.robots import available_robots
 
     robots = [r for r in available_robots() if not _is_erd(r)] + list(VERIFIED)
     data: dict[str, Any] = {
@@ -48,7 +48,7 @@ def _cmd_list(args) -> int:
 
 def _is_erd(name: str) -> bool:
     """Whether ``name`` is an example-robot-data arm (offered only once the zoo verified it)."""
-    from arc_pin.robot import EXAMPLE_ROBOT_DATA_ARMS
+    from arc_pin.robots import EXAMPLE_ROBOT_DATA_ARMS
 
     return name in EXAMPLE_ROBOT_DATA_ARMS
 

@@ -86,7 +86,7 @@ def exciting_trajectory(
     2. the fundamental :math:`f_0` is raised from ``base_freq_hz`` (up to ``max_freq_hz``) until
        every joint's excursion fits in ``position_fraction`` of its half range (``default_range``
        [rad] about the neutral where no position limit is given);
-    3. with a :class:`~arc_pin.robot.Robot` and a parameter ``space`` (default ``"payload"``: the
+    3. with a :class:`~arc_pin.robots.Robot` and a parameter ``space`` (default ``"payload"``: the
        payload mass over its bounds), the worst-case torque over the box
        (:func:`~arc_pin.robots.feasibility.feasibility_report`, friction included) must stay within
        ``effort_fraction`` of each given effort limit (the rest is the feedback's headroom). The
@@ -97,7 +97,7 @@ def exciting_trajectory(
     Its ``info`` dict says what was chosen (f0, offset kind, speed factor, effort use).
 
     Args:
-        robot_or_model: a :class:`~arc_pin.robot.Robot`, or a bare ``pin.Model`` (then only the
+        robot_or_model: a :class:`~arc_pin.robots.Robot`, or a bare ``pin.Model`` (then only the
             position and velocity limits are used).
         space: a :class:`~arc_pin.parameters.ParameterSpace`, a preset name, or None (no effort check).
         n_harmonics: number of harmonics L.

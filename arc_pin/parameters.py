@@ -750,7 +750,7 @@ def make_parameter_space(robot, uncertain: str | ParameterSpace, **options) -> P
     r"""Build the uncertain-parameter space of ``robot``.
 
     Args:
-        robot: an :class:`arc_pin.robot.Robot`.
+        robot: an :class:`arc_pin.robots.Robot`.
         uncertain: a preset name or a ready :class:`ParameterSpace` (checked against the robot and
             returned). Presets:
 

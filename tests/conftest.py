@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
-from arc_pin.robot import load_robot
+from arc_pin.robots import load_robot
 
 # Property tests are seeded too: derandomized examples, no example database written into the checkout,
 # no per-example deadline (the machine is shared; timing is never asserted).

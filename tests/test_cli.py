@@ -87,7 +87,7 @@ def test_run_exits_3_and_names_the_reasons_when_the_run_fails_its_verdict(monkey
 def test_list_json_names_the_parameter_spaces_and_the_verified_arms(capsys):
     from arc_pin.experiments.zoo import VERIFIED
     from arc_pin.parameters import PRESETS
-    from arc_pin.robot import EXAMPLE_ROBOT_DATA_ARMS, available_robots
+    from arc_pin.robots import EXAMPLE_ROBOT_DATA_ARMS, available_robots
 
     assert main(["list", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)

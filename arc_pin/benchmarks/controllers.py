@@ -80,7 +80,7 @@ def _time_preset(name, robot, uncertain, traj, n_steps, dt, rng):
 def run(quick: bool = False, progress: bool = True) -> list[dict]:
     """Rows ``name, robot, us_p50, us_p99, ratio`` (+ ``goal``, ``note``) for every preset and case."""
     from arc_pin.control.presets import PRESET_NAMES
-    from arc_pin.robot import load_robot
+    from arc_pin.robots import load_robot
 
     n_steps = 400 if quick else 3000
     dt = 1e-3

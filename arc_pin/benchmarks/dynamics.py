@@ -71,7 +71,7 @@ def _candidates(robot) -> dict:
 
 def run(quick: bool = False, progress: bool = True) -> list[dict]:
     """Benchmark rows (``name, robot, us_p50, us_p99, ratio`` + ``goal``, ``note``)."""
-    from arc_pin.robot import load_robot
+    from arc_pin.robots import load_robot
 
     batch, repeats = (100, 30) if quick else (500, 100)
     rows: list[dict] = []

@@ -41,7 +41,7 @@ def _time_per_call(fn, *, batch: int, repeats: int) -> np.ndarray:
 
 
 def _load(name: str):
-    from arc_pin.robot import load_robot
+    from arc_pin.robots import load_robot
 
     return load_robot(name)
 

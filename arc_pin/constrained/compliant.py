@@ -67,7 +67,7 @@ class CompliantPlant:
     r"""The true robot in contact with a linearly compliant environment (8.95).
 
     Args:
-        robot: the *true* robot (:class:`arc_pin.robot.Robot`).
+        robot: the *true* robot (:class:`arc_pin.robots.Robot`).
         surface: the undeformed environment surface (signed distance, e.g. ``Plane``).
         stiffness: true :math:`K_e > 0` [N/m].
         r_fe: equilibrium :math:`r_{fe}` [m]: a float, or a callable ``t -> r_fe`` (time-varying

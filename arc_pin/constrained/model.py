@@ -135,7 +135,7 @@ class TaskSpace:
     Jacobian), restricted to the world ``axes`` the surface lives in.
 
     Args:
-        robot: an :class:`arc_pin.robot.Robot` (only its kinematics are used).
+        robot: an :class:`arc_pin.robots.Robot` (only its kinematics are used).
         surface: a :class:`~arc_pin.constrained.surface.Surface` with ``dim == robot.nv``.
         frame: end-effector frame (default ``robot.tip_frame``).
         axes: world axes of the position space, e.g. ``(0, 1)`` for the x-y plane of a SCARA.
@@ -245,7 +245,7 @@ class ConstrainedModel:
     r"""The transformed constrained model (8.8)–(8.13) for a robot model and a surface.
 
     Args:
-        robot: a :class:`arc_pin.robot.Robot`; its inertias give :math:`M, C, G` in
+        robot: a :class:`arc_pin.robots.Robot`; its inertias give :math:`M, C, G` in
             :meth:`task_dynamics` and :meth:`transformed` (the controller's regressor uses ``space``).
         surface: the rigid surface.
         space: the uncertain robot parameters θ (e.g. ``make_parameter_space(robot, "scara_p",

@@ -1,6 +1,6 @@
 r"""Several arms rigidly holding one object: the model (8.58)–(8.85) of §8.2 (planar point grasps).
 
-:math:`k` arms (each a :class:`arc_pin.robot.Robot`, base translated by ``bases[i]`` in the world
+:math:`k` arms (each a :class:`arc_pin.robots.Robot`, base translated by ``bases[i]`` in the world
 plane) hold a rigid object by point grasps; the object translates in the :math:`n_0`-dimensional
 position space of ``axes`` (no rotation: :math:`J_o = I`, :math:`L_i = I` in (8.58), (8.65)), with mass
 :math:`m_0` (point mass at the grasp point, :math:`C_0 = 0`, :math:`G_0 = -m_0 g`). No environment

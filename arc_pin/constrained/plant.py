@@ -60,7 +60,7 @@ class ConstrainedPlant:
     r"""The true robot in frictional contact with a rigid surface.
 
     Args:
-        robot: the *true* robot (:class:`arc_pin.robot.Robot`).
+        robot: the *true* robot (:class:`arc_pin.robots.Robot`).
         surface: the rigid surface.
         mu: true dry-friction coefficient :math:`\mu \ge 0`.
         frame, axes: end-effector frame and world axes of the surface (see ``TaskSpace``).

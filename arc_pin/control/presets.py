@@ -259,7 +259,7 @@ def make_controller(
     Args:
         name: ``"ASMC"``, ``"SLAC"``, ``"DCARC"``, ``"DCAL"``, ``"DCRC(I)"``, ``"DCRC(NI)"``,
             ``"NPID(I)"``, ``"NPID(NI)"``, ``"PIDAC"`` or ``"ARCAG"``.
-        robot: the controller's *nominal* :class:`~arc_pin.robot.Robot` (from ``load_robot``).
+        robot: the controller's *nominal* :class:`~arc_pin.robots.Robot` (from ``load_robot``).
         trajectory: callable ``t -> (qd, dqd, ddqd)``.
         uncertain: what θ is: a name for :func:`~arc_pin.parameters.make_parameter_space`
             (``"payload"``, ``"links"``, ...) or a ready :class:`~arc_pin.parameters.ParameterSpace`.

@@ -48,7 +48,7 @@ from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.experiments.report import VERDICT_LABEL, Report, not_judged
 from arc_pin.parameters import make_parameter_space
 from arc_pin.progress import track
-from arc_pin.robot import load_robot
+from arc_pin.robots import load_robot
 from arc_pin.simulation import simulate
 
 NAME = "fig-8.1"

@@ -132,7 +132,7 @@ def run(
     """Simulate ``controller`` on ``robot`` carrying an unknown payload; the report has a verdict.
 
     Args:
-        robot: a bundled / example-robot-data name, a URDF path, or a :class:`~arc_pin.robot.Robot`
+        robot: a bundled / example-robot-data name, a URDF path, or a :class:`~arc_pin.robots.Robot`
             (then taken as the payload-free nominal model).
         controller: preset name (:data:`~arc_pin.control.presets.PRESET_NAMES`).
         uncertain: ``"payload"`` or ``"links"`` (or any name of
@@ -155,7 +155,7 @@ def run(
     from arc_pin.control.presets import PARTS, _check_name, make_controller
     from arc_pin.errors import DivergenceError
     from arc_pin.parameters import make_parameter_space
-    from arc_pin.robot import Robot, load_robot
+    from arc_pin.robots import Robot, load_robot
     from arc_pin.simulation import simulate
     from arc_pin.verdict import diverged, judge
 

@@ -33,7 +33,7 @@ from arc_pin.constrained.surface import Plane
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.experiments.report import Report, judge_checks
 from arc_pin.parameters import make_parameter_space
-from arc_pin.robot import load_robot
+from arc_pin.robots import load_robot
 from arc_pin.simulation import simulate
 
 NAME = "sec-8.3"

@@ -184,14 +184,14 @@ def desired_trajectory():
 
 def nominal_robot():
     """The controllers' model: the SCARA of (7.80) without payload and without friction."""
-    from arc_pin.robot import load_robot
+    from arc_pin.robots import load_robot
 
     return load_robot("ucb_nsk_scara", viscous=0.0, coulomb=0.0)
 
 
 def plant_robot(payload_mass: float = TRUE_PAYLOAD):
     """The simulated "real" robot: payload ``payload_mass`` [kg] and the bundled joint friction."""
-    from arc_pin.robot import load_robot
+    from arc_pin.robots import load_robot
 
     return load_robot("ucb_nsk_scara", payload_mass=payload_mass)
 
@@ -237,7 +237,7 @@ VELOCITY_CUTOFF_HZ = 100.0
 
 
 def _simulate_one(name: str, t_final: float, plant_options: dict | None = None) -> tuple[str, object, float]:
-    from arc_pin.robot import load_robot
+    from arc_pin.robots import load_robot
     from arc_pin.simulation import simulate
     from arc_pin.simulation.sensors import Sensor
 

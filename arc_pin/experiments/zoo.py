@@ -54,7 +54,7 @@ def survey(name: str, *, t_final: float = 10.0, controllers=CONTROLLERS) -> dict
     """
     from arc_pin.errors import ArcPinError
     from arc_pin.experiments.run_arm import arm_setup, run
-    from arc_pin.robot import load_robot
+    from arc_pin.robots import load_robot
 
     row: dict = {"name": name, "status": "refused"}
     try:

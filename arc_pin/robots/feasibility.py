@@ -217,7 +217,7 @@ def feasibility_report(
     """Worst-case torques over the parameter box, speeds and positions along ``trajectory``.
 
     Args:
-        robot: the nominal :class:`~arc_pin.robot.Robot` (its friction is included).
+        robot: the nominal :class:`~arc_pin.robots.Robot` (its friction is included).
         trajectory: callable ``t -> (qd, dqd, ddqd)``.
         space: a :class:`~arc_pin.parameters.ParameterSpace` of ``robot`` or a preset name
             (``"payload"``: the payload mass over its bounds).

@@ -10,7 +10,7 @@ At the control instants :math:`t_k = t_0 + k\,\Delta T` (``control_dt``, 1 ms in
 
 with any :class:`~arc_pin.protocols.Plant` (the free arm
 :class:`~arc_pin.simulation.plants.pinocchio.PinocchioPlant`, built from a
-:class:`~arc_pin.robot.Robot`; a Part I
+:class:`~arc_pin.robots.Robot`; a Part I
 :class:`~arc_pin.simulation.plants.statespace.StateSpacePlant`; the chapter-8 contact plants; a
 MuJoCo plant) and any :class:`~arc_pin.protocols.Controller`. Every sample is recorded into one
 :class:`~arc_pin.simulation.result.Result`; a divergence guard stops the run with
@@ -273,7 +273,7 @@ def simulate(
 
     Args:
         plant: a :class:`~arc_pin.protocols.Plant`, or the **true** robot
-            (:class:`~arc_pin.robot.Robot` or ``pin.Model``), wrapped in a
+            (:class:`~arc_pin.robots.Robot` or ``pin.Model``), wrapped in a
             :class:`~arc_pin.simulation.plants.pinocchio.PinocchioPlant` with ``integrator``,
             ``friction``, ``coulomb_smoothing``, ``disturbance`` and ``saturate``.
         controller: a :class:`~arc_pin.protocols.Controller`, or a chapter-7 law with

@@ -63,7 +63,7 @@ def _scaled(scale, values) -> np.ndarray:
 def _table_7_1(spec: RunSpec):
     """(plant robot, controller, simulate keywords) of the Table 7.1 set-up with ``spec``'s perturbations."""
     from arc_pin.experiments import table_7_1 as T
-    from arc_pin.robot import load_robot
+    from arc_pin.robots import load_robot
     from arc_pin.simulation.sensors import Sensor
 
     nominal, traj = _nominal(spec.robot)
@@ -102,7 +102,7 @@ def _arm(spec: RunSpec):
     from arc_pin.control.presets import PARTS, make_controller
     from arc_pin.experiments.run_arm import arm_setup, friction_rate
     from arc_pin.parameters import make_parameter_space
-    from arc_pin.robot import load_robot
+    from arc_pin.robots import load_robot
     from arc_pin.simulation.sensors import Sensor
 
     nominal = load_robot(spec.robot)

@@ -53,7 +53,7 @@ class RunSpec:
 
     Attributes:
         controller: a preset name of :data:`~arc_pin.control.presets.PRESET_NAMES`.
-        robot: a name or URDF path for :func:`~arc_pin.robot.load_robot`.
+        robot: a name or URDF path for :func:`~arc_pin.robots.load_robot`.
         setup: one of :data:`SETUPS`.
         t_final: horizon T_f [s] (a multiple of 1 ms).
         gains: gain keywords replacing the setup's (see :func:`~arc_pin.control.presets.make_controller`).

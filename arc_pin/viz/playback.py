@@ -162,13 +162,13 @@ def robot_of_result(result: Any) -> Any:
     fingers locked), which is what the experiments simulate; a robot loaded from another file
     (``urdf_path`` differs) is reloaded from that file. A ``load_options`` dict in the meta (the
     robot's ``metadata["load_options"]``: locked joints, xacro arguments, ...) is passed to
-    :func:`~arc_pin.robot.load_robot`, so the same model is rebuilt.
+    :func:`~arc_pin.robots.load_robot`, so the same model is rebuilt.
 
     Raises:
         ViewerError: the meta names no robot, or the robot cannot be loaded.
     """
     from arc_pin.errors import ArcPinError
-    from arc_pin.robot import available_robots, load_robot
+    from arc_pin.robots import available_robots, load_robot
 
     meta = getattr(result, "meta", None) or {}
     name, path = meta.get("robot"), meta.get("urdf_path") or None
@@ -210,7 +210,7 @@ def serve_results(
 
     Args:
         results: name -> Result (entries without ``t`` and a 2-D ``q`` are not motions: skipped).
-        robot: the :class:`~arc_pin.robot.Robot` the results were simulated on (default: the
+        robot: the :class:`~arc_pin.robots.Robot` the results were simulated on (default: the
             robot named in the first result's meta, see :func:`robot_of_result`).
         speed: playback speed (1.0 = real time), > 0.
         port: HTTP port (None: first free from 7000).

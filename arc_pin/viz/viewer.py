@@ -36,7 +36,7 @@ PARTS = ("robot", "ghost", "paths", "forces", "ground")
 def _as_robot(robot: Any) -> Any:
     """A Robot from a Robot-like object (``model``, ``visual_model``, ...) or a load_robot spec."""
     if isinstance(robot, str | os.PathLike):
-        from arc_pin.robot import load_robot
+        from arc_pin.robots import load_robot
 
         return load_robot(robot)
     if not hasattr(robot, "model"):
@@ -52,9 +52,9 @@ class Viewer:
     garbage-collected, and the server exits by itself if this process dies).
 
     Args:
-        robot: the :class:`~arc_pin.robot.Robot` to draw, the very object that was simulated (or any
+        robot: the :class:`~arc_pin.robots.Robot` to draw, the very object that was simulated (or any
             object with ``model``, ``visual_model``, ``collision_model``, e.g. an example-robot-data
-            ``RobotWrapper``), or a spec passed to :func:`~arc_pin.robot.load_robot`.
+            ``RobotWrapper``), or a spec passed to :func:`~arc_pin.robots.load_robot`.
         open: open the page in the system's web browser.
         zmq_url: connect to this running Meshcat server (``meshcat-server``) instead of starting one.
         port: HTTP port of the started server; None picks the first free port from 7000. A taken

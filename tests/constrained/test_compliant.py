@@ -9,7 +9,7 @@ import pytest
 from arc_pin.constrained.compliant import CompliantPlant
 from arc_pin.constrained.surface import Plane
 from arc_pin.errors import NonFiniteError, ParameterError, ShapeError, TimingError
-from arc_pin.robot import load_robot
+from arc_pin.robots import load_robot
 from arc_pin.simulation import simulate
 
 WALL_X = 0.45

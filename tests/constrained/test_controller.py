@@ -81,7 +81,7 @@ def test_drc_keeps_estimates():
 
 def _space():
     from arc_pin.parameters import make_parameter_space
-    from arc_pin.robot import load_robot
+    from arc_pin.robots import load_robot
 
     return make_parameter_space(load_robot("ucb_nsk_scara"), "scara_p", include_friction=False)
 

@@ -10,7 +10,7 @@ from arc_pin.constrained.model import ConstrainedModel, TaskSpace, friction_dire
 from arc_pin.constrained.surface import Circle, Plane
 from arc_pin.errors import GainError, ShapeError
 from arc_pin.parameters import make_parameter_space
-from arc_pin.robot import load_robot
+from arc_pin.robots import load_robot
 
 THETA = np.array([3.694, 0.353, 0.363])
 

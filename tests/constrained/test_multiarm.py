@@ -10,7 +10,7 @@ from arc_pin.constrained.multiarm import MultiArmSystem, grasp_matrices
 from arc_pin.errors import ParameterError, ShapeError
 from arc_pin.experiments import sec_8_2
 from arc_pin.parameters import make_parameter_space
-from arc_pin.robot import load_robot
+from arc_pin.robots import load_robot
 
 TH1, TH2, M0 = np.array(sec_8_2.THETA_ARM1), np.array(sec_8_2.THETA_ARM2), 2.0
 

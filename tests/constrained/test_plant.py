@@ -10,7 +10,7 @@ from arc_pin.constrained.plant import ConstrainedPlant, static_preload
 from arc_pin.constrained.surface import Circle
 from arc_pin.errors import NonFiniteError, TimingError
 from arc_pin.parameters import make_parameter_space
-from arc_pin.robot import load_robot
+from arc_pin.robots import load_robot
 from arc_pin.simulation import simulate
 
 

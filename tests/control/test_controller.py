@@ -11,7 +11,7 @@ from arc_pin.control.gains import GainAdaptation
 from arc_pin.control.robust import BoundaryLayer, ModifiedBoundaryLayer, TanhRobust
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError, ShapeError, TrajectoryError
-from arc_pin.robot import load_robot
+from arc_pin.robots import load_robot
 from arc_pin.simulation import simulate
 from arc_pin.simulation.sensors import Sensor
 from arc_pin.trajectories import chapter7_trajectory

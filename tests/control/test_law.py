@@ -24,7 +24,7 @@ from arc_pin.control.robust import (
 from arc_pin.errors import NonFiniteError, ShapeError
 from arc_pin.parameters import make_parameter_space, map_columns
 from arc_pin.protocols import Controller, Measurement
-from arc_pin.robot import load_robot
+from arc_pin.robots import load_robot
 from arc_pin.trajectories import chapter7_trajectory
 
 needs_numba = pytest.mark.skipif(not NUMBA, reason="numba not installed or ARC_PIN_NO_NUMBA set")

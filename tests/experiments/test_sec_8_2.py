@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 
 from arc_pin.experiments import sec_8_2
-from arc_pin.robot import load_robot
+from arc_pin.robots import load_robot
 from arc_pin.simulation import Result
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from arc_pin.robot import load_robot
+from arc_pin.robots import load_robot
 from arc_pin.viz import find_chromium
 
 CHROMIUM = find_chromium()

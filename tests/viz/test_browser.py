@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from arc_pin.robot import load_robot
+from arc_pin.robots import load_robot
 from arc_pin.viz import Viewer, screenshot_page
 from arc_pin.viz.geometry import mesh_files
 

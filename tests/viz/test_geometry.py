@@ -102,7 +102,7 @@ def test_geometry_of_another_model_is_a_viewer_error(panda, scara):
 
 def test_geometry_of_the_unlocked_model_on_a_locked_one_is_a_viewer_error(ur5):
     """The full UR5's geometry on the UR5 with its shoulder locked: joints shift by one below it."""
-    from arc_pin.robot import load_robot
+    from arc_pin.robots import load_robot
 
     locked = load_robot("ur5", lock_joints={"shoulder_lift_joint": 0.0})
     assert locked.model.nq == 5

@@ -26,7 +26,7 @@ def test_names_come_from_example_robot_data_itself():
 @pytest.mark.parametrize("name", zoo.robot_names())
 def test_every_name_loads_or_is_refused_with_a_documented_named_error(name):
     from arc_pin.experiments.run_arm import arm_setup
-    from arc_pin.robot import load_robot
+    from arc_pin.robots import load_robot
 
     try:
         robot = load_robot(name, strict=False)

@@ -4,7 +4,7 @@ r"""MuJoCo as an independent plant: the same arm compiled by MuJoCo from the sam
 forward dynamics and its classical Runge–Kutta integrator (``mjINT_RK4``), so a controller can be
 checked on a simulator that shares none of Pinocchio's code. ``MujocoPlant(robot)`` compiles the
 robot's URDF with MuJoCo (``mujoco.MjSpec``; MuJoCo reads URDF) and maps onto it what an arc_pin
-:class:`~arc_pin.robot.Robot` adds to the file:
+:class:`~arc_pin.robots.Robot` adds to the file:
 
 * moving joints (``robot.joint_names``): the hinge/slide joints of the same names; every other
   moving joint of the URDF (the Panda's fingers, locked by ``load_robot``) is made ``fixed`` at its
@@ -58,7 +58,7 @@ from arc_pin.errors import DivergenceError, NonFiniteError, ShapeError, Simulati
 from arc_pin.protocols import Measurement
 
 if TYPE_CHECKING:
-    from arc_pin.robot import Robot
+    from arc_pin.robots import Robot
 
 __all__ = ["MujocoPlant", "mujoco_spec"]
 
@@ -168,7 +168,7 @@ def mujoco_spec(robot: Robot, *, physics_dt: float = 1e-3, friction: bool = True
     r"""The ``mujoco.MjSpec`` of a Robot: its URDF plus payload, armature, friction, limits, gravity.
 
     Args:
-        robot: an arc_pin :class:`~arc_pin.robot.Robot` loaded from a URDF.
+        robot: an arc_pin :class:`~arc_pin.robots.Robot` loaded from a URDF.
         physics_dt: ``opt.timestep`` [s].
         friction: map viscous (``damping``) and Coulomb (``frictionloss``) friction; else both 0.
 
@@ -208,7 +208,7 @@ class MujocoPlant:
     r"""A MuJoCo model driven by joint torques: the :class:`~arc_pin.protocols.Plant` protocol.
 
     Args:
-        robot: an arc_pin :class:`~arc_pin.robot.Robot` (compiled from its URDF, see the module).
+        robot: an arc_pin :class:`~arc_pin.robots.Robot` (compiled from its URDF, see the module).
         physics_dt: MuJoCo's ``opt.timestep`` [s] (> 0); :meth:`step` takes ``dt / physics_dt``
             steps, which must be an integer.
         friction: map the robot's viscous and Coulomb friction (else both are 0).

@@ -56,7 +56,7 @@ class PinocchioPlant:
     ``measure()`` returns it (copies), ``state`` is :math:`[q; \dot q]`.
 
     Args:
-        robot: a :class:`~arc_pin.robot.Robot` (its ``.model``) or a ``pin.Model``. The plant keeps
+        robot: a :class:`~arc_pin.robots.Robot` (its ``.model``) or a ``pin.Model``. The plant keeps
             its own copy of the model and its own ``pin.Data``.
         friction: apply viscous (``model.damping``) and Coulomb (``model.friction``) friction.
         coulomb_smoothing: None for the exact sign, or the velocity scale :math:`v_s` [rad/s] of
