@@ -435,7 +435,7 @@ hybrid force/motion controller:
 §8.2 applies the same law to two arms holding an object (the internal force is the force channel,
 the object mass joins $\theta$); §8.3 replaces the rigid surface by a wall of unknown stiffness
 $f_n = K_e(r_f - r_{fe})$ and adapts the compliance $1/K_e$ in a backstepping design.
-The dissertation simulates §8.1 only; `sec-8.2` and `fig-8.3` are demonstrations designed in
+The dissertation simulates §8.1 only; `sec-8.2` and `sec-8.3` are demonstrations designed in
 `arc_pin` (see `docs/chapter8_2.md`, `docs/chapter8_3.md`).
 
 With `ARC_PIN_QUICK=1` (the test suite) every run is short (0.5–0.6 s instead of 4–8 s), so the
@@ -514,18 +514,18 @@ axes[1, 0].set(xlabel="t [s]")
 axes[0, 0].set(title="force error and friction force around the motion reversals (dotted)")
 show(fig)"""),
     md(r"""
-## §8.3 · Force tracking on a wall of unknown stiffness (fig-8.3)
+## §8.3 · Force tracking on a wall of unknown stiffness (sec-8.3)
 
 The SCARA pushes on the wall $x = 0.45$ m of true stiffness $K_e = 2\cdot10^4$ N/m while its
 estimate starts 4× too soft ($\hat K_e(0) = 5\cdot10^3$ N/m); the robot parameters and the contact
 friction are unknown too. Four cases: ARC, DRC (no adaptation), the exact stiffness, and ARC with a
 moving wall and force-sensor noise ("ARC-disturbed").
 """),
-    code("""fig83 = experiments.get("fig-8.3")
-report83 = fig83.reproduce(FIG_DIR / "fig-8.3", quick=QUICK, progress=False)
+    code("""sec83 = experiments.get("sec-8.3")
+report83 = sec83.reproduce(FIG_DIR / "sec-8.3", quick=QUICK, progress=False)
 print(report83.text)"""),
     md("The stiffness estimate moving towards the true value, and the force error:"),
-    code("""show_files(report83, "fig_8_3_stiffness", "fig_8_3_force_error")"""),
+    code("""show_files(report83, "sec_8_3_stiffness", "sec_8_3_force_error")"""),
     md(r"""
 ## §8.2 · Two arms holding an object (sec-8.2)
 
