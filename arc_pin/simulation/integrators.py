@@ -25,7 +25,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["rk4", "euler", "arm_state_add", "is_vector_space"]
+__all__ = ["rk4", "rk4_second_order", "euler", "arm_state_add", "is_vector_space"]
 
 Add = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -56,6 +56,51 @@ def rk4(
     k3 = f(t + h, add(x, h * k2))
     k4 = f(t + dt, add(x, dt * k3))
     return add(x, dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
+
+
+def rk4_second_order(
+    acc: Callable[[float, np.ndarray, np.ndarray], np.ndarray],
+    t: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    dt: float,
+    add: Add | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    r""":func:`rk4` for :math:`\dot q = v,\ \dot v = a(t, q, v)`, written on the pair ``(q, v)``.
+
+    The same step as ``rk4(f, t, [q; v], dt, arm_state_add(model))`` with
+    :math:`f = [v; a(t, q, v)]`, operation for operation (so equal bit for bit), without stacking
+    and slicing the flat state: with :math:`v_1 = v`,
+
+    .. math::
+        a_i = a(t_i, q_i, v_i),\quad q_{i+1} = q \oplus c_i v_i,\quad v_{i+1} = v + c_i a_i
+        \quad (c = \tfrac h2, \tfrac h2, h),
+
+        q^+ = q \oplus \tfrac h6 (v_1 + 2v_2 + 2v_3 + v_4),\quad
+        v^+ = v + \tfrac h6 (a_1 + 2a_2 + 2a_3 + a_4).
+
+    Args:
+        acc: the acceleration ``(t, q, v) -> (nv,)`` (any held input bound in it).
+        t: time [s].
+        q: configuration (nq,).
+        v: velocity (nv,).
+        dt: step [s].
+        add: ``(q, δq) -> q ⊕ δq`` (``pin.integrate``); ``None`` for ``q + δq`` (nq = nv vector space).
+
+    Returns:
+        ``(q, v)`` at ``t + dt``.
+    """
+    add = _plus if add is None else add
+    h = dt / 2
+    a1 = acc(t, q, v)
+    v2 = v + h * a1
+    a2 = acc(t + h, add(q, h * v), v2)
+    v3 = v + h * a2
+    a3 = acc(t + h, add(q, h * v2), v3)
+    v4 = v + dt * a3
+    a4 = acc(t + dt, add(q, dt * v3), v4)
+    c = dt / 6
+    return add(q, c * (v + 2 * v2 + 2 * v3 + v4)), v + c * (a1 + 2 * a2 + 2 * a3 + a4)
 
 
 def euler(

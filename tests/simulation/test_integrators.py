@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
-from arc_pin.simulation.integrators import arm_state_add, euler, is_vector_space, rk4
+from arc_pin.simulation.integrators import arm_state_add, euler, is_vector_space, rk4, rk4_second_order
 
 
 def test_rk4_is_exact_for_quartic_solutions():
@@ -89,3 +90,27 @@ def test_arm_state_add_stacks_arms_and_extra_coordinates():
     np.testing.assert_array_equal(y[a.nq : a.nq + b.nq], qb + d[a.nv : a.nv + b.nv])
     np.testing.assert_array_equal(y[a.nq + b.nq : a.nq + b.nq + 2], p + d[a.nv + b.nv : nv])
     np.testing.assert_array_equal(y[a.nq + b.nq + 2 :], v + d[nv:])
+
+
+@pytest.mark.parametrize("free", [False, True])
+def test_rk4_second_order_is_rk4_on_the_stacked_state(free):
+    """rk4_second_order on (q, v) is rk4 on x = [q; v] bit for bit, on R^n and through pin.integrate."""
+    model = pin.buildSampleModelHumanoidRandom() if free else pin.buildSampleModelManipulator()
+    data = model.createData()
+    rng = np.random.default_rng(7)
+    q, v, tau = pin.randomConfiguration(model), rng.normal(size=model.nv), rng.normal(size=model.nv)
+
+    def acc(t, qq, vv):
+        return pin.aba(model, data, qq, vv, tau * np.cos(t))
+
+    nq = model.nq
+
+    def f(t, x):
+        return np.concatenate((x[nq:], acc(t, x[:nq], x[nq:])))
+
+    x = rk4(f, 0.3, np.concatenate((q, v)), 1e-3, arm_state_add(model))
+    add = None if is_vector_space(model) else (lambda a, b: pin.integrate(model, a, b))
+    q1, v1 = rk4_second_order(acc, 0.3, q, v, 1e-3, add)
+    assert is_vector_space(model) is not free
+    np.testing.assert_array_equal(q1, x[:nq])
+    np.testing.assert_array_equal(v1, x[nq:])

@@ -42,7 +42,7 @@ import pinocchio as pin
 from arc_pin._checks import as_vector, effort_limits, symmetric
 from arc_pin.errors import NonFiniteError, ShapeError, SimulationError
 from arc_pin.protocols import Measurement
-from arc_pin.simulation.integrators import arm_state_add, euler, is_vector_space, rk4
+from arc_pin.simulation.integrators import arm_state_add, euler, is_vector_space, rk4_second_order
 
 __all__ = ["PinocchioPlant", "INTEGRATORS"]
 
@@ -215,6 +215,9 @@ class PinocchioPlant:
     def _add(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
         return q + dv if self.vector_space else pin.integrate(self.model, q, dv)
 
+    def _integrate(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
+        return pin.integrate(self.model, q, dv)
+
     def advance(
         self, t: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -227,13 +230,15 @@ class PinocchioPlant:
         if self.integrator == "semi_implicit":
             v1 = dq + dt * acc(t, q, dq, tau)
             return self._add(q, dt * v1), v1
+        if self.integrator == "rk4":  # rk4 on (q, dq): no stacked state, plain + when nq = nv
+            add = None if self.vector_space else self._integrate
+            return rk4_second_order(lambda tt, qq, vv: acc(tt, qq, vv, tau), t, q, dq, dt, add)
 
         def f(tt: float, x: np.ndarray) -> np.ndarray:
             v = x[nq:]
             return np.concatenate((v, acc(tt, x[:nq], v, tau)))
 
-        method = rk4 if self.integrator == "rk4" else euler
-        x = method(f, t, np.concatenate((q, dq)), dt, self._add_x)
+        x = euler(f, t, np.concatenate((q, dq)), dt, self._add_x)
         return x[:nq], x[nq:]
 
     # -- diagnostics ------------------------------------------------------------------------------
