@@ -247,8 +247,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--only",
         nargs="+",
         metavar="PART",
-        choices=("dynamics", "plant", "controllers"),
-        help="run only these parts (dynamics, plant, controllers)",
+        choices=("dynamics", "plant", "controllers", "loop"),
+        help="run only these parts (dynamics, plant, controllers, loop: the closed-loop goals)",
     )
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=_cmd_bench)

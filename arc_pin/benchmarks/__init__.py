@@ -1,10 +1,10 @@
 """Benchmarks behind ``arc-pin bench`` and ``benchmarks/run.py``.
 
-Each module here (``dynamics``, ``plant``, ``controllers``) has
+Each module here (``dynamics``, ``plant``, ``controllers``, ``loop``) has
 ``run(quick=False, progress=True) -> list[dict]``: rows with at least ``name``, ``robot``,
 ``us_p50``, ``us_p99`` and ``ratio`` (time over one ``pin.computeJointTorqueRegressor`` call on the
-same robot, timed in the same run). No timing is ever asserted in tests; the numbers go into the
-README.
+same robot, timed in the same run; ``loop``'s closed-loop row is over MuJoCo's bare ``mj_step``).
+No timing is ever asserted in tests; the numbers go into the README and docs/performance.md.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import platform
 
 from arc_pin.errors import ParameterError
 
-MODULES = ("dynamics", "plant", "controllers")
+MODULES = ("dynamics", "plant", "controllers", "loop")
 
 
 def run_all(*, quick: bool = False, progress: bool = True, only: tuple[str, ...] | None = None) -> dict:
