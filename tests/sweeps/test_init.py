@@ -51,3 +51,9 @@ def test_sigkill_half_way_then_resume_loses_nothing_and_computes_nothing_twice(t
     with open(store / "summary.csv") as f:
         assert len(f.read().strip().splitlines()) == N_RUNS + 1
     assert (store / "distributions.png").exists()
+
+
+def test_top_level_name():
+    import arc_pin
+
+    assert arc_pin.sweep is sweep
