@@ -362,7 +362,7 @@ def _read_record(js: Path) -> dict:
     if not isinstance(record, dict):
         raise ResultFileError(f"{js}: expected a JSON object, got {type(record).__name__}")
     npz = record.get("npz")
-    if npz is not None and (not isinstance(npz, str) or Path(npz).name != npz or not npz.endswith(".npz")):
+    if "npz" in record and (not isinstance(npz, str) or Path(npz).name != npz or not npz.endswith(".npz")):
         raise ResultFileError(f"{js}: 'npz' must name a .npz file in the same folder, got {npz!r}")
     if not isinstance(record.get("pair"), int):
         raise ResultFileError(f"{js}: 'pair' must be an integer token, got {record.get('pair')!r}")

@@ -157,6 +157,21 @@ def _fused_regressor(reg) -> SpaceRegressor | None:
     return own
 
 
+#: bytes a cache entry costs beyond its array's data (the ndarray object and the dict slot), measured
+#: with tracemalloc (233 B on CPython 3.11 / NumPy 2); tests/control/test_controller.py holds the bound
+_CACHE_ENTRY_OVERHEAD = 256
+
+
+def _measured(y) -> tuple[Any, Any]:
+    """``(q, dq)`` of a :class:`~arc_pin.protocols.Measurement` (or any ``(q, dq, ...)`` sequence)."""
+    if not isinstance(y, (tuple, list)) or len(y) < 2:
+        raise ShapeError(
+            "expected a Measurement (q, dq, force), or step(t, q, dq) with two vectors; got "
+            f"{type(y).__name__}"
+        )
+    return y[0], y[1]
+
+
 class ARCController:
     r"""The chapter-7 law built from parts (see the module docstring for the math).
 
@@ -408,22 +423,30 @@ class ARCController:
     def _sample(self, t: float) -> np.ndarray:
         r"""One sample of the desired trajectory at ``t`` (see :func:`~arc_pin.control.law.sample_layout`)."""
         out = self.trajectory(t)
-        try:
-            qd, dqd, ddqd = (np.asarray(a, dtype=float) for a in out)
-        except (TypeError, ValueError):
-            raise TrajectoryError(
-                f"trajectory({t}) must return (qd, dqd, ddqd); got {type(out).__name__}"
-            ) from None
         n = self.nv
-        if qd.shape != (n,) or dqd.shape != (n,) or ddqd.shape != (n,):
+        try:
+            qd, dqd, ddqd = out
+            tr = np.concatenate((qd, dqd, ddqd), dtype=float)  # one array, one finiteness test
+        except (TypeError, ValueError):
+            tr = None
+        if tr is None or tr.shape != (3 * n,) or np.shape(qd) != (n,) or np.shape(dqd) != (n,):
+            try:
+                qd, dqd, ddqd = (np.asarray(a, dtype=float) for a in out)
+            except (TypeError, ValueError):
+                raise TrajectoryError(
+                    f"trajectory({t}) must return (qd, dqd, ddqd); got {type(out).__name__}"
+                ) from None
             raise TrajectoryError(
                 f"trajectory({t}) must return three arrays of shape ({n},); got "
                 f"{qd.shape}, {dqd.shape}, {ddqd.shape}"
             )
-        if not (np.all(np.isfinite(qd)) and np.all(np.isfinite(dqd)) and np.all(np.isfinite(ddqd))):
+        if not math.isfinite(tr.sum()) and not np.all(np.isfinite(tr)):  # a sum that overflowed is fine
             raise TrajectoryError(
                 f"trajectory({t}) returned non-finite values: qd={qd}, dqd={dqd}, ddqd={ddqd}"
             )
+        if self.compensation != "desired":
+            return tr
+        qd, dqd, ddqd = tr[:n], tr[n : 2 * n], tr[2 * n :]
         return self._derive(t, qd, dqd, ddqd)
 
     def _derive(self, t: float, qd: np.ndarray, dqd: np.ndarray, ddqd: np.ndarray) -> np.ndarray:
@@ -469,7 +492,7 @@ class ARCController:
         """Insert grid point ``k``; beyond :attr:`cache_mb` the oldest entries are dropped."""
         cache = self._cache
         if self._cache_cap is None:
-            self._cache_cap = max(1000, int(self.cache_mb * 1e6 / (tr.nbytes + 200)))
+            self._cache_cap = max(1000, int(self.cache_mb * 1e6 / (tr.nbytes + _CACHE_ENTRY_OVERHEAD)))
         if len(cache) >= self._cache_cap:
             del cache[next(iter(cache))]
         cache[k] = tr
@@ -515,10 +538,10 @@ class ARCController:
         N = min(N, g[0].shape[0])
         if self.compensation != "desired":  # rows of one (N, 3n) array: no per-point work
             rows = np.hstack(g)
-            cap = max(1000, int(self.cache_mb * 1e6 / (rows[0].nbytes + 200)))
+            cap = max(1000, int(self.cache_mb * 1e6 / (rows[0].nbytes + _CACHE_ENTRY_OVERHEAD)))
             for k in range(min(N, cap)):
                 if k not in self._cache:
-                    self._store(k, rows[k])
+                    self._store(k, rows[k].copy())  # a copy: a view would keep all N rows alive
             return
         for k in range(N):
             if k not in self._cache:
@@ -534,7 +557,7 @@ class ARCController:
         gains at their initial estimates, :math:`z(0)` from (7.12) so that :math:`\sigma(t_0) = 0`.
         """
         if dq is None:  # a Measurement (q, dq, force)
-            q, dq = q[0], q[1]
+            q, dq = _measured(q)
         q, dq = self._vectors(q, dq)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
             raise NonFiniteError(f"q and dq must be finite; got q={q}, dq={dq}")
@@ -577,7 +600,7 @@ class ARCController:
             TrajectoryError: if the trajectory returns a wrong shape or non-finite values.
         """
         if dq is None:  # a Measurement (q, dq, force)
-            q, dq = q[0], q[1]
+            q, dq = _measured(q)
         hot = self._hot  # everything the step needs, as locals (set at reset)
         if hot is None:
             raise NotResetError(f"{self.name}: call reset(t0, q, dq) before step")
@@ -594,7 +617,7 @@ class ARCController:
         ):
             q, dq = self._vectors(q, dq)
         kf = (t - t0) / dt  # the grid lookup of _at, inlined
-        k = round(kf) if kf == kf else 0
+        k = round(kf) if -1e15 < kf < 1e15 else 0  # NaN, inf: checked below (a cache miss)
         tr = cache.get(k) if abs(kf - k) < 1e-6 else None
         if tr is None:
             if not math.isfinite(t):
@@ -629,8 +652,13 @@ class ARCController:
 
     def _vectors(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
         """q, dq as float64 C-contiguous (n,) arrays; ShapeError otherwise (finiteness: the step)."""
-        q = np.ascontiguousarray(q, dtype=float)
-        dq = np.ascontiguousarray(dq, dtype=float)
+        try:
+            q = np.ascontiguousarray(q, dtype=float)
+            dq = np.ascontiguousarray(dq, dtype=float)
+        except (TypeError, ValueError):
+            raise ShapeError(
+                f"q and dq must be numeric vectors of shape ({self.nv},); got {q!r:.60} and {dq!r:.60}"
+            ) from None
         n = self.nv
         if q.shape != (n,) or dq.shape != (n,):
             raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")

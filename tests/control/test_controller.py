@@ -456,3 +456,39 @@ def test_precompute_refuses_bad_samples():
     bad[4, 1] = np.nan
     with pytest.raises(TrajectoryError, match="finite"):
         ctrl.precompute(0.01, (bad, bad, bad))
+
+
+@pytest.mark.parametrize("name", ["DCARC", "ASMC", "PIDAC"])  # "desired", "actual", "none" compensation
+def test_the_trajectory_cache_honours_its_memory_bound(name):
+    """Measured with tracemalloc: a long lazily-filled cache stays within ``cache_mb`` (issue 10)."""
+    import tracemalloc
+
+    from arc_pin.control import make_controller
+    from arc_pin.trajectories import chapter7_trajectory
+
+    traj = chapter7_trajectory()
+    ctrl = make_controller(name, load_robot("ucb_nsk_scara"), traj, force=True)
+    ctrl.cache_mb = 1.0
+    qd, dqd, _ = traj(0.0)
+    ctrl.reset(0.0, qd, dqd)
+    tracemalloc.start()
+    base = tracemalloc.get_traced_memory()[0]
+    for k in range(1, 12_000):  # more points than the bound holds
+        ctrl.step(k * ctrl.control_dt, qd, dqd)
+    used = tracemalloc.get_traced_memory()[0] - base
+    tracemalloc.stop()
+    assert used <= ctrl.cache_mb * 1e6
+    assert used > 0.5 * ctrl.cache_mb * 1e6  # the cache did fill up to (near) its bound
+
+
+def test_step_refuses_non_numeric_vectors():
+    from arc_pin.control import make_controller
+    from arc_pin.trajectories import chapter7_trajectory
+
+    traj = chapter7_trajectory()
+    ctrl = make_controller("DCARC", load_robot("ucb_nsk_scara"), traj, force=True)
+    qd, dqd, _ = traj(0.0)
+    ctrl.reset(0.0, qd, dqd)
+    for q in ("q", None, [[1, 2], [3]]):
+        with pytest.raises(ShapeError, match=r"shape \(2,\)"):
+            ctrl.step(0.001, q, dqd)
