@@ -543,11 +543,36 @@ class ARCController:
                 if k not in self._cache:
                     self._store(k, rows[k].copy())  # a copy: a view would keep all N rows alive
             return
-        for k in range(N):
+        n_p = 3 * n + 2 * n * self.p + n + 1  # floats per "desired" sample (law.sample_layout)
+        cap = max(1000, int(self.cache_mb * 1e6 / (8 * n_p + _CACHE_ENTRY_OVERHEAD)))
+        K = min(N, cap)  # the rest lazily, from the grid
+        rows = self._derive_grid(t0, g, K)
+        for k in range(K):
             if k not in self._cache:
-                self._store(k, self._derive(t0 + k * dt, g[0][k], g[1][k], g[2][k]))
-                if self._cache_cap is not None and len(self._cache) >= self._cache_cap:
-                    return  # the rest lazily, from the grid
+                self._store(k, rows[k].copy())  # a copy: a view would keep all K rows alive
+
+    def _derive_grid(self, t0: float, g: tuple, K: int) -> np.ndarray:
+        """:meth:`_derive` of the first ``K`` grid points, as rows (K, ·).
+
+        One regressor call per point, the rest in whole-grid array operations (elementwise, so equal
+        bit for bit to :meth:`_derive`).
+        """
+        n, p = self.nv, self.p
+        Ys, f0s = np.empty((K, n, p)), np.empty((K, n))
+        for k in range(K):
+            f0s[k], Ys[k] = self._call_regressor(g[0][k], g[1][k], g[1][k], g[2][k])
+        if not (np.isfinite(Ys).all() and np.isfinite(f0s).all()):
+            bad = int(np.flatnonzero(~np.isfinite(Ys).all(axis=(1, 2)) | ~np.isfinite(f0s).all(axis=1))[0])
+            t = t0 + bad * self.control_dt
+            raise NonFiniteError(f"the regressor returned non-finite values at the desired state t={t}")
+        h = np.zeros((K, 1))
+        if self.spec.codes[law.C_ROBUST] != law.R_NONE:
+            th = self.theta_M
+            for k in range(K):  # the expression of _derive, point by point (same rounding)
+                h[k, 0] = float(np.linalg.norm(np.abs(Ys[k]) @ th))
+        YG = (self.control_dt * self.Gamma)[None, :, None] * Ys.transpose(0, 2, 1)  # dt Gamma Y^T (7.36)
+        parts = (g[0][:K], g[1][:K], g[2][:K], Ys.reshape(K, -1), f0s, h, YG.reshape(K, -1))
+        return np.concatenate(parts, axis=1)
 
     # --- the Controller protocol (arc_pin.protocols) ---------------------------------------------------
     def reset(self, t0: float, q, dq=None) -> None:
