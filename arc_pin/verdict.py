@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from arc_pin._checks import effort_limits
+
 __all__ = ["Verdict", "judge", "diverged"]
 
 
@@ -101,8 +103,7 @@ def judge(
             for j in np.flatnonzero(at > bound_fraction)
         ]
     if effort_limit is not None:
-        lim = np.asarray(effort_limit, dtype=float)
-        lim = np.where(np.isfinite(lim) & (lim > 0), lim, np.inf)
+        lim = effort_limits(effort_limit)
         u = np.asarray(result.u_cmd if getattr(result, "u_cmd", None) is not None else result.u, dtype=float)
         sat = (np.abs(u) >= lim * (1 - 1e-9)).mean(axis=0)
         checks["saturated_fraction"] = sat.tolist()

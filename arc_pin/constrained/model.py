@@ -49,6 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from arc_pin._checks import symmetric
 from arc_pin.constrained.checks import as_vector, gain_scalar
 from arc_pin.constrained.surface import Surface
 from arc_pin.errors import FrameError, ParameterError, ShapeError
@@ -298,7 +299,7 @@ class ConstrainedModel:
         s = state if state is not None else self.kin.evaluate(q, dq)
         m, d = self.model, self.data
         M = pin.crba(m, d, s.q)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = symmetric(M)
         C = pin.computeCoriolisMatrix(m, d, s.q, s.dq)
         G = pin.computeGeneralizedGravity(m, d, s.q)
         Ji, JiT = s.Jq_inv, s.Jq_inv.T

@@ -82,7 +82,8 @@ import math
 
 import numpy as np
 
-from arc_pin.control.controller import ARCController, as_gain_matrix
+from arc_pin._checks import as_gain_matrix, effort_limits
+from arc_pin.control.controller import ARCController
 from arc_pin.control.defaults import SCARA_M11, mean_inertia
 from arc_pin.control.gains import GainAdaptation
 from arc_pin.control.options import FIELD_NAMES, ControllerOptions, from_keywords
@@ -479,8 +480,7 @@ def make_controller(
 
     lim = g.pop("torque_limit", None)
     if lim is None:
-        el = np.asarray(robot.effort_limit, dtype=float)
-        lim = np.where((el > 0) & np.isfinite(el), el, np.inf)
+        lim = effort_limits(robot.effort_limit)
     if g:
         raise GainError(f"gain keyword(s) {sorted(g)} are not used by {name}")
     return ARCController(

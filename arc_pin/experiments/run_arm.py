@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from arc_pin._checks import symmetric
 from arc_pin.experiments.report import Report
 
 NAME = "run-arm"
@@ -49,7 +50,7 @@ def friction_rate(robot, q) -> float:
     import pinocchio as pin
 
     M = pin.crba(robot.model, robot.model.createData(), np.asarray(q, dtype=float))
-    M = np.triu(M) + np.triu(M, 1).T
+    M = symmetric(M)
     B = np.diag(np.asarray(robot.viscous, dtype=float))
     return float(np.max(np.linalg.eigvals(np.linalg.solve(M, B)).real, initial=0.0))
 
