@@ -210,10 +210,7 @@ def test_progress_bar_does_not_change_results(two_link, pd_controller, capsys):
 def test_bundled_scara_with_its_encoder(pd_controller):
     import arc_pin
 
-    try:
-        robot = arc_pin.load_robot("ucb_nsk_scara", payload_mass=1.0)
-    except Exception as exc:  # pragma: no cover - robot.py belongs to another part
-        pytest.skip(f"bundled SCARA unavailable: {exc}")
+    robot = arc_pin.load_robot("ucb_nsk_scara", payload_mass=1.0)
     sensor = Sensor.from_robot(robot)
     res = simulate(robot, pd_controller(robot.model, chapter7_trajectory()), 0.3, sensor=sensor)
     quantum = 2 * np.pi / 153_600

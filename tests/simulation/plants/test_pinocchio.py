@@ -69,10 +69,7 @@ def test_aba_rnea_identity_on_robots():
 
     rng = np.random.default_rng(11)
     for name in ("ucb_nsk_scara", "ur5", "panda"):
-        try:
-            robot = arc_pin.load_robot(name)
-        except Exception as exc:  # pragma: no cover - robot.py belongs to another part
-            pytest.skip(f"load_robot({name!r}) unavailable: {exc}")
+        robot = arc_pin.load_robot(name)
         model = robot.model.copy()
         model.armature[:] = rng.uniform(0.0, 0.3, model.nv)
         plant = Plant(model)
