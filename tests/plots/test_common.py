@@ -6,25 +6,13 @@ import numpy as np
 import pytest
 
 from arc_pin.plots.common import bar_chart, plot_estimates, plot_torques, plot_tracking_errors, savefig
-from arc_pin.simulation import Result
+
+from ._synthetic import arm_result
 
 
-def _result(scale=1.0, n=101):
-    t = np.arange(n) * 1e-3
-    q = scale * np.column_stack([np.sin(t), np.cos(t)])
-    z = np.zeros((n, 2))
-    return Result(
-        t=t,
-        q=q,
-        dq=z,
-        q_meas=q,
-        dq_meas=z,
-        qd=z,
-        dqd=z,
-        u=q * 10,
-        theta_hat=np.full((n, 1), 9.0),
-        internal={"K_hat": np.ones((n, 2))},
-    )
+def _result(scale=1.0):
+    n = 101
+    return arm_result(scale, n, internal={"K_hat": np.ones((n, 2))})
 
 
 def test_figures_and_atomic_savefig(tmp_path):
