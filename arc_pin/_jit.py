@@ -51,7 +51,8 @@ _NB = _numba()
 #: the cached machine code of all of them (see :func:`_refresh_cache`)
 _JIT_MODULES = (
     "_jit.py",
-    "parameters.py",
+    "dynamics.py",
+    "parameters/layout.py",
     "control/projection.py",
     "control/robust.py",
     "control/gains.py",

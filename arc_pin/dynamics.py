@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from arc_pin._checks import as_vector, symmetric
+from arc_pin._jit import jit
 from arc_pin.errors import ShapeError
 
 __all__ = [
@@ -35,6 +36,7 @@ __all__ = [
     "SlotineLiRegressor",
     "mass_matrix",
     "n_phi",
+    "polarize",
     "slotine_li_regressor",
 ]
 
@@ -96,6 +98,19 @@ _DATA0_ATTR = "_arc_pin_gravity_free_data"  # on a pin.Data: (model0, data0 of m
 _torque_regressor = pin.computeJointTorqueRegressor
 
 
+@jit
+def polarize(dq, dqr, u, w):
+    r"""The polarization of :func:`slotine_li_regressor`, written into ``u`` and ``w`` (nv,).
+
+    :math:`u = \tfrac12(\dot q + \dot q_r)`, :math:`w = u - \dot q_r = \tfrac12(\dot q - \dot q_r)`.
+    One compiled call when numba is installed (three NumPy operations otherwise); the chapter-7
+    step (:func:`arc_pin.control.law.reference`) calls the same function.
+    """
+    np.add(dq, dqr, u)
+    np.multiply(u, 0.5, u)
+    np.subtract(u, dqr, w)
+
+
 def gravity_free_model(model: pin.Model) -> pin.Model:
     """A copy of ``model`` with gravity switched off, made once and cached on ``model``.
 
@@ -153,14 +168,16 @@ class SlotineLiRegressor:
         self.data0 = self.model0.createData()
         self.zeros = np.zeros(model.nv)
         self.zeros.setflags(write=False)
+        self._u, self._w = np.zeros(model.nv), np.zeros(model.nv)
 
     def __call__(self, q, dq, dqr, ddqr, *, check: bool = True) -> np.ndarray:
         r""":math:`Y(q, \dot q, \dot q_r, \ddot q_r)` (nv, 10 nb), see :func:`slotine_li_regressor`."""
         if check:
             q, dq, dqr, ddqr = check_state(self.model, q, dq, dqr, ddqr)
-        u = (dq + dqr) * 0.5
+        u, w = self._u, self._w
+        polarize(dq, dqr, u, w)
         Y = _torque_regressor(self.model, self.data, q, u, ddqr)
-        Y -= _torque_regressor(self.model0, self.data0, q, u - dqr, self.zeros)
+        Y -= _torque_regressor(self.model0, self.data0, q, w, self.zeros)
         return Y
 
 
@@ -225,9 +242,7 @@ def slotine_li_regressor(
     if entry is None or entry[0] is not getattr(model, _MODEL0_ATTR, None):
         entry = _companion(model, data)
     m0, d0, u, w, zeros = entry
-    np.add(dq, dqr, out=u)
-    u *= 0.5  # u = (dq + dqr) / 2
-    np.subtract(u, dqr, out=w)  # w = (dq - dqr) / 2
+    polarize(dq, dqr, u, w)
     Y = _torque_regressor(model, data, q, u, ddqr)
     Y -= _torque_regressor(m0, d0, q, w, zeros)
     return Y

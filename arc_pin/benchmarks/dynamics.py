@@ -11,8 +11,9 @@ interleaved batch by batch (so that machine load hits every candidate alike):
 
 ``ratio`` is the median over batches of (time of the candidate) / (time of the standard call in the
 neighbouring batch). Goal (issue 2): Slotine–Li on the Panda ≤ 2.5× one standard call. Nothing here
-is asserted in tests. The polarization :math:`u = (\dot q + \dot q_r)/2, w = u - \dot q_r` is three
-in-place NumPy operations into buffers kept on the caller's ``pin.Data``.
+is asserted in tests. The polarization :math:`u = (\dot q + \dot q_r)/2, w = u - \dot q_r` is one call of
+:func:`arc_pin.dynamics.polarize` (compiled by numba when installed) into buffers kept on the caller's
+``pin.Data``.
 """
 
 from __future__ import annotations

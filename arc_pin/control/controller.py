@@ -405,11 +405,11 @@ class ARCController:
             ref[law.DDQR],
             ref[law.W_POL],
         )
-        self._L = self._sl.layout.args()
+        self._L = self._sl.layout.args()  # (ints, floats)
         q0 = np.zeros(sl.model.nq)
         Ya = _pin_regressor(sl.model, sl.data, q0, z, z)
         Yb = _pin_regressor(sl.model0, sl.data0, q0, z, z)
-        self._torque_fn = compiled_entry(law.torque_sl, *scratch, z, tr, Ya, Yb, self._L, np.empty(n))
+        self._torque_fn = compiled_entry(law.torque_sl, *scratch, z, tr, Ya, Yb, *self._L, np.empty(n))
 
     @property
     def uses_kernel(self) -> bool:
@@ -601,7 +601,7 @@ class ARCController:
         st.gains[:] = 0.0 if self.gain_adaptation is None else self.gain_adaptation.initial_state()
         st.y[:] = 0.0
         st.scalars[:] = 0.0
-        fused = None if self._sl is None else (*self._pin, self._L)
+        fused = None if self._sl is None else (*self._pin, *self._L)
         self._hot = (
             self._t0,
             self.control_dt,
@@ -655,10 +655,10 @@ class ARCController:
             status = ref_fn(codes, blob, x, q, dq, tr)
             if not status:
                 if fused is not None:  # the two Pinocchio calls of slotine_li_regressor
-                    model, data, m0, d0, zeros, ru, rdd, rw, L = fused
+                    model, data, m0, d0, zeros, ru, rdd, rw, Li, Lf = fused
                     Ya = _pin_regressor(model, data, q, ru, rdd)
                     Yb = _pin_regressor(m0, d0, q, rw, zeros)
-                    status = torque_fn(codes, blob, x, dq, tr, Ya, Yb, L, u)
+                    status = torque_fn(codes, blob, x, dq, tr, Ya, Yb, Li, Lf, u)
                 else:
                     ref = self.law_state.ref
                     f0, Y = self._call_regressor(q, dq, ref[law.DQR].copy(), ref[law.DDQR].copy())

@@ -43,6 +43,7 @@ from arc_pin.control.gains import gain_feedback, gain_step
 from arc_pin.control.projection import box_clip, smooth_project
 from arc_pin.control.robust import boundary_layer, modified_boundary_layer, tanh_robust
 from arc_pin.control.sliding import sliding_errors, sliding_signals, zoh_advance
+from arc_pin.dynamics import polarize
 from arc_pin.parameters import map_columns
 
 __all__ = [
@@ -272,10 +273,7 @@ def reference(codes, blob, x, q, dq, tr):
         dqr = ref[DQR]
         np.subtract(tr[n : 2 * n], y[2 * n : 3 * n], dqr)
         np.subtract(tr[2 * n : 3 * n], y[3 * n : 4 * n], ref[DDQR])
-        up = ref[U_POL]
-        np.add(dq, dqr, up)
-        np.multiply(up, 0.5, up)
-        np.subtract(up, dqr, ref[W_POL])
+        polarize(dq, dqr, ref[U_POL], ref[W_POL])
     return 0
 
 
@@ -371,17 +369,18 @@ def _torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, st, dq, tr, Y, f0, 
 
 
 @jit
-def torque_sl(codes, blob, x, dq, tr, Ya, Yb, L, u):
+def torque_sl(codes, blob, x, dq, tr, Ya, Yb, L_ints, L_floats, u):
     r""":func:`torque` with :math:`(f_0, Y)` formed from Pinocchio's two regressors of the polarization.
 
     :math:`Y_{SL} = Y(q, u, \ddot q_r) - Y^0(q, w, 0)` (:func:`arc_pin.dynamics.slotine_li_regressor`),
-    then :func:`arc_pin.parameters.map_columns` with the layout arguments ``L`` (a tuple).
+    then :func:`arc_pin.parameters.map_columns` with the packed layout ``(L_ints, L_floats)``
+    (:meth:`arc_pin.parameters.RegressorLayout.args`).
     ``Ya`` is overwritten by :math:`Y_{SL}` (both are fresh arrays of the two calls).
     """
     _, ABd, box, joint, Ks, T, sc = spec_views(codes, blob)
     w, th, gx, y, ref, st = state_views(codes, x)
     Ya -= Yb  # in place, no temporary
-    f0, Y = map_columns(Ya, dq, ref[DDQR], L[0], L[1], L[2], L[3], L[4], L[5], L[6], L[7])
+    f0, Y = map_columns(Ya, dq, ref[DDQR], L_ints, L_floats)
     return _torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, st, dq, tr, Y, f0, u)
 
 

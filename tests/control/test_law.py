@@ -21,6 +21,7 @@ from arc_pin.control.robust import (
     modified_boundary_layer,
     tanh_robust,
 )
+from arc_pin.dynamics import polarize
 from arc_pin.errors import NonFiniteError, ShapeError
 from arc_pin.parameters import make_parameter_space, map_columns
 from arc_pin.protocols import Controller, Measurement
@@ -119,6 +120,13 @@ def test_part_functions_compiled_equal_python():
         _both(box_rate, np.clip(th, -1, 1), rng.standard_normal(6), lo, up),
     ):
         np.testing.assert_array_equal(a, b)
+    dq, dqr = rng.standard_normal((2, 6))
+    uw = np.empty((4, 6))
+    polarize(dq, dqr, uw[0], uw[1])
+    polarize.py_func(dq, dqr, uw[2], uw[3])
+    np.testing.assert_array_equal(uw[:2], uw[2:])
+    np.testing.assert_allclose(uw[0] - uw[1], dqr, rtol=0, atol=1e-15)  # u - w = dqr, u + w = dq
+    np.testing.assert_allclose(uw[0] + uw[1], dq, rtol=0, atol=1e-15)
     s = rng.standard_normal(3)
     Ks = np.diag([3.0, 2.0, 1.0])
     for h in (0.0, 1.0, 50.0):
@@ -140,7 +148,7 @@ def test_part_functions_compiled_equal_python():
 
 
 @needs_numba
-@pytest.mark.parametrize("kind", ["payload", "links", "friction"])
+@pytest.mark.parametrize("kind", ["payload", "links", "friction", "scara_p", "base"])
 def test_map_columns_compiled_equals_python(kind):
     robot = load_robot("ucb_nsk_scara", geometry=False)
     space = make_parameter_space(robot, kind)
