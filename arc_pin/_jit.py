@@ -7,13 +7,15 @@ variable ``ARC_PIN_NO_NUMBA`` is unset, empty or ``0``; otherwise it returns the
 unchanged. The compiled path is therefore the *same source*, never a hand-kept twin; a compiled
 function keeps its Python original as ``fn.py_func`` (the tests run both and compare).
 
-Five primitives, :func:`matvec` (:math:`Ax`), :func:`rmatvec` (:math:`A^Tx`), :func:`absmatvec`
-(:math:`|A|x`), :func:`dot` (:math:`a^Tb`) and :func:`clip`, are what the law's functions use for
-products and clips: in Python they are NumPy's (BLAS) operations; in compiled code numba uses their
-registered loop implementations (``numba.extending.overload``, the mechanism by which numba itself
-implements NumPy functions), because for the 2–70-element arrays of an arm a plain loop is several
-times faster than numba's call into BLAS and needs no temporary. Sums are accumulated in another
-order than BLAS's, so the two paths agree to rounding (``tests/control/test_law.py``).
+Six primitives, :func:`view2d` (a flat array seen as a matrix), :func:`matvec` (:math:`Ax`),
+:func:`rmatvec` (:math:`A^Tx`), :func:`absmatvec` (:math:`|A|x`), :func:`dot` (:math:`a^Tb`) and
+:func:`clip`, are what the law's functions use for views, products and clips: in Python they are
+NumPy's operations; in compiled code numba uses their registered implementations
+(``numba.extending.overload``, the mechanism by which numba itself implements NumPy functions),
+because for the 2–70-element arrays of an arm a plain loop is several times faster than numba's
+call into BLAS and needs no temporary (and a strided view is cheaper than numba's ``reshape``).
+Sums are accumulated in another order than BLAS's, so the two paths agree to rounding
+(``tests/control/test_law.py``).
 
 ``ARC_PIN_NO_NUMBA`` is read once, when :mod:`arc_pin` modules are first imported (set it before
 ``import arc_pin``; a subprocess is the way to compare both paths in one test run).
@@ -29,7 +31,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-__all__ = ["jit", "NUMBA", "compiled_entry", "matvec", "rmatvec", "absmatvec", "dot", "clip"]
+__all__ = ["jit", "NUMBA", "compiled_entry", "matvec", "rmatvec", "absmatvec", "dot", "clip", "view2d"]
 
 F = TypeVar("F", bound=Callable)
 
@@ -121,6 +123,15 @@ def dot(a, b):
     return float(a @ b)
 
 
+def view2d(a, rows, cols):
+    """The 1-D array ``a`` of ``rows * cols`` elements seen as a (rows, cols) matrix (no copy).
+
+    Python: ``a.reshape``. Compiled: a strided view (numba's ``reshape`` calls a helper that costs
+    about 35 ns, paid for every matrix cut from a flat array in every control period).
+    """
+    return a.reshape((rows, cols))
+
+
 if _NB is not None:
     from numba.extending import overload
 
@@ -176,6 +187,16 @@ if _NB is not None:
                     v = hi[i]
                 out[i] = v
             return out
+
+        return impl
+
+    from numpy.lib.stride_tricks import as_strided
+
+    @overload(view2d)
+    def _view2d(a, rows, cols):
+        def impl(a, rows, cols):
+            s = a.itemsize
+            return as_strided(a, (rows, cols), (cols * s, s))
 
         return impl
 

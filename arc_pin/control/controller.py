@@ -92,7 +92,6 @@ COMPENSATIONS = law.COMPENSATIONS
 ADAPTATIONS = law.ADAPTATIONS
 
 _pin_regressor = pin.computeJointTorqueRegressor
-_ND = np.ndarray
 _F64 = np.dtype(np.float64)
 _S8 = (8,)
 _ROBUST_CODES = {NoRobust: law.R_NONE, ModifiedBoundaryLayer: law.R_MODIFIED}
@@ -630,16 +629,17 @@ class ARCController:
         if hot is None:
             raise NotResetError(f"{self.name}: call reset(t0, q, dq) before step")
         t0, dt, cache, shp, codes, blob, x, step_fn, ref_fn, torque_fn, fused = hot
-        if (  # float64 C-contiguous (n,) vectors (the compiled signature), else converted and checked
-            type(q) is not _ND
-            or type(dq) is not _ND
-            or q.dtype is not _F64
-            or dq.dtype is not _F64
-            or q.strides != _S8
-            or dq.strides != _S8
-            or q.shape != shp
-            or dq.shape != shp
-        ):
+        try:  # float64 C-contiguous (n,) arrays (the compiled signature), else converted and checked
+            if (
+                q.dtype is not _F64
+                or dq.dtype is not _F64
+                or q.strides != _S8
+                or dq.strides != _S8
+                or q.shape != shp
+                or dq.shape != shp
+            ):
+                q, dq = self._vectors(q, dq)
+        except AttributeError:  # not arrays (lists, tuples, ...)
             q, dq = self._vectors(q, dq)
         kf = (t - t0) / dt  # the grid lookup of _at, inlined
         k = round(kf) if -1e15 < kf < 1e15 else 0  # NaN, inf: checked below (a cache miss)

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arc_pin._jit import absmatvec, clip, dot, jit, matvec, rmatvec
+from arc_pin._jit import absmatvec, clip, dot, jit, matvec, rmatvec, view2d
 from arc_pin.control.gains import gain_feedback, gain_step
 from arc_pin.control.projection import box_clip, smooth_project
 from arc_pin.control.robust import boundary_layer, modified_boundary_layer, tanh_robust
@@ -104,12 +104,12 @@ def spec_views(codes, blob):
     o5 = o4 + n * n
     o6 = o5 + nt * nt
     return (
-        blob[:o1].reshape((nh, m)),
-        blob[o1:o2].reshape((nc, nc + n)),
-        blob[o2:o3].reshape((5, p)),
-        blob[o3:o4].reshape((9, n)),
-        blob[o4:o5].reshape((n, n)),
-        blob[o5:o6].reshape((nt, nt)),
+        view2d(blob[:o1], nh, m),
+        view2d(blob[o1:o2], nc, nc + n),
+        view2d(blob[o2:o3], 5, p),
+        view2d(blob[o3:o4], 9, n),
+        view2d(blob[o4:o5], n, n),
+        view2d(blob[o5:o6], nt, nt),
         blob[o6 : o6 + 10],
     )
 
@@ -123,7 +123,7 @@ def state_views(codes, x):
     o3 = o2 + 2 * n + 1
     o4 = o3 + nh
     o5 = o4 + 4 * n
-    return x[:o1], x[o1:o2], x[o2:o3], x[o3:o4], x[o4:o5].reshape((4, n)), x[o5 : o5 + 2]
+    return x[:o1], x[o1:o2], x[o2:o3], x[o3:o4], view2d(x[o4:o5], 4, n), x[o5 : o5 + 2]
 
 
 @dataclass(frozen=True, eq=False)
@@ -261,7 +261,7 @@ def reference(codes, blob, x, q, dq, tr):
     Returns 0, or 1 when q or q̇ is not finite (nothing else is touched then).
     """
     nh, m = codes[C_NH], 2 * codes[C_N] + codes[C_NC]
-    H = blob[: nh * m].reshape((nh, m))  # the first view of spec_views
+    H = view2d(blob[: nh * m], nh, m)  # the first view of spec_views
     w, _, _, y, ref, st = state_views(codes, x)
     n = q.shape[0]
     xs2, de2 = sliding_errors(w, q, dq, tr[:n], tr[n : 2 * n])
@@ -307,7 +307,7 @@ def _torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, st, dq, tr, Y, f0, 
     tau = np.empty(p)
     if comp == DESIRED:  # Y(qd, ...), f0 and h_theta cached with the sample (7.32)
         oY, of0, oh = 3 * n, 3 * n + n * p, 3 * n + n * p + n
-        Yd = tr[oY:of0].reshape((n, p))
+        Yd = view2d(tr[oY:of0], n, p)
         compensation(Yd, th_pi, tr[of0:oh], lin, box[THETA_M], sigma, u, tau, False, False)
         h_th = tr[oh]
     elif comp == ACTUAL:
@@ -342,7 +342,7 @@ def _torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, st, dq, tr, Y, f0, 
     if adapt != OFF:
         if comp == DESIRED:  # dt Gamma Y^T(qd, ...) sigma, cached (7.36)
             oG = 3 * n + n * p + n + 1
-            th -= matvec(tr[oG : oG + p * n].reshape((p, n)), sigma, tau)
+            th -= matvec(view2d(tr[oG : oG + p * n], p, n), sigma, tau)
         else:  # dt Gamma Y^T sigma (7.24)
             np.multiply(tau, box[DT_GAMMA], tau)
             th -= tau

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arc_pin._jit import jit, matvec
+from arc_pin._jit import jit, matvec, view2d
 
 __all__ = ["RegressorLayout", "layout_views", "map_columns"]
 
@@ -41,12 +41,12 @@ def layout_views(ints, floats):
     return (
         ints[L_IDENTITY] != 0,
         ints[_HEAD:i1],
-        floats[:f1].reshape((nr, p)),
+        floats[:f1].reshape((nr, p)),  # C-contiguous: the operand of a matrix product
         floats[f1:f2],
-        floats[f2:f3].reshape((3, nv)),
+        view2d(floats[f2:f3], 3, nv),
         ints[i1:i2],
         ints[i2 : i2 + nt],
-        floats[f3 : f3 + nt * p].reshape((nt, p)),
+        view2d(floats[f3 : f3 + nt * p], nt, p),
     )
 
 
