@@ -80,6 +80,7 @@ def sweep(
         spec = SweepSpec.from_dict(spec)
     label = backend_name(workers, dask_local, scheduler)
     st = Store(store)
+    st.clean()  # temporaries of saves killed in an earlier sweep
     runs = spec.runs()
     keys = [r.key() for r in runs]
     unique = dict(zip(keys, runs, strict=True))

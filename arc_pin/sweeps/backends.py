@@ -73,6 +73,17 @@ def _processes(todo: Sequence[RunSpec], root: str, n: int) -> Iterator[dict]:
                 yield f.result()
 
 
+def local_cluster(n: int, cls=None):
+    """A ``distributed.LocalCluster`` of ``n`` single-thread worker processes on 127.0.0.1, no dashboard.
+
+    Every socket it listens on (scheduler, nannies, workers) is bound to the loopback interface
+    (checked in ``tests/sweeps/test_backends.py``). The caller closes it.
+    """
+    if cls is None:
+        from distributed import LocalCluster as cls
+    return cls(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
+
+
 def _dask(todo: Sequence[RunSpec], root: str, n_local: int | None, scheduler: str | None) -> Iterator[dict]:
     try:
         from distributed import Client, LocalCluster, as_completed
@@ -82,9 +93,7 @@ def _dask(todo: Sequence[RunSpec], root: str, n_local: int | None, scheduler: st
     if scheduler:
         client = Client(scheduler)
     else:
-        cluster = LocalCluster(
-            n_workers=n_local, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-        )
+        cluster = local_cluster(int(n_local or 1), LocalCluster)
         client = Client(cluster)
     try:
         n = max(1, len(client.nthreads()))

@@ -1,38 +1,46 @@
-"""The sweep store: one folder, one ``.npz`` + one ``.json`` per run, a summary table, plots; never pickle.
+"""The sweep store: one folder, one result pair per run, a summary table, plots; never pickle.
 
 .. code-block:: text
 
     STORE/
       sweep.json            the last sweep specification run into this store
-      runs/KEY.npz          the run's arrays (t, e, u, theta_hat), written first
-      runs/KEY.json         the run's summary (spec, status, indexes), written last: the commit mark
+      runs/KEY.json         the run's summary (spec, status, indexes): the commit record of the pair
+      runs/KEY.TOKEN.npz    the run's arrays (t, e, u, theta_hat), named by the record
       summary.csv           one row per run, rebuilt from runs/*.json (summary.parquet with pyarrow)
       distributions.png     eM, eF, L2e, cu per controller; against_<field>.png per swept number
 
-Every file is written to a temporary name in its folder and renamed (:func:`arc_pin.io.atomic_path`),
-so a killed sweep leaves whole runs and, at worst, an orphan ``.npz`` without its ``.json``, which
-counts as not done and is rewritten. A run is done when ``runs/KEY.json`` exists. The table is
-readable by ``pandas.read_csv`` (and ``pandas.read_parquet``); :func:`read_npz` reads the arrays.
+A run is published by :func:`arc_pin.io.publish_pair` (temporaries, fsync, the archive renamed to its
+versioned name, the record renamed last, under the run's advisory lock), so a killed sweep leaves
+whole runs and, at worst, temporaries or an archive without its record, which counts as not done
+and is rewritten (the rewrite removes them); :meth:`Store.clean` removes what runs never rerun left
+behind. A run is done when ``runs/KEY.json`` exists. The table is readable by ``pandas.read_csv``
+(and ``pandas.read_parquet``); :meth:`Store.arrays` reads the arrays (:func:`arc_pin.io.read_pair`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
+import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from arc_pin.errors import SweepError
-from arc_pin.io import atomic_path, read_npz, write_json, write_npz
+from arc_pin.io import atomic_path, locked, publish_pair, read_pair, write_json
 from arc_pin.sweeps.run import INDEX_KEYS
 
 __all__ = ["Store", "PLOT_KEYS"]
 
 #: the indexes whose distributions :meth:`Store.plot` draws per controller
 PLOT_KEYS = ("eM", "eF", "L2e", "cu")
+#: keys of a run's record written by :func:`arc_pin.io.publish_pair` (not part of its summary)
+_PAIR_KEYS = ("npz", "pair", "arrays")
+#: a temporary of a killed save of run KEY: ``.KEY.<token>.npz.tmp`` / ``.KEY.<token>.json.tmp``
+_TMP = re.compile(r"^\.(?P<key>[^.]+)\..*\.tmp$")
 
 
 class Store:
@@ -55,23 +63,45 @@ class Store:
         return {p.stem for p in self.runs_dir.glob("*.json")}
 
     def write(self, key: str, summary: dict, arrays: dict) -> None:
-        """Store one run: the arrays, then the summary (atomic each; the summary marks it done)."""
-        write_npz(self.runs_dir / f"{key}.npz", arrays)
-        write_json(self.runs_dir / f"{key}.json", summary)
+        """Store one run as one pair (:func:`arc_pin.io.publish_pair`); its record marks it done."""
+        publish_pair(self.runs_dir / key, arrays, summary)
 
     def summary(self, key: str) -> dict:
-        """The stored summary of run ``key``."""
+        """The stored summary of run ``key`` (its record without the pair's bookkeeping)."""
         path = self.runs_dir / f"{key}.json"
         try:
-            return json.loads(path.read_text())
+            record = json.loads(path.read_text())
         except (OSError, json.JSONDecodeError) as exc:
             raise SweepError(
                 f"run {key} of {self.root} cannot be read ({exc}); delete {path} to recompute it"
             ) from None
+        if not isinstance(record, dict):
+            raise SweepError(f"run {key} of {self.root}: {path} is not a JSON object; delete it to recompute")
+        return {k: v for k, v in record.items() if k not in _PAIR_KEYS}
 
     def arrays(self, key: str) -> dict[str, np.ndarray]:
-        """The stored arrays of run ``key`` (``t``, ``e``, ``u``, ``theta_hat``; empty for a failed run)."""
-        return read_npz(self.runs_dir / f"{key}.npz")
+        """The stored arrays of run ``key`` (``t``, ``e``, ``u``, ``theta_hat``; empty for a failed run).
+
+        Raises:
+            ResultFileError: the pair is missing or damaged (delete ``runs/KEY.json`` to recompute).
+        """
+        return read_pair(self.runs_dir / key)[0]
+
+    def clean(self) -> int:
+        """Remove the temporaries of killed saves (each under its run's lock); returns how many.
+
+        A writer holds the run's lock while its temporaries exist, so only those of writers that
+        died are removed; archives no record names go when their run is written again.
+        """
+        removed = 0
+        for p in self.runs_dir.glob(".*.tmp"):
+            m = _TMP.match(p.name)
+            if m is None:
+                continue
+            with locked(self.runs_dir / f"{m['key']}.json"), contextlib.suppress(FileNotFoundError):
+                p.unlink()
+                removed += 1
+        return removed
 
     def summaries(self, keys: Iterable[str] | None = None) -> list[dict]:
         """Summaries of ``keys`` (default every stored run, sorted by key)."""

@@ -34,6 +34,27 @@ def test_dask_local_gives_the_process_backend_summaries(tmp_path, tiny_spec):
         assert {p.stem for p in (tmp_path / sub / "runs").glob("*.json")} == keys
 
 
+def test_the_local_cluster_listens_on_loopback_only():
+    pytest.importorskip("distributed")
+    psutil = pytest.importorskip("psutil")
+    from arc_pin.sweeps.backends import local_cluster
+
+    cluster = local_cluster(2)
+    try:
+        me = psutil.Process()
+        pids = {me.pid} | {c.pid for c in me.children(recursive=True)}
+        listening = [
+            c.laddr
+            for c in psutil.net_connections(kind="inet")
+            if c.pid in pids and c.status == psutil.CONN_LISTEN
+        ]
+        # the scheduler in this process and, in the children, each nanny and worker
+        assert len(listening) >= 1 + 2 * 2, listening
+        assert {a.ip for a in listening} == {"127.0.0.1"}, listening
+    finally:
+        cluster.close()
+
+
 @pytest.mark.parametrize(
     "options", [{"workers": 2, "dask_local": 2}, {"workers": 0}, {"dask_local": -1}, {"workers": True}]
 )

@@ -2,7 +2,9 @@ import csv
 import json
 
 import numpy as np
+import pytest
 
+from arc_pin.errors import ResultFileError
 from arc_pin.sweeps.spec import RunSpec
 from arc_pin.sweeps.store import Store, flat_row
 
@@ -31,17 +33,47 @@ def test_round_trip_and_done(tmp_path):
     }
     st.write(a.key(), _summary(a, 0.1), arrays)
     assert st.done() == {a.key()}
-    # a run whose arrays were written but not its summary (killed in between) is not done
-    np.savez(st.runs_dir / f"{b.key()}.npz", t=np.zeros(2))
+    # a run whose arrays were published but not its record (killed in between) is not done;
+    # rewriting it removes the orphan archive
+    orphan = st.runs_dir / f"{b.key()}.0123456789abcdef.npz"
+    np.savez(orphan, t=np.zeros(2))
     assert st.done() == {a.key()}
     st.write(b.key(), _summary(b, 0.2), {})
     assert st.done() == {a.key(), b.key()}
+    assert not orphan.exists()
     back = st.arrays(a.key())
     assert set(back) == set(arrays) and np.array_equal(back["e"], arrays["e"])
-    assert st.summary(a.key())["spec"]["friction_scale"] == [0.5, 1.0]
-    with np.load(st.runs_dir / f"{a.key()}.npz", allow_pickle=False) as z:  # no object arrays
+    assert st.summary(a.key()) == _summary(a, 0.1)  # the record's pair bookkeeping is not in it
+    (npz,) = st.runs_dir.glob(f"{a.key()}.*.npz")
+    with np.load(npz, allow_pickle=False) as z:  # no object arrays
         assert z["u"].dtype == float
-    assert not list(st.runs_dir.glob(".*"))  # no temporary file left
+    assert not list(st.runs_dir.glob(".*.tmp"))  # no temporary file left
+
+
+def test_clean_removes_dead_writers_temporaries_only(tmp_path):
+    st = Store(tmp_path)
+    a = RunSpec(controller="DCARC")
+    st.write(a.key(), _summary(a, 0.1), {"t": np.zeros(3)})
+    dead = [
+        st.runs_dir / f".{a.key()}.00112233aabbccdd.npz.tmp",
+        st.runs_dir / f".{a.key()}.00112233aabbccdd.json.tmp",
+    ]
+    for p in dead:
+        p.write_bytes(b"partial")
+    assert st.clean() == 2
+    assert not any(p.exists() for p in dead)
+    assert np.array_equal(st.arrays(a.key())["t"], np.zeros(3))  # the stored pair is untouched
+    assert st.clean() == 0
+
+
+def test_damaged_pair_is_a_result_file_error(tmp_path):
+    st = Store(tmp_path)
+    a = RunSpec(controller="DCARC")
+    st.write(a.key(), _summary(a, 0.1), {"t": np.zeros(3)})
+    (npz,) = st.runs_dir.glob(f"{a.key()}.*.npz")
+    npz.write_bytes(b"not a zip")
+    with pytest.raises(ResultFileError):
+        st.arrays(a.key())
 
 
 def test_table_has_one_row_per_run(tmp_path):
