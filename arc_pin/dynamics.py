@@ -172,6 +172,10 @@ class SlotineLiRegressor:
 
     def __call__(self, q, dq, dqr, ddqr, *, check: bool = True) -> np.ndarray:
         r""":math:`Y(q, \dot q, \dot q_r, \ddot q_r)` (nv, 10 nb), see :func:`slotine_li_regressor`."""
+        if dqr is dq:  # Y(q, q̇, q̇, q̈r) = Y(q, q̇, q̈r): one call (w = 0), equal bit for bit
+            if check:
+                q, dq, _, ddqr = check_state(self.model, q, dq, dq, ddqr)
+            return _torque_regressor(self.model, self.data, q, dq, ddqr)
         if check:
             q, dq, dqr, ddqr = check_state(self.model, q, dq, dqr, ddqr)
         u, w = self._u, self._w
@@ -216,7 +220,9 @@ def slotine_li_regressor(
 
         Y(q, \dot q, \dot q_r, \ddot q_r) = Y(q, u, \ddot q_r) - Y^0(q, w, 0).
 
-    For :math:`\dot q_r = \dot q` this is :math:`Y(q, \dot q, \ddot q_r)` exactly (w = 0).
+    For :math:`\dot q_r = \dot q` this is :math:`Y(q, \dot q, \ddot q_r)` exactly (w = 0); when
+    ``dqr`` *is* ``dq`` (the same object, as for the desired-state regressor of (7.32)) that one
+    call is all that is made.
     The gravity-free model :math:`Y^0` uses is a copy of ``model`` cached on the model object (a
     regressor depends on the kinematics only; see :func:`gravity_free_model`); after editing a
     model's joint placements in place call :func:`clear_cache`. Its ``pin.Data`` and buffers are
@@ -235,9 +241,12 @@ def slotine_li_regressor(
     Returns:
         ``(nv, 10 * nb)`` array in Pinocchio's column order.
     """
+    same = dqr is dq  # the reference is the velocity itself: one call (w = 0), equal bit for bit
     if check:
         check_data(model, data)
         q, dq, dqr, ddqr = check_state(model, q, dq, dqr, ddqr)
+    if same:
+        return _torque_regressor(model, data, q, dq, ddqr)
     entry = getattr(data, _DATA0_ATTR, None)
     if entry is None or entry[0] is not getattr(model, _MODEL0_ATTR, None):
         entry = _companion(model, data)

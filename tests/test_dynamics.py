@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 from arc_pin.dynamics import (
+    SlotineLiRegressor,
     clear_cache,
     coriolis_matrix,
     dynamic_parameters,
@@ -76,6 +77,10 @@ def test_slotine_li_reduces_to_standard_regressor_when_reference_is_actual(arm, 
         Ysl = slotine_li_regressor(m, d, q, dq, dq, ddq)
         Y = pin.computeJointTorqueRegressor(m, d, q, dq, ddq)
         np.testing.assert_allclose(Ysl, Y, atol=1e-11)
+        # dqr given as the same object takes the one-call path: equal bit for bit to the polarization
+        two_calls = slotine_li_regressor(m, d, q, dq, dq.copy(), ddq).copy()
+        np.testing.assert_array_equal(slotine_li_regressor(m, d, q, dq, dq, ddq), two_calls)
+        np.testing.assert_array_equal(SlotineLiRegressor(m)(q, dq, dq, ddq), two_calls)
 
 
 def test_pinocchio_coriolis_bilinear_map_is_symmetric(arm, rng):

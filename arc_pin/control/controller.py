@@ -559,7 +559,8 @@ class ARCController:
         n, p = self.nv, self.p
         Ys, f0s = np.empty((K, n, p)), np.empty((K, n))
         for k in range(K):
-            f0s[k], Ys[k] = self._call_regressor(g[0][k], g[1][k], g[1][k], g[2][k])
+            dqd = g[1][k]  # one object as q̇ and q̇r: the regressor makes one Pinocchio call
+            f0s[k], Ys[k] = self._call_regressor(g[0][k], dqd, dqd, g[2][k])
         if not (np.isfinite(Ys).all() and np.isfinite(f0s).all()):
             bad = int(np.flatnonzero(~np.isfinite(Ys).all(axis=(1, 2)) | ~np.isfinite(f0s).all(axis=1))[0])
             t = t0 + bad * self.control_dt
