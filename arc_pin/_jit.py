@@ -60,6 +60,9 @@ _JIT_MODULES = (
     "control/gains.py",
     "control/sliding.py",
     "control/law.py",
+    "simulation/integrators.py",
+    "simulation/plants/pinocchio.py",
+    "simulation/sensors.py",
 )
 
 

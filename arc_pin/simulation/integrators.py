@@ -25,6 +25,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pinocchio as pin
 
+from arc_pin._jit import jit
+
 __all__ = ["rk4", "rk4_second_order", "euler", "arm_state_add", "is_vector_space"]
 
 Add = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -90,8 +92,16 @@ def rk4_second_order(
     Returns:
         ``(q, v)`` at ``t + dt``.
     """
-    add = _plus if add is None else add
     h = dt / 2
+    if add is None:  # a vector space: the same operations, each stage one compiled call
+        a1 = acc(t, q, v)
+        q2, v2 = _stage(q, v, v, a1, h)
+        a2 = acc(t + h, q2, v2)
+        q3, v3 = _stage(q, v, v2, a2, h)
+        a3 = acc(t + h, q3, v3)
+        q4, v4 = _stage(q, v, v3, a3, dt)
+        a4 = acc(t + dt, q4, v4)
+        return _combine(q, v, v2, v3, v4, a1, a2, a3, a4, dt / 6)
     a1 = acc(t, q, v)
     v2 = v + h * a1
     a2 = acc(t + h, add(q, h * v), v2)
@@ -101,6 +111,18 @@ def rk4_second_order(
     a4 = acc(t + dt, add(q, dt * v3), v4)
     c = dt / 6
     return add(q, c * (v + 2 * v2 + 2 * v3 + v4)), v + c * (a1 + 2 * a2 + 2 * a3 + a4)
+
+
+@jit
+def _stage(q, v, w, a, c):
+    """``(q + c w, v + c a)``: the argument of the next stage of :func:`rk4_second_order`."""
+    return q + c * w, v + c * a
+
+
+@jit
+def _combine(q, v, v2, v3, v4, a1, a2, a3, a4, c):
+    """The RK4 update of :func:`rk4_second_order` on a vector space, in its order of operations."""
+    return q + c * (v + 2 * v2 + 2 * v3 + v4), v + c * (a1 + 2 * a2 + 2 * a3 + a4)
 
 
 def euler(

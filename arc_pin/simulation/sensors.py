@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from arc_pin._jit import jit
 from arc_pin.errors import NonFiniteError, ShapeError, SimulationError, TimingError
 
 __all__ = ["Sensor", "DEFAULT_CUTOFF_HZ", "NSK_COUNTS_PER_REV"]
@@ -47,6 +48,20 @@ def _per_joint(x, nv: int, name: str) -> np.ndarray | None:
     if a.shape != (nv,):
         raise ShapeError(f"{name}: expected a scalar or shape ({nv},), got {a.shape}")
     return a
+
+
+@jit
+def _encoder_step(q, dq, q_prev, v, inv_res, res, k, alpha):
+    r"""One noiseless encoder sample ``(q_m, v+, finite)``, one compiled call.
+
+    :math:`q_m = \mathrm{rint}(q / r)\,r`, the filtered difference
+    :math:`v^+ = v + (q_m - q_{m,prev})\,\alpha/\Delta T - \alpha v` (``k`` = α/ΔT), and whether the
+    sums of ``q`` and ``dq`` are finite (the cheap test of :meth:`Sensor.measure`). The operations of
+    :meth:`Sensor.quantize` and :meth:`Sensor.measure`, in their order.
+    """
+    qm = np.rint(q * inv_res) * res
+    finite = math.isfinite(q.sum()) and math.isfinite(dq.sum())
+    return qm, v + (qm - q_prev) * k - alpha * v, finite
 
 
 class Sensor:
@@ -188,6 +203,14 @@ class Sensor:
             raise SimulationError("Sensor.measure called before Sensor.reset")
         if self._ideal:
             return q.copy(), dq.copy()
+        if self.differentiate and self._res is not None and self._sq is None:  # one compiled call
+            qm, v, finite = _encoder_step(
+                q, dq, self._q_prev, self._v, self._inv_res, self._res, self.alpha / self.dt, self.alpha
+            )
+            if not finite and not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+                raise NonFiniteError("sensor input (true q, dq) is not finite")
+            self._q_prev, self._v = qm, v
+            return qm.copy(), self._velocity_out(v.copy())  # copies: the caller may modify them
         if not (math.isfinite(q.sum()) and math.isfinite(dq.sum())) and not (
             np.all(np.isfinite(q)) and np.all(np.isfinite(dq))
         ):

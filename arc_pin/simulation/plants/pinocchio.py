@@ -40,6 +40,7 @@ import numpy as np
 import pinocchio as pin
 
 from arc_pin._checks import as_vector, effort_limits, symmetric
+from arc_pin._jit import jit
 from arc_pin.errors import NonFiniteError, ShapeError, SimulationError
 from arc_pin.protocols import Measurement
 from arc_pin.simulation.integrators import arm_state_add, euler, is_vector_space, rk4_second_order
@@ -47,6 +48,18 @@ from arc_pin.simulation.integrators import arm_state_add, euler, is_vector_space
 __all__ = ["PinocchioPlant", "INTEGRATORS"]
 
 INTEGRATORS = ("rk4", "semi_implicit", "euler")
+
+
+@jit
+def _minus_friction(tau, dq, viscous, coulomb):
+    r""":math:`\tau - F_v\dot q - F_c\,\mathrm{sgn}(\dot q)` [N·m] (sgn(0) = 0), one compiled call."""
+    return tau - viscous * dq - coulomb * np.sign(dq)
+
+
+@jit
+def _minus_viscous(tau, dq, viscous):
+    r""":math:`\tau - F_v\dot q` [N·m]."""
+    return tau - viscous * dq
 
 
 class PinocchioPlant:
@@ -202,11 +215,11 @@ class PinocchioPlant:
         """
         if self._has_coulomb:
             if self.coulomb_smoothing is None:
-                tau = tau - self.viscous * dq - self.coulomb * np.sign(dq)
+                tau = _minus_friction(tau, dq, self.viscous, self.coulomb)
             else:
                 tau = tau - self.viscous * dq - self.coulomb * np.tanh(dq / self.coulomb_smoothing)
         elif self._has_viscous:
-            tau = tau - self.viscous * dq
+            tau = _minus_viscous(tau, dq, self.viscous)
         if self.disturbance is not None:
             tau = tau + self._disturb(t, q, dq)
         return pin.aba(self.model, self.data, q, dq, tau)
