@@ -75,6 +75,7 @@ import pinocchio as pin
 from arc_pin._checks import as_gain_matrix
 from arc_pin._jit import NUMBA, compiled_entry
 from arc_pin.control import law
+from arc_pin.control.desired import DesiredSamples
 from arc_pin.control.gains import GainAdaptation
 from arc_pin.control.projection import BoxProjection, SmoothProjection
 from arc_pin.control.robust import BoundaryLayer, ModifiedBoundaryLayer, NoRobust, TanhRobust
@@ -156,11 +157,6 @@ def _fused_regressor(reg) -> SpaceRegressor | None:
     return own
 
 
-#: bytes a cache entry costs beyond its array's data (the ndarray object and the dict slot), measured
-#: with tracemalloc (233 B on CPython 3.11 / NumPy 2); tests/control/test_controller.py holds the bound
-_CACHE_ENTRY_OVERHEAD = 256
-
-
 def _measured(y) -> tuple[Any, Any]:
     """``(q, dq)`` of a :class:`~arc_pin.protocols.Measurement` (or any ``(q, dq, ...)`` sequence)."""
     if not isinstance(y, (tuple, list)) or len(y) < 2:
@@ -171,7 +167,7 @@ def _measured(y) -> tuple[Any, Any]:
     return y[0], y[1]
 
 
-class ARCController:
+class ARCController(DesiredSamples):
     r"""The chapter-7 law built from parts (see the module docstring for the math).
 
     Args:
@@ -417,162 +413,6 @@ class ARCController:
         Both paths run the same source (:mod:`arc_pin.control.law`).
         """
         return NUMBA
-
-    # --- trajectory samples on the control grid ------------------------------------------------------
-    def _sample(self, t: float) -> np.ndarray:
-        r"""One sample of the desired trajectory at ``t`` (see :func:`~arc_pin.control.law.sample_layout`)."""
-        out = self.trajectory(t)
-        n = self.nv
-        try:
-            qd, dqd, ddqd = out
-            tr = np.concatenate((qd, dqd, ddqd), dtype=float)  # one array, one finiteness test
-        except (TypeError, ValueError):
-            tr = None
-        if tr is None or tr.shape != (3 * n,) or np.shape(qd) != (n,) or np.shape(dqd) != (n,):
-            try:
-                qd, dqd, ddqd = (np.asarray(a, dtype=float) for a in out)
-            except (TypeError, ValueError):
-                raise TrajectoryError(
-                    f"trajectory({t}) must return (qd, dqd, ddqd); got {type(out).__name__}"
-                ) from None
-            raise TrajectoryError(
-                f"trajectory({t}) must return three arrays of shape ({n},); got "
-                f"{qd.shape}, {dqd.shape}, {ddqd.shape}"
-            )
-        if not math.isfinite(tr.sum()) and not np.all(np.isfinite(tr)):  # a sum that overflowed is fine
-            raise TrajectoryError(
-                f"trajectory({t}) returned non-finite values: qd={qd}, dqd={dqd}, ddqd={ddqd}"
-            )
-        if self.compensation != "desired":
-            return tr
-        qd, dqd, ddqd = tr[:n], tr[n : 2 * n], tr[2 * n :]
-        return self._derive(t, qd, dqd, ddqd)
-
-    def _derive(self, t: float, qd: np.ndarray, dqd: np.ndarray, ddqd: np.ndarray) -> np.ndarray:
-        """The cached sample of the checked ``qd, dqd, ddqd`` (n,) at ``t`` (with Y, f0, h_θ, ΔTΓYᵀ)."""
-        if self.compensation != "desired":
-            return np.concatenate([qd, dqd, ddqd])
-        f0, Y = self._call_regressor(qd, dqd, dqd, ddqd)
-        if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(f0))):
-            raise NonFiniteError(f"the regressor returned non-finite values at the desired state t={t}")
-        rob = self.spec.codes[law.C_ROBUST] != law.R_NONE
-        h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M)) if rob else 0.0
-        YG = (self.control_dt * self.Gamma)[:, None] * Y.T  # dt Gamma Y^T (7.36)
-        return np.concatenate([qd, dqd, ddqd, Y.reshape(-1), f0, [h_th], YG.reshape(-1)])
-
-    def _call_regressor(self, q, dq, dqr, ddqr) -> tuple[np.ndarray, np.ndarray]:
-        reg: Any = self.regressor
-        f0, Y = reg(q, dq, dqr, ddqr)
-        f0, Y = np.ascontiguousarray(f0, dtype=float), np.ascontiguousarray(Y, dtype=float)
-        n, p = self.nv, self.p
-        if Y.shape != (n, p) or f0.shape != (n,):
-            raise ShapeError(f"regressor must return f0 ({n},) and Y ({n}, {p}); got {f0.shape}, {Y.shape}")
-        return f0, Y
-
-    def _at(self, t: float) -> np.ndarray:
-        t0 = self._t0
-        if t0 is None:
-            raise NotResetError(f"{self.name}: call reset(t0, q, dq) first")
-        kf = (t - t0) / self.control_dt
-        k = round(kf)
-        if abs(kf - k) >= 1e-6:
-            return self._sample(t)
-        tr = self._cache.get(k)
-        if tr is None:
-            g = self._grid
-            if g is not None and 0 <= k < g[0].shape[0]:  # a point of the grid given to precompute
-                tr = self._derive(t0 + k * self.control_dt, g[0][k], g[1][k], g[2][k])
-            else:
-                tr = self._sample(t0 + k * self.control_dt)
-            self._store(k, tr)
-        return tr
-
-    def _store(self, k: int, tr: np.ndarray) -> None:
-        """Insert grid point ``k``; beyond :attr:`cache_mb` the oldest entries are dropped."""
-        cache = self._cache
-        if self._cache_cap is None:
-            self._cache_cap = max(1000, int(self.cache_mb * 1e6 / (tr.nbytes + _CACHE_ENTRY_OVERHEAD)))
-        if len(cache) >= self._cache_cap:
-            del cache[next(iter(cache))]
-        cache[k] = tr
-
-    def precompute(self, t_final: float, samples=None) -> None:
-        r"""Fill the cache of the desired trajectory on the control grid up to ``t_final`` [s].
-
-        The cache holds :math:`q_d, \dot q_d, \ddot q_d` (and, for ``"desired"`` compensation,
-        :math:`f_0, Y, h_\theta` at the desired trajectory).
-
-        Args:
-            t_final: end of the grid [s] (the grid is :math:`t_0 + k\,\Delta T \le t_f`).
-            samples: ``(qd, dqd, ddqd)``, each (N, n), the desired trajectory already evaluated at
-                :math:`t_0 + k\,\Delta T`, k = 0..N-1 (what :func:`~arc_pin.simulate` hands over:
-                it evaluates the grid once for the controller and the records). None: the trajectory's
-                ``sample`` method evaluates the grid in one pass (one call per point without one).
-
-        Needs :meth:`reset` first (the grid starts at :math:`t_0`). Without it the same values are
-        computed lazily, once per grid point. The cache holds at most :attr:`cache_mb` megabytes
-        (64 by default; about 8 kB per point for the Panda's 70 link parameters); points of a given
-        grid beyond that are derived lazily, once per period, from ``samples``.
-
-        Raises:
-            NotResetError: before :meth:`reset`.
-            TrajectoryError: ``samples`` of the wrong shape or with non-finite values.
-        """
-        if self._t0 is None:
-            raise NotResetError("precompute needs reset(t0, q, dq) first (the grid starts at t0)")
-        t0, dt, n = self._t0, self.control_dt, self.nv
-        N = int(math.floor((t_final - t0) / dt + 1e-9)) + 1
-        if samples is None:
-            sample = getattr(self.trajectory, "sample", None)
-            ts = t0 + np.arange(N) * dt
-            samples = (
-                sample(ts) if callable(sample) else tuple(zip(*(self.trajectory(t) for t in ts), strict=True))
-            )
-        g = tuple(np.ascontiguousarray(a, dtype=float) for a in samples)
-        if len(g) != 3 or any(a.ndim != 2 or a.shape[1] != n or a.shape[0] != g[0].shape[0] for a in g):
-            raise TrajectoryError(f"samples must be (qd, dqd, ddqd), each of shape (N, {n})")
-        if not all(bool(np.isfinite(a).all()) for a in g):
-            raise TrajectoryError("samples of the desired trajectory must be finite")
-        self._grid = g
-        N = min(N, g[0].shape[0])
-        if self.compensation != "desired":  # rows of one (N, 3n) array: no per-point work
-            rows = np.hstack(g)
-            cap = max(1000, int(self.cache_mb * 1e6 / (rows[0].nbytes + _CACHE_ENTRY_OVERHEAD)))
-            for k in range(min(N, cap)):
-                if k not in self._cache:
-                    self._store(k, rows[k].copy())  # a copy: a view would keep all N rows alive
-            return
-        n_p = 3 * n + 2 * n * self.p + n + 1  # floats per "desired" sample (law.sample_layout)
-        cap = max(1000, int(self.cache_mb * 1e6 / (8 * n_p + _CACHE_ENTRY_OVERHEAD)))
-        K = min(N, cap)  # the rest lazily, from the grid
-        rows = self._derive_grid(t0, g, K)
-        for k in range(K):
-            if k not in self._cache:
-                self._store(k, rows[k].copy())  # a copy: a view would keep all K rows alive
-
-    def _derive_grid(self, t0: float, g: tuple, K: int) -> np.ndarray:
-        """:meth:`_derive` of the first ``K`` grid points, as rows (K, ·).
-
-        One regressor call per point, the rest in whole-grid array operations (elementwise, so equal
-        bit for bit to :meth:`_derive`).
-        """
-        n, p = self.nv, self.p
-        Ys, f0s = np.empty((K, n, p)), np.empty((K, n))
-        for k in range(K):
-            dqd = g[1][k]  # one object as q̇ and q̇r: the regressor makes one Pinocchio call
-            f0s[k], Ys[k] = self._call_regressor(g[0][k], dqd, dqd, g[2][k])
-        if not (np.isfinite(Ys).all() and np.isfinite(f0s).all()):
-            bad = int(np.flatnonzero(~np.isfinite(Ys).all(axis=(1, 2)) | ~np.isfinite(f0s).all(axis=1))[0])
-            t = t0 + bad * self.control_dt
-            raise NonFiniteError(f"the regressor returned non-finite values at the desired state t={t}")
-        h = np.zeros((K, 1))
-        if self.spec.codes[law.C_ROBUST] != law.R_NONE:
-            th = self.theta_M
-            for k in range(K):  # the expression of _derive, point by point (same rounding)
-                h[k, 0] = float(np.linalg.norm(np.abs(Ys[k]) @ th))
-        YG = (self.control_dt * self.Gamma)[None, :, None] * Ys.transpose(0, 2, 1)  # dt Gamma Y^T (7.36)
-        parts = (g[0][:K], g[1][:K], g[2][:K], Ys.reshape(K, -1), f0s, h, YG.reshape(K, -1))
-        return np.concatenate(parts, axis=1)
 
     # --- the Controller protocol (arc_pin.protocols) ---------------------------------------------------
     def reset(self, t0: float, q, dq=None) -> None:

@@ -16,31 +16,7 @@ from arc_pin.simulation import simulate
 from arc_pin.simulation.sensors import Sensor
 from arc_pin.trajectories import chapter7_trajectory
 
-C780 = np.array([0.194, 0.0644, 0.0864])  # payload coefficients of (7.80)
-PA = np.array([3.1623, 0.1062, 0.17285])  # robot parameters of (7.80)
-LO, UP = -1e-5, 10.0 + 1e-5
-
-
-def scara_W(q, dq, dqr, ddqr):
-    """M(q) qr'' + C(q, q') qr' = W [p1, p2, p3] for (7.80)."""
-    c, s = np.cos(q[1]), np.sin(q[1])
-    return np.array(
-        [
-            [ddqr[0], ddqr[1], c * (2 * ddqr[0] + ddqr[1]) - s * (dq[1] * dqr[0] + (dq[0] + dq[1]) * dqr[1])],
-            [0.0, ddqr[0] + ddqr[1], c * ddqr[0] + s * dq[0] * dqr[0]],
-        ]
-    )
-
-
-def scara_regressor(q, dq, dqr, ddqr):
-    W = scara_W(q, dq, dqr, ddqr)
-    return W @ PA, (W @ C780).reshape(2, 1)
-
-
-def scara_M(q2, mp=1.0):
-    p1, p2, p3 = PA + C780 * mp
-    c = np.cos(q2)
-    return np.array([[p1 + 2 * p3 * c, p2 + p3 * c], [p2 + p3 * c, p2]])
+from ._scara import C780, LO, PA, UP, scara_law, scara_M, scara_regressor, scara_W
 
 
 @pytest.fixture(scope="module")
@@ -57,36 +33,11 @@ def test_standin_regressor_matches_pinocchio(plant):
         np.testing.assert_allclose(f0 + Y[:, 0] * 1.0, pin.rnea(plant.model, data, q, v, a), atol=1e-9)
 
 
-def _law(kind="desired", adaptation="projection", robust=True, integrator=True, theta0=9.0, **kw):
-    traj = kw.pop("trajectory", chapter7_trajectory())
-    comp = DynamicCompensator.integrator(2, 40.0, 400.0) if integrator else DynamicCompensator.plain(2, 20.0)
-    args = dict(
-        compensation=kind,
-        regressor=scara_regressor,
-        theta0=[theta0],
-        lower=[LO],
-        upper=[UP],
-        adaptation=adaptation,
-        Gamma=10.0,
-        h_f=9.0,
-        robust=ModifiedBoundaryLayer(np.diag([60.0, 4.0]), 200.0, 1.0, 0.5) if robust else None,
-    )
-    if kind == "desired":
-        args.update(
-            K_x=comp.kx_from_lyapunov(np.r_[1e5, 1e4, 1e5, 1e4] if integrator else np.r_[1e5, 1e4]),
-            gamma5=1000.0,
-        )
-    if "robust_term" in kw:
-        args["robust"] = kw.pop("robust_term")
-    args.update(kw)
-    return ARCController(2, traj, comp, np.diag([100.0, 8.0]), **args)
-
-
 # --- Property 2 at work ---------------------------------------------------------------------------
 def test_lyapunov_rate_equals_minus_sigma_k_sigma_with_true_parameters(plant):
     """d/dt(1/2 sigma^T M sigma) = -sigma^T K_sigma sigma (7.25) with theta_hat = theta, no disturbance."""
     traj = chapter7_trajectory()
-    ctrl = _law(
+    ctrl = scara_law(
         "actual",
         adaptation="off",
         robust=False,
@@ -120,7 +71,7 @@ def test_lyapunov_rate_equals_minus_sigma_k_sigma_with_true_parameters(plant):
 # --- projection keeps the estimate in Omega_theta ----------------------------------------------------
 @pytest.mark.parametrize("kind", ["desired", "actual"])
 def test_estimate_stays_in_bounds_under_disturbance_noise_and_bad_start(plant, kind):
-    ctrl = _law(kind, theta0=UP, Gamma=500.0)
+    ctrl = scara_law(kind, theta0=UP, Gamma=500.0)
     sensor = Sensor(153600, cutoff_hz=100.0, position_noise_std=2e-4, seed=4)
 
     def disturbance(t, q, dq):
@@ -134,7 +85,7 @@ def test_estimate_stays_in_bounds_under_disturbance_noise_and_bad_start(plant, k
 
 def test_gain_adaptation_and_projection_together_stay_bounded(plant):
     ga = GainAdaptation(2, [20.0, 3.0], [1000.0, 10.0], [3e-5, 3e-3], 500.0, 1e4, 1e-4)
-    ctrl = _law("desired", theta0=LO, gain_adaptation=ga)
+    ctrl = scara_law("desired", theta0=LO, gain_adaptation=ga)
     r = simulate(plant, ctrl, 1.0, disturbance=lambda t, q, dq: np.array([40.0, 8.0]) * np.sin(9 * t))
     assert np.all(r.theta_hat >= LO) and np.all(r.theta_hat <= UP)
     K = r.internal["K_hat"]
@@ -185,7 +136,7 @@ def test_theorem_11_bound_for_asmc_under_a_bounded_disturbance(plant):
 # --- parametric uncertainty only: convergence ------------------------------------------------------
 @pytest.mark.parametrize("kind", ["desired", "actual"])
 def test_error_decays_and_payload_converges_without_disturbance(plant, kind):
-    ctrl = _law(kind, theta0=9.0, Gamma=20.0)
+    ctrl = scara_law(kind, theta0=9.0, Gamma=20.0)
     r = simulate(plant, ctrl, 6.0, friction=False)
     e = np.linalg.norm(r.q - r.qd, axis=1)
     first, last = e[(r.t > 0.5) & (r.t < 2.0)].max(), e[r.t > 5.0].max()
@@ -235,29 +186,10 @@ def test_slac_with_compensator_off_equals_direct_slotine_li():
         np.testing.assert_allclose(ctrl.theta_hat, [th], rtol=1e-12)
 
 
-def test_desired_compensation_is_cached_and_equals_direct_evaluation():
-    """DCRC-like law (no adaptation, no robust term, K_x = gamma5 = 0): u = f0 + Y theta0 - K sigma at qd."""
-    traj = chapter7_trajectory()
-    K = np.diag([100.0, 8.0])
-    ctrl = _law("desired", adaptation="off", theta0=1.0, robust=False, K_x=None, gamma5=0.0, h_f=0.0)
-    qd, dqd, ddqd = traj(0.0)
-    ctrl.reset(0.0, qd, dqd)
-    ctrl.precompute(0.05)
-    for k in (0, 20, 50):  # grid points from the cache (each is computed once)
-        t = 0.001 * k
-        qd, dqd, ddqd = traj(t)
-        q, dq = qd + 0.01, dqd - 0.02
-        z = ctrl.z  # before this step's advance
-        u = ctrl.step(t, q, dq)
-        f0, Y = scara_regressor(qd, dqd, dqd, ddqd)
-        sigma = (dq - dqd) + 400.0 * z + 40.0 * (q - qd)  # (7.6) with Cz = ki I, Dz = kp I
-        np.testing.assert_allclose(u, f0 + Y[:, 0] * 1.0 - K @ sigma, rtol=1e-12, atol=1e-9)
-
-
 # --- bad input --------------------------------------------------------------------------------------
 def test_named_errors():
     traj = chapter7_trajectory()
-    c = _law()
+    c = scara_law()
     with pytest.raises(NotResetError):
         c.step(0.0, np.zeros(2), np.zeros(2))
     c.reset(0.0, np.zeros(2), np.zeros(2))
@@ -273,18 +205,18 @@ def test_named_errors():
     with pytest.raises(GainError, match="shape"):
         ARCController(2, traj, DynamicCompensator.plain(2, 20.0), np.ones((3, 3)))
     with pytest.raises(GainError, match=r"K_x must have shape \(2, 4\)"):
-        _law(K_x=np.ones((2, 2)))
+        scara_law(K_x=np.ones((2, 2)))
     with pytest.raises(BoundsError):
-        _law(lower=[1.0], upper=[1.0], theta0=1.0)
+        scara_law(lower=[1.0], upper=[1.0], theta0=1.0)
     with pytest.raises(BoundsError):
-        _law(theta0=11.0)
+        scara_law(theta0=11.0)
     with pytest.raises(GainError, match="Gamma"):
-        _law(Gamma=[-1.0])
+        scara_law(Gamma=[-1.0])
 
     def bad_traj(t):
         return np.zeros(3), np.zeros(2), np.zeros(2)
 
-    c = _law(trajectory=bad_traj)
+    c = scara_law(trajectory=bad_traj)
     with pytest.raises(TrajectoryError, match=r"\(2,\)"):
         c.reset(0.0, np.zeros(2), np.zeros(2))
 
@@ -292,12 +224,12 @@ def test_named_errors():
         return np.zeros(2), np.full(2, np.nan), np.zeros(2)
 
     with pytest.raises(TrajectoryError, match="non-finite"):
-        _law(trajectory=nan_traj).reset(0.0, np.zeros(2), np.zeros(2))
+        scara_law(trajectory=nan_traj).reset(0.0, np.zeros(2), np.zeros(2))
 
 
 def test_torque_limit_and_state():
     traj = chapter7_trajectory()
-    c = _law(torque_limit=[5.0, 1.0])
+    c = scara_law(torque_limit=[5.0, 1.0])
     c.reset(0.0, np.zeros(2), np.zeros(2))
     u = c.step(0.0, np.array([0.5, -0.5]), np.array([3.0, -3.0]))
     assert np.all(np.abs(u) <= [5.0, 1.0])
@@ -311,7 +243,7 @@ def test_torque_limit_and_state():
     [BoundaryLayer(0.5, 1.0), TanhRobust([0.5, 0.1]), ModifiedBoundaryLayer([60.0, 4.0], 0.5, 1.0, 0.5)],
 )
 def test_other_robust_terms_dissipate_and_track(plant, robust):
-    ctrl = _law("desired", robust_term=robust)
+    ctrl = scara_law("desired", robust_term=robust)
     r = simulate(plant, ctrl, 0.5, friction=False)
     assert np.all(np.isfinite(r.u)) and np.abs(r.q - r.qd).max() < 0.05
     sig, hs = r.internal["sigma"], r.internal["h_s"][:, 0]
@@ -321,28 +253,11 @@ def test_other_robust_terms_dissipate_and_track(plant, robust):
 
 
 def test_smooth_projection_option(plant):
-    ctrl = _law("actual", adaptation="smooth", theta0=UP, Gamma=500.0)
+    ctrl = scara_law("actual", adaptation="smooth", theta0=UP, Gamma=500.0)
     r = simulate(plant, ctrl, 0.5, disturbance=lambda t, q, dq: np.array([60.0, 10.0]) * np.sin(5 * t))
     eps = ctrl.eps_theta
     assert np.all(r.theta_hat >= LO - eps) and np.all(r.theta_hat <= UP + eps)  # pi(theta) (3.54)
     assert "theta_raw" in r.internal
-
-
-def test_cache_is_bounded():
-    traj = chapter7_trajectory()
-    ctrl = _law("desired", adaptation="off", theta0=1.0)
-    ctrl.cache_mb = 0.01  # tiny: the 1000-entry floor applies
-    ctrl.reset(0.0, *traj(0.0)[:2])
-    ctrl.precompute(2.5)  # the first 1000 points; the rest derived lazily from the given grid
-    assert len(ctrl._cache) == 1000 and max(ctrl._cache) == 999
-    big = _law("desired", adaptation="off", theta0=1.0)
-    big.reset(0.0, *traj(0.0)[:2])
-    big.precompute(2.5)
-    assert len(big._cache) == 2501
-    for k in range(2501):  # the sliding window stays bounded and gives the same torques
-        t = k * 1e-3
-        np.testing.assert_array_equal(ctrl.step(t, *traj(t)[:2]), big.step(t, *traj(t)[:2]))
-    assert len(ctrl._cache) == 1000 and min(ctrl._cache) == 1501
 
 
 def test_a_regressor_returning_nan_is_a_named_error_not_a_nan_torque():
@@ -425,60 +340,6 @@ def test_controllers_of_one_robot_in_threads_equal_sequential_runs():
         sys.setswitchinterval(old)
     for i, name in enumerate(names):
         np.testing.assert_array_equal(out[i], seq[i], err_msg=name)
-
-
-@pytest.mark.parametrize("kind", ["desired", "actual"])
-def test_simulate_evaluates_the_trajectory_once_per_period(plant, kind):
-    """simulate evaluates the reference grid once for the controller's cache and the records."""
-    base = chapter7_trajectory()
-    calls = []
-
-    def traj(t):
-        calls.append(t)
-        return base(t)
-
-    r = simulate(plant, _law(kind, trajectory=traj), 0.2)
-    n = r.n_samples
-    assert len(calls) <= n + 3  # was 2 n (the controller's lazy cache and the records, each once)
-    np.testing.assert_array_equal(r.qd, np.array([base(t)[0] for t in r.t]))
-    lazy = _law(kind, trajectory=traj)  # the online path: no grid given, the same torques
-    lazy.reset(0.0, r.q_meas[0], r.dq_meas[0])
-    u = np.array([lazy.step(r.t[k], r.q_meas[k], r.dq_meas[k]) for k in range(n)])
-    np.testing.assert_array_equal(u, r.u_cmd)
-
-
-def test_precompute_refuses_bad_samples():
-    ctrl = _law("desired")
-    ctrl.reset(0.0, np.zeros(2), np.zeros(2))
-    with pytest.raises(TrajectoryError, match="shape"):
-        ctrl.precompute(0.01, (np.zeros((11, 3)),) * 3)
-    bad = np.zeros((11, 2))
-    bad[4, 1] = np.nan
-    with pytest.raises(TrajectoryError, match="finite"):
-        ctrl.precompute(0.01, (bad, bad, bad))
-
-
-@pytest.mark.parametrize("name", ["DCARC", "ASMC", "PIDAC"])  # "desired", "actual", "none" compensation
-def test_the_trajectory_cache_honours_its_memory_bound(name):
-    """Measured with tracemalloc: a long lazily-filled cache stays within ``cache_mb`` (issue 10)."""
-    import tracemalloc
-
-    from arc_pin.control import make_controller
-    from arc_pin.trajectories import chapter7_trajectory
-
-    traj = chapter7_trajectory()
-    ctrl = make_controller(name, load_robot("ucb_nsk_scara"), traj, force=True)
-    ctrl.cache_mb = 1.0
-    qd, dqd, _ = traj(0.0)
-    ctrl.reset(0.0, qd, dqd)
-    tracemalloc.start()
-    base = tracemalloc.get_traced_memory()[0]
-    for k in range(1, 12_000):  # more points than the bound holds
-        ctrl.step(k * ctrl.control_dt, qd, dqd)
-    used = tracemalloc.get_traced_memory()[0] - base
-    tracemalloc.stop()
-    assert used <= ctrl.cache_mb * 1e6
-    assert used > 0.5 * ctrl.cache_mb * 1e6  # the cache did fill up to (near) its bound
 
 
 def test_step_refuses_non_numeric_vectors():
