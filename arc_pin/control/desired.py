@@ -87,12 +87,23 @@ class DesiredSamples:
         if self.compensation != "desired":
             return np.concatenate([qd, dqd, ddqd])
         f0, Y = self._call_regressor(qd, dqd, dqd, ddqd)
-        if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(f0))):
+        out = np.empty(self._sample_size())
+        if not law.desired_sample(qd, dqd, ddqd, Y, f0, self.theta_M, self._dt_gamma(), self._bound(), out):
             raise NonFiniteError(f"the regressor returned non-finite values at the desired state t={t}")
-        rob = self.spec.codes[law.C_ROBUST] != law.R_NONE
-        h_th = float(np.linalg.norm(np.abs(Y) @ self.theta_M)) if rob else 0.0
-        YG = (self.control_dt * self.Gamma)[:, None] * Y.T  # dt Gamma Y^T (7.36)
-        return np.concatenate([qd, dqd, ddqd, Y.reshape(-1), f0, [h_th], YG.reshape(-1)])
+        return out
+
+    def _sample_size(self) -> int:
+        """Floats per sample (:func:`~arc_pin.control.law.sample_layout`)."""
+        n, p = self.nv, self.p
+        return 3 * n + (2 * n * p + n + 1 if self.compensation == "desired" else 0)
+
+    def _dt_gamma(self) -> np.ndarray:
+        r"""The diagonal of :math:`\Delta T\,\Gamma` (p,)."""
+        return self.control_dt * self.Gamma
+
+    def _bound(self) -> bool:
+        r"""Whether the law has a robust term (then :math:`h_\theta` is cached with each sample)."""
+        return bool(self.spec.codes[law.C_ROBUST] != law.R_NONE)
 
     def _call_regressor(self, q, dq, dqr, ddqr) -> tuple[np.ndarray, np.ndarray]:
         reg: Any = self.regressor
@@ -176,34 +187,9 @@ class DesiredSamples:
                 if k not in self._cache:
                     self._store(k, rows[k].copy())  # a copy: a view would keep all N rows alive
             return
-        n_p = 3 * n + 2 * n * self.p + n + 1  # floats per "desired" sample (law.sample_layout)
+        n_p = self._sample_size()
         cap = max(1000, int(self.cache_mb * 1e6 / (8 * n_p + _CACHE_ENTRY_OVERHEAD)))
-        K = min(N, cap)  # the rest lazily, from the grid
-        rows = self._derive_grid(t0, g, K)
-        for k in range(K):
-            if k not in self._cache:
-                self._store(k, rows[k].copy())  # a copy: a view would keep all K rows alive
-
-    def _derive_grid(self, t0: float, g: tuple, K: int) -> np.ndarray:
-        """:meth:`_derive` of the first ``K`` grid points, as rows (K, ·).
-
-        One regressor call per point, the rest in whole-grid array operations (elementwise, so equal
-        bit for bit to :meth:`_derive`).
-        """
-        n, p = self.nv, self.p
-        Ys, f0s = np.empty((K, n, p)), np.empty((K, n))
-        for k in range(K):
-            dqd = g[1][k]  # one object as q̇ and q̇r: the regressor makes one Pinocchio call
-            f0s[k], Ys[k] = self._call_regressor(g[0][k], dqd, dqd, g[2][k])
-        if not (np.isfinite(Ys).all() and np.isfinite(f0s).all()):
-            bad = int(np.flatnonzero(~np.isfinite(Ys).all(axis=(1, 2)) | ~np.isfinite(f0s).all(axis=1))[0])
-            t = t0 + bad * self.control_dt
-            raise NonFiniteError(f"the regressor returned non-finite values at the desired state t={t}")
-        h = np.zeros((K, 1))
-        if self.spec.codes[law.C_ROBUST] != law.R_NONE:
-            th = self.theta_M
-            for k in range(K):  # the expression of _derive, point by point (same rounding)
-                h[k, 0] = float(np.linalg.norm(np.abs(Ys[k]) @ th))
-        YG = (self.control_dt * self.Gamma)[None, :, None] * Ys.transpose(0, 2, 1)  # dt Gamma Y^T (7.36)
-        parts = (g[0][:K], g[1][:K], g[2][:K], Ys.reshape(K, -1), f0s, h, YG.reshape(K, -1))
-        return np.concatenate(parts, axis=1)
+        dt = self.control_dt
+        for k in range(min(N, cap)):  # the rest lazily, from the grid
+            if k not in self._cache:  # one regressor call per point, the same function as the lazy path
+                self._store(k, self._derive(t0 + k * dt, g[0][k], g[1][k], g[2][k]))

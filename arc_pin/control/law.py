@@ -54,6 +54,8 @@ __all__ = [
     "torque_sl",
     "step",
     "sample_layout",
+    "desired_sample",
+    "h_theta",
     "spec_views",
     "state_views",
 ]
@@ -234,6 +236,43 @@ class LawState:
 
 # --- the model compensation, one pass over Y ------------------------------------------------------------
 @jit
+def h_theta(Y, theta_M):
+    r""":math:`h_\theta = \lVert\,|Y|\,\theta_M\rVert` (7.14)/(7.32).
+
+    A bound on :math:`\lVert Y\tilde\theta_\pi\rVert`, valid for every
+    :math:`\hat\theta_\pi \in \hat\Omega_\theta`; equal to (7.15) for p = 1.
+    """
+    hv = absmatvec(Y, theta_M, np.empty(Y.shape[0]))
+    return math.sqrt(dot(hv, hv))
+
+
+@jit
+def desired_sample(qd, dqd, ddqd, Y, f0, theta_M, dt_gamma, bound, out):
+    r"""One cached sample of :func:`sample_layout` for ``"desired"`` compensation, written into ``out``.
+
+    ``[q_d, \dot q_d, \ddot q_d, Y, f_0, h_\theta, \Delta T\,\Gamma Y^T]`` with
+    :math:`Y = Y(q_d, \dot q_d, \dot q_d, \ddot q_d)` (n, p) (7.32), :math:`h_\theta` of
+    :func:`h_theta` when ``bound`` (else 0) and ``dt_gamma`` the diagonal of :math:`\Delta T\,\Gamma`
+    (7.36). Returns whether ``Y`` and ``f0`` are finite. The lazy cache and the whole-grid
+    precompute both call it, so their samples are equal bit for bit.
+    """
+    n, p = Y.shape
+    out[:n] = qd
+    out[n : 2 * n] = dqd
+    out[2 * n : 3 * n] = ddqd
+    o = 3 * n
+    view2d(out[o : o + n * p], n, p)[:] = Y
+    o += n * p
+    out[o : o + n] = f0
+    o += n
+    finite = np.isfinite(out[3 * n : o]).all()
+    out[o] = h_theta(Y, theta_M) if bound and finite else 0.0
+    o += 1
+    view2d(out[o : o + p * n], p, n)[:] = dt_gamma.reshape((p, 1)) * Y.T
+    return finite
+
+
+@jit
 def compensation(Y, theta_pi, f0, lin, theta_M, sigma, u, tau, bound, adapt):
     r"""Model compensation (7.17)/(7.34), its bound (7.14) and the adaptation function (7.24).
 
@@ -249,8 +288,7 @@ def compensation(Y, theta_pi, f0, lin, theta_M, sigma, u, tau, bound, adapt):
         rmatvec(Y, sigma, tau)
     if not bound:
         return 0.0
-    hv = absmatvec(Y, theta_M, np.empty(Y.shape[0]))
-    return math.sqrt(dot(hv, hv))
+    return h_theta(Y, theta_M)
 
 
 # --- the step ------------------------------------------------------------------------------------------
