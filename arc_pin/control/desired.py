@@ -52,6 +52,7 @@ class DesiredSamples:
     _grid: tuple[np.ndarray, np.ndarray, np.ndarray] | None
     cache_mb: float
     _cache_cap: int | None
+    _constants: tuple[int, np.ndarray, bool]
 
     def _sample(self, t: float) -> np.ndarray:
         r"""One sample of the desired trajectory at ``t`` (see :func:`~arc_pin.control.law.sample_layout`)."""
@@ -87,8 +88,9 @@ class DesiredSamples:
         if self.compensation != "desired":
             return np.concatenate([qd, dqd, ddqd])
         f0, Y = self._call_regressor(qd, dqd, dqd, ddqd)
-        out = np.empty(self._sample_size())
-        if not law.desired_sample(qd, dqd, ddqd, Y, f0, self.theta_M, self._dt_gamma(), self._bound(), out):
+        size, dt_gamma, bound = self._desired_constants()
+        out = np.empty(size)
+        if not law.desired_sample(qd, dqd, ddqd, Y, f0, self.theta_M, dt_gamma, bound, out):
             raise NonFiniteError(f"the regressor returned non-finite values at the desired state t={t}")
         return out
 
@@ -97,13 +99,14 @@ class DesiredSamples:
         n, p = self.nv, self.p
         return 3 * n + (2 * n * p + n + 1 if self.compensation == "desired" else 0)
 
-    def _dt_gamma(self) -> np.ndarray:
-        r"""The diagonal of :math:`\Delta T\,\Gamma` (p,)."""
-        return self.control_dt * self.Gamma
-
-    def _bound(self) -> bool:
-        r"""Whether the law has a robust term (then :math:`h_\theta` is cached with each sample)."""
-        return bool(self.spec.codes[law.C_ROBUST] != law.R_NONE)
+    def _desired_constants(self) -> tuple[int, np.ndarray, bool]:
+        r"""``(floats per sample, the diagonal of ΔT Γ (p,), robust term present)``, made once."""
+        try:
+            return self._constants
+        except AttributeError:
+            rob = bool(self.spec.codes[law.C_ROBUST] != law.R_NONE)  # then h_θ is cached with each sample
+            self._constants = (self._sample_size(), self.control_dt * self.Gamma, rob)
+            return self._constants
 
     def _call_regressor(self, q, dq, dqr, ddqr) -> tuple[np.ndarray, np.ndarray]:
         reg: Any = self.regressor

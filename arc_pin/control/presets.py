@@ -169,17 +169,10 @@ def pin_neutral(model) -> np.ndarray:
 
 
 def make_regressor(space, model):
-    """The (f0, Y) callable of ``space`` on ``model`` with its own ``pin.Data`` (7.2)."""
-    data = model.createData()
+    """The (f0, Y) callable of ``space`` on ``model`` (7.2), owning its pin.Data: ``space.bind(model)``."""
     z = np.zeros(model.nv)
-    space.regressor(model, data, pin_neutral(model), z, z, z, check=True)  # validate the pairing once
-
-    def regressor(q, dq, dqr, ddqr):
-        return space.regressor(model, data, q, dq, dqr, ddqr, check=False)
-
-    regressor.space = space
-    regressor.model = model
-    return regressor
+    space.regressor(model, model.createData(), pin_neutral(model), z, z, z, check=True)  # validate once
+    return space.bind(model)
 
 
 def regressor_statistics(
