@@ -92,37 +92,34 @@ def rk4_second_order(
     Returns:
         ``(q, v)`` at ``t + dt``.
     """
+    vs = add is None  # a vector space: q ⊕ δ = q + δ, inside the compiled stage
     h = dt / 2
-    if add is None:  # a vector space: the same operations, each stage one compiled call
-        a1 = acc(t, q, v)
-        q2, v2 = _stage(q, v, v, a1, h)
-        a2 = acc(t + h, q2, v2)
-        q3, v3 = _stage(q, v, v2, a2, h)
-        a3 = acc(t + h, q3, v3)
-        q4, v4 = _stage(q, v, v3, a3, dt)
-        a4 = acc(t + dt, q4, v4)
-        return _combine(q, v, v2, v3, v4, a1, a2, a3, a4, dt / 6)
     a1 = acc(t, q, v)
-    v2 = v + h * a1
-    a2 = acc(t + h, add(q, h * v), v2)
-    v3 = v + h * a2
-    a3 = acc(t + h, add(q, h * v2), v3)
-    v4 = v + dt * a3
-    a4 = acc(t + dt, add(q, dt * v3), v4)
-    c = dt / 6
-    return add(q, c * (v + 2 * v2 + 2 * v3 + v4)), v + c * (a1 + 2 * a2 + 2 * a3 + a4)
+    q2, v2 = _stage(q, v, v, a1, h, vs)
+    a2 = acc(t + h, q2 if add is None else add(q, q2), v2)
+    q3, v3 = _stage(q, v, v2, a2, h, vs)
+    a3 = acc(t + h, q3 if add is None else add(q, q3), v3)
+    q4, v4 = _stage(q, v, v3, a3, dt, vs)
+    a4 = acc(t + dt, q4 if add is None else add(q, q4), v4)
+    q5, v5 = _combine(q, v, v2, v3, v4, a1, a2, a3, a4, dt / 6, vs)
+    return (q5 if add is None else add(q, q5)), v5
 
 
 @jit
-def _stage(q, v, w, a, c):
-    """``(q + c w, v + c a)``: the argument of the next stage of :func:`rk4_second_order`."""
-    return q + c * w, v + c * a
+def _stage(q, v, w, a, c, vector_space):
+    """``(q + c w, v + c a)``, the next stage's argument (``c w`` alone when not ``vector_space``)."""
+    dq = c * w
+    return (q + dq if vector_space else dq), v + c * a
 
 
 @jit
-def _combine(q, v, v2, v3, v4, a1, a2, a3, a4, c):
-    """The RK4 update of :func:`rk4_second_order` on a vector space, in its order of operations."""
-    return q + c * (v + 2 * v2 + 2 * v3 + v4), v + c * (a1 + 2 * a2 + 2 * a3 + a4)
+def _combine(q, v, v2, v3, v4, a1, a2, a3, a4, c, vector_space):
+    """The update ``(q + c (v + 2v2 + 2v3 + v4), v + c (a1 + 2a2 + 2a3 + a4))``.
+
+    The increment of q alone when not ``vector_space``; in the order of operations of :func:`rk4`.
+    """
+    dq = c * (v + 2 * v2 + 2 * v3 + v4)
+    return (q + dq if vector_space else dq), v + c * (a1 + 2 * a2 + 2 * a3 + a4)
 
 
 def euler(

@@ -51,17 +51,26 @@ def _per_joint(x, nv: int, name: str) -> np.ndarray | None:
 
 
 @jit
-def _encoder_step(q, dq, q_prev, v, inv_res, res, k, alpha):
-    r"""One noiseless encoder sample ``(q_m, v+, finite)``, one compiled call.
+def _quantize(q, inv_res, res):
+    r""":math:`\mathrm{rint}(q / r)\,r` [rad]: ``q`` on the encoder grid :math:`r = 2\pi/\text{counts}`."""
+    return np.rint(q * inv_res) * res
 
-    :math:`q_m = \mathrm{rint}(q / r)\,r`, the filtered difference
-    :math:`v^+ = v + (q_m - q_{m,prev})\,\alpha/\Delta T - \alpha v` (``k`` = α/ΔT), and whether the
-    sums of ``q`` and ``dq`` are finite (the cheap test of :meth:`Sensor.measure`). The operations of
-    :meth:`Sensor.quantize` and :meth:`Sensor.measure`, in their order.
+
+@jit
+def _filtered(v, qm, q_prev, k, alpha):
+    r""":math:`v + (q_m - q_{m,prev})\,k - \alpha v` (``k`` = α/ΔT): the filtered difference."""
+    return v + (qm - q_prev) * k - alpha * v
+
+
+@jit
+def _encoder_step(q, dq, q_prev, v, inv_res, res, k, alpha):
+    """One noiseless encoder sample ``(q_m, v+, finite)`` (:func:`_quantize`, :func:`_filtered`) in one call.
+
+    ``finite``: whether the sums of ``q`` and ``dq`` are finite (the cheap test of :meth:`Sensor.measure`).
     """
-    qm = np.rint(q * inv_res) * res
+    qm = _quantize(q, inv_res, res)
     finite = math.isfinite(q.sum()) and math.isfinite(dq.sum())
-    return qm, v + (qm - q_prev) * k - alpha * v, finite
+    return qm, _filtered(v, qm, q_prev, k, alpha), finite
 
 
 class Sensor:
@@ -185,7 +194,7 @@ class Sensor:
         """Round ``q`` [rad] to the encoder grid ``2π/counts_per_rev`` (identity without an encoder)."""
         if self._res is None:
             return np.array(q, dtype=float)
-        return np.rint(q * self._inv_res) * self._res
+        return _quantize(np.asarray(q, dtype=float), self._inv_res, self._res)
 
     def _position(self, q: np.ndarray) -> np.ndarray:
         if self._sq is not None:
@@ -218,7 +227,7 @@ class Sensor:
         qm = self._position(q)
         if self.differentiate:
             # v <- v + α (w − v), w = (q_m[k] − q_m[k−1]) / ΔT
-            self._v = self._v + (qm - self._q_prev) * (self.alpha / self.dt) - self.alpha * self._v
+            self._v = _filtered(self._v, qm, self._q_prev, self.alpha / self.dt, self.alpha)
             v = self._v
         else:
             v = dq
