@@ -245,6 +245,20 @@ class FirstOrderController:
                 f"DRC needs a fixed estimate in [{system.theta_min}, {system.theta_max}] for "
                 f"its bound (2.9); got theta_hat0 = {th0}"
             )
+        self._projection(projection, th0, eps_theta)
+        self.theta_hat0 = th0
+        self.dt = float(dt)
+        self.Ac, self.Bc, self.Cc = self._compensator(compensator)
+        self.initialize_compensator = initialize_compensator
+        self._reset_done = False
+
+    def _projection(self, projection: str, th0: np.ndarray, eps_theta) -> None:
+        r"""The parameter projection and :math:`\theta_M` of the bound: (3.54) smooth or (7.28) box.
+
+        Raises:
+            BoundsError: ``theta_hat0`` outside :math:`\bar\Omega_\theta` with the box projection.
+        """
+        system = self.system
         if projection == "box":
             self.box: BoxProjection | None = BoxProjection(system.theta_min, system.theta_max)
             if not self.box.contains(th0):
@@ -258,23 +272,20 @@ class FirstOrderController:
             self.box = None
             self.pi = SmoothProjection(system.theta_min, system.theta_max, eps_theta)
             self.theta_M = system.theta_max - system.theta_min + self.pi.eps
-        self.theta_hat0 = th0
-        self.dt = float(dt)
+
+    @staticmethod
+    def _compensator(compensator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(Ac, Bc, Cc)`` of the dynamic sliding mode (2.4), empty for ``None`` (:math:`z = e`)."""
         if compensator is None:
-            self.Ac = np.zeros((0, 0))
-            self.Bc = np.zeros(0)
-            self.Cc = np.zeros(0)
-        else:
-            Ac, Bc, Cc = (np.atleast_2d(np.asarray(m, dtype=float)) for m in compensator)
-            nc = Ac.shape[0]
-            if Ac.shape != (nc, nc) or Bc.size != nc or Cc.size != nc:
-                raise GainError(
-                    f"compensator (Ac, Bc, Cc) must be ({nc},{nc}), ({nc},), ({nc},); got "
-                    f"{Ac.shape}, {Bc.shape}, {Cc.shape}"
-                )
-            self.Ac, self.Bc, self.Cc = Ac, Bc.reshape(-1), Cc.reshape(-1)
-        self.initialize_compensator = initialize_compensator
-        self._reset_done = False
+            return np.zeros((0, 0)), np.zeros(0), np.zeros(0)
+        Ac, Bc, Cc = (np.atleast_2d(np.asarray(m, dtype=float)) for m in compensator)
+        nc = Ac.shape[0]
+        if Ac.shape != (nc, nc) or Bc.size != nc or Cc.size != nc:
+            raise GainError(
+                f"compensator (Ac, Bc, Cc) must be ({nc},{nc}), ({nc},), ({nc},); got "
+                f"{Ac.shape}, {Bc.shape}, {Cc.shape}"
+            )
+        return Ac, Bc.reshape(-1), Cc.reshape(-1)
 
     # -- helpers --------------------------------------------------------------------------------
     @property
