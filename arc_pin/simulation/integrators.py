@@ -93,33 +93,43 @@ def rk4_second_order(
         ``(q, v)`` at ``t + dt``.
     """
     vs = add is None  # a vector space: q ⊕ δ = q + δ, inside the compiled stage
+    n = v.shape[0]
     h = dt / 2
+    q2, v2, q3, v3, q4, v4, q5, v5 = (np.empty(n) for _ in range(8))
     a1 = acc(t, q, v)
-    q2, v2 = _stage(q, v, v, a1, h, vs)
+    _stage(q, v, v, a1, h, vs, q2, v2)
     a2 = acc(t + h, q2 if add is None else add(q, q2), v2)
-    q3, v3 = _stage(q, v, v2, a2, h, vs)
+    _stage(q, v, v2, a2, h, vs, q3, v3)
     a3 = acc(t + h, q3 if add is None else add(q, q3), v3)
-    q4, v4 = _stage(q, v, v3, a3, dt, vs)
+    _stage(q, v, v3, a3, dt, vs, q4, v4)
     a4 = acc(t + dt, q4 if add is None else add(q, q4), v4)
-    q5, v5 = _combine(q, v, v2, v3, v4, a1, a2, a3, a4, dt / 6, vs)
+    _combine(q, v, v2, v3, v4, a1, a2, a3, a4, dt / 6, vs, q5, v5)
     return (q5 if add is None else add(q, q5)), v5
 
 
 @jit
-def _stage(q, v, w, a, c, vector_space):
-    """``(q + c w, v + c a)``, the next stage's argument (``c w`` alone when not ``vector_space``)."""
-    dq = c * w
-    return (q + dq if vector_space else dq), v + c * a
+def _stage(q, v, w, a, c, vector_space, q_out, v_out):
+    """``q_out = q + c w`` (``c w`` alone when not ``vector_space``), ``v_out = v + c a``: the next stage.
+
+    Written into the caller's arrays (a compiled function that returns new arrays pays for boxing
+    each of them).
+    """
+    q_out[:] = c * w
+    if vector_space:
+        q_out += q
+    v_out[:] = v + c * a
 
 
 @jit
-def _combine(q, v, v2, v3, v4, a1, a2, a3, a4, c, vector_space):
-    """The update ``(q + c (v + 2v2 + 2v3 + v4), v + c (a1 + 2a2 + 2a3 + a4))``.
+def _combine(q, v, v2, v3, v4, a1, a2, a3, a4, c, vector_space, q_out, v_out):
+    """The update ``q_out = q + c (v + 2v2 + 2v3 + v4)``, ``v_out = v + c (a1 + 2a2 + 2a3 + a4)``.
 
     The increment of q alone when not ``vector_space``; in the order of operations of :func:`rk4`.
     """
-    dq = c * (v + 2 * v2 + 2 * v3 + v4)
-    return (q + dq if vector_space else dq), v + c * (a1 + 2 * a2 + 2 * a3 + a4)
+    q_out[:] = c * (v + 2 * v2 + 2 * v3 + v4)
+    if vector_space:
+        q_out += q
+    v_out[:] = v + c * (a1 + 2 * a2 + 2 * a3 + a4)
 
 
 def euler(

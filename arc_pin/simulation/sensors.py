@@ -63,14 +63,14 @@ def _filtered(v, qm, q_prev, k, alpha):
 
 
 @jit
-def _encoder_step(q, dq, q_prev, v, inv_res, res, k, alpha):
-    """One noiseless encoder sample ``(q_m, v+, finite)`` (:func:`_quantize`, :func:`_filtered`) in one call.
+def _encoder_step(q, dq, q_prev, v, inv_res, res, k, alpha, qm_out, v_out):
+    """One noiseless encoder sample (:func:`_quantize`, :func:`_filtered`) into ``qm_out``, ``v_out``.
 
-    ``finite``: whether the sums of ``q`` and ``dq`` are finite (the cheap test of :meth:`Sensor.measure`).
+    Returns whether the sums of ``q`` and ``dq`` are finite (the cheap test of :meth:`Sensor.measure`).
     """
-    qm = _quantize(q, inv_res, res)
-    finite = math.isfinite(q.sum()) and math.isfinite(dq.sum())
-    return qm, _filtered(v, qm, q_prev, k, alpha), finite
+    qm_out[:] = _quantize(q, inv_res, res)
+    v_out[:] = _filtered(v, qm_out, q_prev, k, alpha)
+    return math.isfinite(q.sum()) and math.isfinite(dq.sum())
 
 
 class Sensor:
@@ -213,8 +213,10 @@ class Sensor:
         if self._ideal:
             return q.copy(), dq.copy()
         if self.differentiate and self._res is not None and self._sq is None:  # one compiled call
-            qm, v, finite = _encoder_step(
-                q, dq, self._q_prev, self._v, self._inv_res, self._res, self.alpha / self.dt, self.alpha
+            qm, v = np.empty(self.nq), np.empty(self.nv)  # written by the compiled call
+            k = self.alpha / self.dt
+            finite = _encoder_step(
+                q, dq, self._q_prev, self._v, self._inv_res, self._res, k, self.alpha, qm, v
             )
             if not finite and not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
                 raise NonFiniteError("sensor input (true q, dq) is not finite")

@@ -51,15 +51,15 @@ INTEGRATORS = ("rk4", "semi_implicit", "euler")
 
 
 @jit
-def _minus_friction(tau, dq, viscous, coulomb):
-    r""":math:`\tau - F_v\dot q - F_c\,\mathrm{sgn}(\dot q)` [N·m] (sgn(0) = 0), one compiled call."""
-    return tau - viscous * dq - coulomb * np.sign(dq)
+def _minus_friction(tau, dq, viscous, coulomb, out):
+    r"""``out`` = :math:`\tau - F_v\dot q - F_c\,\mathrm{sgn}(\dot q)` [N·m] (sgn(0) = 0)."""
+    out[:] = tau - viscous * dq - coulomb * np.sign(dq)
 
 
 @jit
-def _minus_viscous(tau, dq, viscous):
-    r""":math:`\tau - F_v\dot q` [N·m]."""
-    return tau - viscous * dq
+def _minus_viscous(tau, dq, viscous, out):
+    r"""``out`` = :math:`\tau - F_v\dot q` [N·m]."""
+    out[:] = tau - viscous * dq
 
 
 class PinocchioPlant:
@@ -215,11 +215,15 @@ class PinocchioPlant:
         """
         if self._has_coulomb:
             if self.coulomb_smoothing is None:
-                tau = _minus_friction(tau, dq, self.viscous, self.coulomb)
+                out = np.empty(self.nv)  # written by the compiled call (returning an array costs more)
+                _minus_friction(tau, dq, self.viscous, self.coulomb, out)
+                tau = out
             else:
                 tau = tau - self.viscous * dq - self.coulomb * np.tanh(dq / self.coulomb_smoothing)
         elif self._has_viscous:
-            tau = _minus_viscous(tau, dq, self.viscous)
+            out = np.empty(self.nv)
+            _minus_viscous(tau, dq, self.viscous, out)
+            tau = out
         if self.disturbance is not None:
             tau = tau + self._disturb(t, q, dq)
         return pin.aba(self.model, self.data, q, dq, tau)
