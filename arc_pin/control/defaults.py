@@ -26,6 +26,12 @@ from four things the arm itself gives (docs/robots.md, "Default gains", has the 
 
 When 2 and 3 (or 4) cannot both hold the rule keeps 3 and 4 (stability and no saturation come
 first) and says so in :attr:`GainInertia.notes`: the arm is then expected to track worse.
+
+A law that does not adapt θ̂ (DCRC(I)) must also hold the box's mismatch :math:`Y\tilde\theta`:
+:func:`hold_design` sizes its integral stiffness for the quasi-static residual
+:math:`K_I^{-1}\dot Y\tilde\theta` (a scale on :math:`M_g` and per-joint integrator corners), within
+the sampling limit, the effort headroom and a damping floor of the loop linearized at both payload
+vertices (:func:`loop_poles`, :func:`plant_samples`).
 """
 
 from __future__ import annotations
@@ -36,7 +42,18 @@ import numpy as np
 
 from arc_pin._checks import symmetric
 
-__all__ = ["GainInertia", "gain_inertia", "mean_inertia", "SCARA_M11"]
+__all__ = [
+    "GainInertia",
+    "HoldDesign",
+    "gain_inertia",
+    "hold_design",
+    "integrator_loop",
+    "loop_poles",
+    "mean_inertia",
+    "mismatch_rate",
+    "plant_samples",
+    "SCARA_M11",
+]
 
 #: SCARA joint-1 inertia M11(0) [kg·m²] that the §7.4.2 gains were tuned for.
 SCARA_M11 = 3.508
@@ -166,3 +183,218 @@ def gain_inertia(
         names = ", ".join(robot.joint_names[i] for i in short)
         notes.append(f"feedback stiffness below {alpha:g}× the model-mismatch stiffness on {names}")
     return GainInertia(Mg, Mbar, c * delta, need, stiff, r_fast, r_max, tuple(notes))
+
+
+# --- the non-adaptive laws: hold the whole box's mismatch with the integrator -------------------------
+@dataclass(frozen=True)
+class HoldDesign:
+    r"""The outcome of :func:`hold_design` (a non-adaptive law with the integrator, DCRC(I)).
+
+    Attributes:
+        scale: c, the factor on the gain inertia (M_g → c M_g) [-], c ≥ 1.
+        omega: ω_σ per joint [rad/s] (k_p = 2ω_σ, k_i = ω_σ²).
+        residual: predicted final error per joint at the worst θ̃ of the box [rad] (see
+            :func:`hold_design`); residual_default: the same sum at c = 1, ω_σ = ``omega0`` [rad].
+        damping: the least damping ratio of the linearized loop along the trajectory [-];
+            damping_floor: the floor it was held to [-].
+        fastest_pole: the largest |s| of the linearized loop [1/s].
+        notes: what could not be met.
+    """
+
+    scale: float
+    omega: np.ndarray
+    residual: np.ndarray
+    residual_default: float
+    damping: float
+    damping_floor: float
+    fastest_pole: float
+    notes: tuple[str, ...]
+
+
+def integrator_loop(Mg, rate: float, omega, q_rate: float):
+    r"""The linear feedback of an integrator law with gain inertia ``Mg`` as three matrices.
+
+    With :math:`K = k M_g` (k = ``rate``, :math:`K_\sigma + K_s`), :math:`\sigma = \dot e + K_p e + K_i z`,
+    :math:`z = \int e`, :math:`K_p = \mathrm{diag}(2\omega)`, :math:`K_i = \mathrm{diag}(\omega^2)` and
+    :math:`K_x = B_\sigma^T P_\sigma` of (7.11) for :math:`Q_\sigma` = ``q_rate`` blockdiag(M_g, M_g),
+    the feedback torque is :math:`-(K\dot e + K_P e + K_I z)` with :math:`K_P = K K_p + K_{x,e}` and
+    :math:`K_I = K K_i + K_{x,z}` [N·m/rad, N·m/(rad·s)]. Returns ``(K, K_P, K_I)``.
+    """
+    from arc_pin.control.sliding import DynamicCompensator
+
+    n = Mg.shape[0]
+    w = np.broadcast_to(np.asarray(omega, dtype=float), (n,))
+    Kx = DynamicCompensator.integrator(n, 2.0 * w, w * w).kx_from_lyapunov(q_rate * np.kron(np.eye(2), Mg))
+    K = rate * Mg
+    return K, K * (2.0 * w) + Kx[:, n:], K * (w * w) + Kx[:, :n]
+
+
+def loop_poles(samples, K, KP, KI) -> tuple[float, float]:
+    r"""Least damping ratio and largest :math:`|s|` of the linearized loop along the trajectory.
+
+    Each sample is ``(M, S, D)``: the plant's :math:`M(q_d)`, :math:`S = \partial\tau/\partial q` and
+    :math:`D = \partial\tau/\partial\dot q` (``pin.computeRNEADerivatives``) at one vertex of the
+    box. The desired-compensation law leaves :math:`M\ddot e + (K + D)\dot e + (K_P + S)e +
+    K_I\int e = 0` (state :math:`(z, e, \dot e)`, 3n poles per sample); a pole s has damping
+    :math:`-\mathrm{Re}\,s/|s|`.
+    """
+    n = K.shape[0]
+    zeta, fast = np.inf, 0.0
+    Z, eye = np.zeros((n, n)), np.eye(n)
+    for M, S, D in samples:
+        Mi = np.linalg.inv(M)
+        A = np.block([[Z, eye, Z], [Z, Z, eye], [-Mi @ KI, -Mi @ (KP + S), -Mi @ (K + D)]])
+        ev = np.linalg.eigvals(A)
+        zeta = min(zeta, float((-ev.real / np.abs(ev)).min()))
+        fast = max(fast, float(np.abs(ev).max()))
+    return zeta, fast
+
+
+def plant_samples(robot, trajectory, space, *, t_span: float = 10.0, n_samples: int = 41) -> list:
+    """``(M, S, D)`` of :func:`loop_poles` at ``n_samples`` instants, at both payload vertices of the box.
+
+    A payload space gives the payload-free robot and the one at the upper bound (M, S, D are affine
+    in the payload mass, so the two vertices bound them); any other space gives the nominal robot.
+    """
+    import pinocchio as pin
+
+    from arc_pin._checks import symmetric
+
+    robots = [robot]
+    if space is not None and getattr(space, "kind", "") == "payload" and float(space.upper[0]) > 0:
+        robots.append(robot.with_payload_mass(float(space.upper[0])))
+    out = []
+    for r in robots:
+        data = r.model.createData()
+        for t in np.linspace(0.0, t_span, n_samples):
+            qd, dqd, ddqd = (np.asarray(x, dtype=float) for x in trajectory(float(t)))
+            M = symmetric(pin.crba(r.model, data, qd))
+            pin.computeRNEADerivatives(r.model, data, qd, dqd, ddqd)
+            out.append((M, np.array(data.dtau_dq), np.array(data.dtau_dv)))
+    return out
+
+
+def mismatch_rate(robot, trajectory, space, *, t_span: float = 10.0, n_samples: int = 201, h: float = 1e-3):
+    r""":math:`\dot Y(t)` (N, n, p) of :math:`Y(q_d, \dot q_d, \dot q_d, \ddot q_d)` [N·m/s per unit θ].
+
+    By central differences of step ``h`` [s] at ``n_samples`` instants of [0, ``t_span``]. The torque the
+    fixed estimate leaves, :math:`d(t) = Y(t)\tilde\theta`, changes at :math:`\dot Y\tilde\theta`.
+    """
+    data = robot.model.createData()
+
+    def Y(t):
+        qd, dqd, ddqd = (np.asarray(x, dtype=float) for x in trajectory(float(t)))
+        return np.asarray(space.regressor(robot.model, data, qd, dqd, dqd, ddqd, check=False)[1], dtype=float)
+
+    ts = np.linspace(h, t_span - h, n_samples)
+    return np.stack([(Y(t + h) - Y(t - h)) / (2.0 * h) for t in ts])
+
+
+def hold_design(
+    robot,
+    trajectory,
+    space,
+    inertia,
+    *,
+    rate: float,
+    theta_tilde,
+    headroom=None,
+    omega0: float = 20.0,
+    q_rate: float = 1e5 / SCARA_M11,
+    target: float = 0.01,
+    zeta_floor: float = 0.4,
+    error_scale: float = 0.02,
+    step: float = 1.15,
+    t_span: float = 10.0,
+    n_samples: int = 41,
+) -> tuple[HoldDesign, GainInertia]:
+    r"""Gains for a law that does **not** adapt θ̂ but must hold the box's mismatch (DCRC(I)).
+
+    With θ̂ fixed the model leaves :math:`d(t) = Y(q_d,\dots)\tilde\theta`. The integrator absorbs
+    its constant part; in the quasi-static regime of the loop of :func:`integrator_loop`
+    (:math:`K_I z \approx d`, :math:`e = \dot z`) the error that stays is
+    :math:`e(t) \approx K_I^{-1}\dot Y(t)\tilde\theta`. The predicted residual of joint i is
+    :math:`r_i = \max_t \sum_j |K_I^{-1}\dot Y(t)|_{ij}\,\tilde\theta_j` with :math:`\tilde\theta` =
+    ``theta_tilde`` (the worst distance of θ̂ to the box). :math:`K_I` grows exactly ∝ c for
+    M_g → c M_g and with :math:`\omega_\sigma^2`. Starting from :math:`\omega_\sigma = \omega_0` on
+    every joint:
+
+    1. ``inertia(kp)`` (:func:`gain_inertia` at :math:`k_p = 2\omega_\sigma` per joint) gives M_g;
+       it is **scaled** by the smallest c ≥ 1 with :math:`\sum_i r_i \le` ``target``, within the
+       sampling limit (c ≤ r_max / fastest σ-rate) and the effort headroom (the proportional torque
+       :math:`2\omega_i k c M_{g,ii}` · ``error_scale`` within ``headroom``, as in :func:`gain_inertia`);
+    2. while :math:`\sum_i r_i` > ``target``, the **integrator corners** are raised by ``step``:
+       all at once, or else that of one joint, the largest :math:`r_i` first (and 1 redone), the
+       first move for which every pole of the linearized loop along the
+       trajectory (:func:`loop_poles`) keeps a damping ratio of at least min(``zeta_floor``, the
+       damping at :math:`\omega_0`), its largest |s| stays below r_max, :math:`\omega_i \le r_{max}/4`,
+       the raised joints' proportional torque fits their headroom and :math:`\sum_i r_i` decreases.
+       It stops when no move is admissible.
+
+    ``zeta_floor`` = 0.4 is the damping of the §7.4.2 SCARA loop at its own inertia (poles at
+    −17.8 ± 38.8j and −10 1/s). Adaptive laws do not need this: θ̃ → 0 removes d.
+
+    Returns:
+        ``(design, gi)``: the :class:`HoldDesign` and the :class:`GainInertia` at its ω_σ (unscaled).
+    """
+    n = robot.nv
+    Ms = plant_samples(robot, trajectory, space, t_span=t_span, n_samples=n_samples)
+    Yd = mismatch_rate(robot, trajectory, space, t_span=t_span).transpose(1, 0, 2)  # (n, N, p)
+    th = np.abs(np.asarray(theta_tilde, dtype=float))
+    hr = np.full(n, np.inf) if headroom is None else np.asarray(headroom, dtype=float)
+
+    def residual(Mg, w):
+        KI = integrator_loop(Mg, rate, w, q_rate)[2]
+        R = np.linalg.solve(KI, Yd.reshape(n, -1)).reshape(Yd.shape)
+        return (np.abs(R) @ th).max(axis=1)
+
+    def evaluate(w):
+        gi = inertia(2.0 * w)
+        d = np.diag(gi.M)
+        r1 = residual(gi.M, w)  # at c = 1; the residual is exactly ∝ 1/c
+        with np.errstate(divide="ignore"):
+            cap = min(
+                gi.rate_limit / max(gi.fastest_rate, 1e-12),
+                float(np.min(hr / (2 * w * rate * d * error_scale))),
+            )
+        c = float(np.clip(r1.sum() / target, 1.0, max(1.0, cap)))
+        zeta, fast = loop_poles(Ms, *integrator_loop(c * gi.M, rate, w, q_rate))
+        fits = 2.0 * w * rate * c * d * error_scale <= np.maximum(hr, 2.0 * omega0 * rate * d * error_scale)
+        return dict(w=w, gi=gi, c=c, r=r1 / c, zeta=zeta, fast=fast, fits=fits, asks=r1.sum() / target)
+
+    cur = evaluate(np.full(n, float(omega0)))
+    r0 = float(cur["r"].sum() * cur["c"])
+    floor = min(zeta_floor, cur["zeta"])
+    rmax = cur["gi"].rate_limit
+    while cur["r"].sum() > target:
+        order = np.argsort(-cur["r"])
+        for move in [None, *order]:  # every corner at once, then one joint, the worst first
+            w2 = cur["w"] * step if move is None else cur["w"].copy()
+            if move is not None:
+                w2[move] *= step
+            if w2.max() > rmax / 4.0:
+                continue
+            nxt = evaluate(w2)
+            raised = w2 > cur["w"]
+            if (
+                np.all(nxt["fits"][raised])
+                and nxt["zeta"] >= floor - 1e-3
+                and nxt["fast"] <= rmax
+                and nxt["r"].sum() < cur["r"].sum()
+            ):
+                cur = nxt
+                break
+        else:
+            break
+    notes = []
+    if cur["asks"] > cur["c"]:
+        notes.append(
+            f"sampling/effort limit the gain scale to {cur['c']:.2f} (the residual asks {cur['asks']:.2f})"
+        )
+    if cur["r"].sum() > target:
+        notes.append(
+            f"predicted residual {cur['r'].sum():.4f} rad at the worst θ̃ stays above {target:g} rad: "
+            f"damping (≥ {floor:.2f}), sampling and effort headroom limit the integrator corners"
+        )
+    design = HoldDesign(cur["c"], cur["w"], cur["r"], r0, cur["zeta"], floor, cur["fast"], tuple(notes))
+    return design, cur["gi"]

@@ -65,6 +65,15 @@ its extreme eigenvalues :math:`\underline m = \lambda_{min}(\bar M)`,
   ``shape=None`` gives the dissertation's diagonal :math:`\hat K_\sigma` (then scaled with
   :math:`\mathrm{diag}(\bar M)`).
 
+* **DCRC(I)** (desired compensation, no adaptation, integrator) must hold the whole mismatch
+  :math:`Y\tilde\theta` of the box with its fixed :math:`\hat\theta`: its quasi-static error is
+  :math:`K_I^{-1}\dot Y\tilde\theta`. :func:`arc_pin.control.defaults.hold_design` scales
+  :math:`\bar M` by c ≥ 1 (within the sampling limit and the effort headroom) and raises the
+  integrator corners :math:`\omega_\sigma` per joint (:math:`k_p = 2\omega_\sigma`,
+  :math:`k_i = \omega_\sigma^2`), as long as the linearized loop at both payload vertices stays as
+  damped as min(0.4, its damping at 20 rad/s). Any of ``omega_sigma``, ``kp``, ``ki``,
+  ``compensator``, ``K_sigma``, ``Ks``, ``K_x``, ``Q_sigma``, ``robust`` turns this off.
+
 Why matrices: gains proportional to the *diagonal* of :math:`M` are not enough on arms with nearly
 aligned joint axes (Panda joints 1 and 3 at :math:`q_2 \approx 0`): there
 :math:`\lambda_{max}(M^{-1}\mathrm{diag}(M)) \approx 70` and a diagonal :math:`K_\sigma` puts a
@@ -207,11 +216,30 @@ def _check_feasible(name, robot, trajectory, uncertain, force: bool) -> Feasibil
     return rep
 
 
+#: gain keywords that take the loop's shape out of the default rule (then no hold design)
+_SHAPE_KEYS = ("compensator", "omega_sigma", "kp", "ki", "K_sigma", "Ks", "K_x", "Q_sigma", "robust")
+
+
+def _holds_mismatch(parts, gains) -> bool:
+    """A model-based law without adaptation, with the integrator and no user-given loop shape (DCRC(I))."""
+    return (
+        parts["compensation"] == "desired"
+        and gains.get("adaptation", parts["adaptation"]) == "off"
+        and parts["integrator"]
+        and not any(k in gains for k in _SHAPE_KEYS)
+    )
+
+
 def _default_inertia(
     name, parts, robot, trajectory, uncertain, report, control_dt, gains, cutoff
-) -> np.ndarray:
-    """The gain inertia M_g of :func:`~arc_pin.control.defaults.gain_inertia` for preset ``name``."""
-    from arc_pin.control.defaults import gain_inertia
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The gain inertia M_g (and, for DCRC(I), the integrator corners ω_σ per joint [rad/s], else None).
+
+    :func:`~arc_pin.control.defaults.gain_inertia` for every preset; a law that holds the box's
+    mismatch without adapting (:func:`_holds_mismatch`) gets
+    :func:`~arc_pin.control.defaults.hold_design` on top: c M_g and per-joint ω_σ.
+    """
+    from arc_pin.control.defaults import gain_inertia, hold_design
     from arc_pin.parameters import make_parameter_space
 
     k = _K_SIGMA.get(name, 80.0 if parts.get("gain_law") == "7.55" else 50.0)
@@ -219,18 +247,30 @@ def _default_inertia(
         k += 60.0
     w = float(gains.get("omega_sigma", 20.0))
     kp = 2.0 * w if parts["integrator"] else w
-    headroom = np.nan_to_num(report.effort_margin, nan=np.inf)
-    space = make_parameter_space(robot, uncertain)
-    gi = gain_inertia(
+    headroom = np.maximum(np.nan_to_num(report.effort_margin, nan=np.inf), 0.0)
+    space = uncertain if hasattr(uncertain, "regressor") else make_parameter_space(robot, uncertain)
+
+    def inertia(kp):
+        return gain_inertia(
+            robot, trajectory, space, rate=k / SCARA_M11, kp=kp, control_dt=control_dt, headroom=headroom
+        )
+
+    if not _holds_mismatch(parts, gains):
+        return inertia(kp).M, None
+    lower = np.asarray(gains.get("lower", space.lower), dtype=float)
+    upper = np.asarray(gains.get("upper", space.upper), dtype=float)
+    theta0 = np.clip(np.asarray(gains.get("theta0", space.nominal), dtype=float), lower, upper)
+    design, gi = hold_design(
         robot,
         trajectory,
         space,
+        inertia,
         rate=k / SCARA_M11,
-        kp=kp,
-        control_dt=control_dt,
-        headroom=np.maximum(headroom, 0.0),
+        theta_tilde=np.maximum(upper - theta0, theta0 - lower),
+        headroom=headroom,
+        omega0=w,
     )
-    return gi.M
+    return design.scale * gi.M, design.omega
 
 
 def _joint_gain(name, value, n):
@@ -300,7 +340,9 @@ def make_controller(
     space_for_box = g.get("space", uncertain)
     sampled = as_trajectory(trajectory, n)  # every sample taken for the defaults is checked (time named)
     report = _check_feasible(name, robot, sampled, space_for_box, force)
-    Mbar = _default_inertia(name, parts, robot, sampled, space_for_box, report, control_dt, g, cutoff)
+    Mbar, omega_hold = _default_inertia(
+        name, parts, robot, sampled, space_for_box, report, control_dt, g, cutoff
+    )
     d = np.diag(Mbar).copy()
     ev = np.linalg.eigvalsh(Mbar)
     dmax, dmin = float(ev[-1]), float(ev[0])
@@ -315,7 +357,9 @@ def make_controller(
         w = float(g.pop("omega_sigma", 20.0))
         if not (w > 0 and math.isfinite(w)):
             raise GainError(f"omega_sigma must be > 0 [rad/s]; got {w}")
-        if parts["integrator"]:
+        if omega_hold is not None:  # DCRC(I): the corners of the hold design, k_p = 2ω, k_i = ω²
+            comp = DynamicCompensator.integrator(n, 2.0 * omega_hold, omega_hold**2)
+        elif parts["integrator"]:
             comp = DynamicCompensator.integrator(n, g.pop("kp", 2.0 * w), g.pop("ki", w * w))
         else:
             comp = DynamicCompensator.plain(n, _joint_gain("Dz", g.pop("Dz", w), n))

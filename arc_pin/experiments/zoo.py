@@ -13,8 +13,9 @@ r"""The robot zoo: every name example-robot-data's loaders know, loaded and run,
    and default gains (:func:`~arc_pin.experiments.run_arm.run`). The **acceptance** of issue 8:
    eF ≤ 0.01 rad for all three and DCARC's payload estimate at Tf within 10 % of the truth.
 
-:data:`VERIFIED` lists the arms that met the acceptance when the table in docs/robots.md was
-measured; ``tests/zoo`` checks them again (shorter) and ``arc-pin list`` offers only those.
+:data:`VERIFIED` lists the arms on which DCARC and ASMC met it when the table in docs/robots.md was
+measured, :data:`ACCEPTED` those that met all of it; ``tests/zoo`` checks them again (shorter) and
+``arc-pin list`` offers only the verified ones.
 """
 
 from __future__ import annotations
@@ -33,8 +34,11 @@ CONTROLLERS = ("DCARC", "ASMC", "DCRC(I)")
 EF_MAX, ESTIMATE_TOL = 0.01, 0.10
 
 #: example-robot-data arms on which DCARC and ASMC track with a correct estimate in the measured
-#: table (docs/robots.md); DCRC(I)'s 0.01 rad is met only by the UR5 family and bravo7_no_ee
+#: table (docs/robots.md)
 VERIFIED = ("panda", "ur3", "ur5", "ur10", "kinova", "bravo7_no_ee")
+#: the arms of :data:`VERIFIED` that met the whole acceptance (DCRC(I) too) in the measured table; the
+#: kinova's DCRC(I) ends at 0.0106 rad (docs/robots.md, "The law that does not adapt")
+ACCEPTED = ("panda", "ur3", "ur5", "ur10", "bravo7_no_ee")
 
 
 def robot_names() -> list[str]:

@@ -74,3 +74,72 @@ def test_velocity_filter_and_effort_headroom_cap_the_rule(ur3_case):
     tight = gain_inertia(robot, traj, space, rate=RATE, kp=KP, headroom=np.full(robot.nv, 1e-6))
     np.testing.assert_array_equal(tight.delta, 0.0)  # no headroom: nothing added to the mean inertia
     assert any("effort headroom" in n for n in tight.notes)
+
+
+# --- the non-adaptive laws (DCRC(I)): hold_design -----------------------------------------------------
+@pytest.fixture(scope="module")
+def ur3_hold(ur3_case):
+    from arc_pin.control.defaults import hold_design
+
+    robot, traj, space = ur3_case
+    design, gi = hold_design(
+        robot,
+        traj,
+        space,
+        lambda kp: gain_inertia(robot, traj, space, rate=RATE, kp=kp),
+        rate=RATE,
+        theta_tilde=[float(space.upper[0])],
+    )
+    return design, gi
+
+
+def test_hold_residual_equals_an_independent_quasi_static_oracle(ur3_case, ur3_hold):
+    # e = K_I^-1 d'(t): K_I from SciPy's Lyapunov solver on a hand-built A_sigma, d' from rnea differences
+    from scipy.linalg import solve_continuous_lyapunov
+
+    robot, traj, space = ur3_case
+    design, gi = ur3_hold
+    n, w, Mg = robot.nv, design.omega, design.scale * gi.M
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.diag(w**2), -np.diag(2 * w)]])
+    P = solve_continuous_lyapunov(A.T, -(1e5 / 3.508) * np.kron(np.eye(2), Mg))
+    KI = RATE * Mg @ np.diag(w**2) + P[n:, :n]
+    heavy = robot.with_payload_mass(1.0)
+    d0, d1 = robot.model.createData(), heavy.model.createData()
+
+    def d(t):
+        return pin.rnea(heavy.model, d1, *traj(t)) - pin.rnea(robot.model, d0, *traj(t))
+
+    h = 1e-3
+    dd = np.array([(d(t + h) - d(t - h)) / (2 * h) for t in np.linspace(h, 10.0 - h, 201)])
+    oracle = np.abs(np.linalg.solve(KI, dd.T)).max(axis=1) * float(space.upper[0])
+    np.testing.assert_allclose(design.residual, oracle, rtol=1e-6, atol=1e-12)
+
+
+def test_hold_design_lowers_the_residual_within_the_sampling_and_damping_limits(ur3_case, ur3_hold):
+    robot, traj, _ = ur3_case
+    design, gi = ur3_hold
+    assert design.residual.sum() < 0.5 * design.residual_default  # the UR3 needs it: 0.106 rad at 5 kg
+    assert design.scale >= 1.0 and np.all(design.omega >= 20.0) and np.all(design.omega <= 50.0)
+    assert design.damping >= design.damping_floor - 1e-3
+    # sampling: k c max_t lambda_max(M^-1 M_g) on a finer grid than the rule's own
+    data0 = robot.model.createData()
+    fastest = 0.0
+    for t in np.linspace(0.0, 10.0, 157):
+        M = pin.crba(robot.model, data0, traj(t)[0])
+        M = np.triu(M) + np.triu(M, 1).T
+        fastest = max(fastest, RATE * design.scale * np.linalg.eigvals(np.linalg.solve(M, gi.M)).real.max())
+    assert fastest <= 200.0 * 1.02
+
+
+def test_dcrc_i_takes_the_hold_design_and_explicit_gains_switch_it_off(ur3_case):
+    from arc_pin.control.presets import make_controller
+
+    robot, traj, space = ur3_case
+    c = make_controller("DCRC(I)", robot, traj, space)
+    kp, ki = np.diag(c.compensator.Dz), np.diag(c.compensator.Cz)
+    np.testing.assert_allclose(ki, (kp / 2) ** 2, rtol=1e-12)  # critically damped corner per joint
+    assert kp.max() > 40.0  # some corner raised above the 20 rad/s default
+    a = make_controller("DCARC", robot, traj, space)  # adaptive: the common default corner
+    np.testing.assert_array_equal(np.diag(a.compensator.Dz), 40.0)
+    u = make_controller("DCRC(I)", robot, traj, space, omega_sigma=20.0)
+    np.testing.assert_array_equal(np.diag(u.compensator.Dz), 40.0)

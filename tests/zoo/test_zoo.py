@@ -2,7 +2,8 @@
 
 The full 10 s table (docs/robots.md) comes from ``arc-pin zoo``; here every name is classified
 (loaded, or refused with a named ArcPinError whose class is in docs/robots.md's table), and the
-verified arms run DCARC for 3 s with the default gains and the payload unknown.
+verified arms run DCARC for 3 s with the default gains and the payload unknown; the accepted arms
+also run DCRC(I) (no adaptation: the payload is held by the integrator of the hold design) for 3 s.
 """
 
 from pathlib import Path
@@ -45,3 +46,14 @@ def test_verified_arms_track_and_estimate_with_default_gains(name):
     assert d["verdict"]["ok"], d["verdict"]["reasons"]
     assert d["eF"] <= zoo.EF_MAX
     assert abs(d["payload_final"] - d["payload_true"]) <= 0.25 * d["payload_true"]  # 3 s: not yet Tf
+
+
+@pytest.mark.parametrize("name", zoo.ACCEPTED)
+def test_accepted_arms_hold_the_unknown_payload_without_adaptation(name):
+    # with the defaults before the hold design (omega_sigma = 20 everywhere) the Panda and the UR3 end
+    # these 3 s at 0.023 and 0.022 rad
+    rep = run(name, "DCRC(I)", "payload", t_final=3.0, progress=False)
+    d = rep.data
+    assert d["verdict"]["ok"], d["verdict"]["reasons"]
+    assert d["eF"] <= zoo.EF_MAX
+    assert "payload_final" in d and d["payload_final"] == 0.0  # the estimate never moved: no adaptation
