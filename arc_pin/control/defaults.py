@@ -197,7 +197,7 @@ class HoldDesign:
             :func:`hold_design`); residual_default: the same sum at c = 1, ω_σ = ``omega0`` [rad].
         damping: the least damping ratio of the linearized loop along the trajectory [-];
             damping_floor: the floor it was held to [-].
-        fastest_pole: the largest |s| of the linearized loop [1/s].
+        fastest_pole: the largest :math:`|s|` of the linearized loop [1/s].
         notes: what could not be met.
     """
 
@@ -327,8 +327,9 @@ def hold_design(
        all at once, or else that of one joint, the largest :math:`r_i` first (and 1 redone), the
        first move for which every pole of the linearized loop along the
        trajectory (:func:`loop_poles`) keeps a damping ratio of at least min(``zeta_floor``, the
-       damping at :math:`\omega_0`), its largest |s| stays below r_max, :math:`\omega_i \le r_{max}/4`,
-       the raised joints' proportional torque fits their headroom and :math:`\sum_i r_i` decreases.
+       damping at :math:`\omega_0`), its largest :math:`|s|` stays below :math:`r_{max}`,
+       :math:`\omega_i \le r_{max}/4`, the raised joints' proportional torque fits their headroom
+       and :math:`\sum_i r_i` decreases.
        It stops when no move is admissible.
 
     ``zeta_floor`` = 0.4 is the damping of the §7.4.2 SCARA loop at its own inertia (poles at
