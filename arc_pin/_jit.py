@@ -13,7 +13,7 @@ Six primitives, :func:`view2d` (a flat array seen as a matrix), :func:`matvec` (
 NumPy's operations; in compiled code numba uses their registered implementations
 (``numba.extending.overload``, the mechanism by which numba itself implements NumPy functions),
 because for the 2–70-element arrays of an arm a plain loop is several times faster than numba's
-call into BLAS and needs no temporary (and a strided view is cheaper than numba's ``reshape``).
+call into BLAS and needs no temporary (and the view skips numba's general ``reshape``).
 Sums are accumulated in another order than BLAS's, so the two paths agree to rounding
 (``tests/control/test_law.py``).
 
@@ -129,8 +129,9 @@ def dot(a, b):
 def view2d(a, rows, cols):
     """The 1-D array ``a`` of ``rows * cols`` elements seen as a (rows, cols) matrix (no copy).
 
-    Python: ``a.reshape``. Compiled: a strided view (numba's ``reshape`` calls a helper that costs
-    about 35 ns, paid for every matrix cut from a flat array in every control period).
+    Python: ``a.reshape``. Compiled: the same C-contiguous view built directly (numba's ``reshape``
+    calls a general helper that costs about 20-35 ns, paid for every matrix cut from a flat array in
+    every control period; a strided view of unknown layout would make the loops over it slower).
     """
     return a.reshape((rows, cols))
 
@@ -193,15 +194,47 @@ if _NB is not None:
 
         return impl
 
-    from numpy.lib.stride_tricks import as_strided
+    from numba.core import cgutils, types
+    from numba.extending import intrinsic
+    from numba.np.arrayobj import make_array, populate_array
+
+    @intrinsic
+    def _c_view2d(typingctx, a, rows, cols):
+        """A C-contiguous (rows, cols) view of the 1-D C-contiguous ``a`` (same data and meminfo).
+
+        What ``a.reshape((rows, cols))`` returns for such an ``a``, without the call into numba's
+        general no-copy reshape helper; the caller guarantees ``rows * cols == a.size``.
+        """
+        if not isinstance(a, types.Array) or a.ndim != 1 or a.layout != "C":
+            return None
+        ret = types.Array(a.dtype, 2, "C", readonly=not a.mutable)
+
+        def codegen(context, builder, sig, args):
+            arr = make_array(sig.args[0])(context, builder, args[0])
+            out = make_array(ret)(context, builder)
+            r = context.cast(builder, args[1], sig.args[1], types.intp)
+            c = context.cast(builder, args[2], sig.args[2], types.intp)
+            size = arr.itemsize
+            populate_array(
+                out,
+                data=arr.data,
+                shape=cgutils.pack_array(builder, [r, c]),
+                strides=cgutils.pack_array(builder, [builder.mul(c, size), size]),
+                itemsize=size,
+                meminfo=arr.meminfo,
+                parent=arr.parent,
+            )
+            res = out._getvalue()
+            context.nrt.incref(builder, ret, res)  # a new reference to the same memory
+            return res
+
+        return ret(a, rows, cols), codegen
 
     @overload(view2d)
     def _view2d(a, rows, cols):
-        def impl(a, rows, cols):
-            s = a.itemsize
-            return as_strided(a, (rows, cols), (cols * s, s))
-
-        return impl
+        if isinstance(a, types.Array) and a.layout == "C":
+            return lambda a, rows, cols: _c_view2d(a, rows, cols)
+        return lambda a, rows, cols: a.reshape((rows, cols))
 
     @overload(dot, jit_options=_FAST)
     def _dot(a, b):

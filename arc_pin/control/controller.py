@@ -337,9 +337,10 @@ class ARCController(DesiredSamples):
         codes[law.C_GAINS] = ga is not None
         codes[law.C_FC_HAT] = ga is not None and ga.adapt_fc
         box = np.vstack([self.lower, self.upper, self.eps_theta, self.theta_M, dt * self.Gamma]).reshape(5, p)
-        joint = np.zeros((9, n))
+        joint = np.zeros((law.JOINT_ROWS, n))
         joint[law.F_C] = 0.0 if self.f_c is None else self.f_c
         joint[law.TORQUE_LIMIT] = np.inf if self.torque_limit is None else self.torque_limit
+        joint[law.NEG_TORQUE_LIMIT] = -joint[law.TORQUE_LIMIT]
         joint[law.TANH_EPS] = np.broadcast_to(rb.eps, (n,)) if isinstance(rb, TanhRobust) else 1.0
         sc = np.zeros(10)
         sc[law.H_F], sc[law.GAMMA5], sc[law.DT] = self.h_f, self.gamma5, dt
@@ -400,11 +401,14 @@ class ARCController(DesiredSamples):
             ref[law.DDQR],
             ref[law.W_POL],
         )
-        self._L = self._sl.layout.args()  # (ints, floats)
+        codes, blob = law.with_layout(spec, *self._sl.layout.args())  # the law, then the column map
+        self._cx = (codes, blob, self.law_state.x)
         q0 = np.zeros(sl.model.nq)
         Ya = _pin_regressor(sl.model, sl.data, q0, z, z)
         Yb = _pin_regressor(sl.model0, sl.data0, q0, z, z)
-        self._torque_fn = compiled_entry(law.torque_sl, *scratch, z, tr, Ya, Yb, *self._L, np.empty(n))
+        scratch = (codes, blob, scratch[2])
+        self._ref_fn = compiled_entry(law.reference, *scratch, z, z, tr)
+        self._torque_fn = compiled_entry(law.torque_sl, *scratch, z, tr, Ya, Yb, np.empty(n))
 
     @property
     def uses_kernel(self) -> bool:
@@ -441,7 +445,7 @@ class ARCController(DesiredSamples):
         st.gains[:] = 0.0 if self.gain_adaptation is None else self.gain_adaptation.initial_state()
         st.y[:] = 0.0
         st.scalars[:] = 0.0
-        fused = None if self._sl is None else (*self._pin, *self._L)
+        fused = None if self._sl is None else self._pin
         self._hot = (
             self._t0,
             self.control_dt,
@@ -496,10 +500,10 @@ class ARCController(DesiredSamples):
             status = ref_fn(codes, blob, x, q, dq, tr)
             if not status:
                 if fused is not None:  # the two Pinocchio calls of slotine_li_regressor
-                    model, data, m0, d0, zeros, ru, rdd, rw, Li, Lf = fused
+                    model, data, m0, d0, zeros, ru, rdd, rw = fused
                     Ya = _pin_regressor(model, data, q, ru, rdd)
                     Yb = _pin_regressor(m0, d0, q, rw, zeros)
-                    status = torque_fn(codes, blob, x, dq, tr, Ya, Yb, Li, Lf, u)
+                    status = torque_fn(codes, blob, x, dq, tr, Ya, Yb, u)
                 else:
                     ref = self.law_state.ref
                     f0, Y = self._call_regressor(q, dq, ref[law.DQR].copy(), ref[law.DDQR].copy())

@@ -54,6 +54,7 @@ __all__ = [
     "torque_sl",
     "step",
     "sample_layout",
+    "with_layout",
     "desired_sample",
     "h_theta",
     "spec_views",
@@ -69,10 +70,13 @@ OFF, PROJECTION, SMOOTH, GRADIENT = 0, 1, 2, 3
 R_NONE, R_MODIFIED, R_BOUNDARY_LAYER, R_TANH = 0, 1, 2, 3
 #: entries of LawSpec.codes: the parts, then the sizes n, n_c, p, rows of H, size of T
 C_COMP, C_ADAPT, C_ROBUST, C_GAINS, C_FC_HAT, C_N, C_NC, C_P, C_NH, C_NT = range(10)
+#: the length of LawSpec.codes (a regressor layout may follow it, :func:`with_layout`)
+N_CODES = 10
 #: rows of LawSpec.box, each (p,)
 LOWER, UPPER, EPS_THETA, THETA_M, DT_GAMMA = range(5)
 #: rows of LawSpec.joint, each (n,)
-F_C, TORQUE_LIMIT, TANH_EPS, K0, RATE_K, LEAK_K, FC0, RATE_FC, LEAK_FC = range(9)
+F_C, TORQUE_LIMIT, TANH_EPS, K0, RATE_K, LEAK_K, FC0, RATE_FC, LEAK_FC, NEG_TORQUE_LIMIT = range(10)
+JOINT_ROWS = 10
 #: entries of LawSpec.scalars (GAMMA5_0 .. LEAK_GAMMA5 consecutive: the ``g5`` of gain_step)
 H_F, GAMMA5, DELTA, EPS1, EPS2, BETA1, DT, GAMMA5_0, RATE_GAMMA5, LEAK_GAMMA5 = range(10)
 #: entries of LawState.scalars
@@ -95,25 +99,44 @@ def sample_layout(n: int, p: int, desired: bool) -> tuple[int, int, int, int]:
 
 
 @jit
+def _offsets(codes):
+    """Ends of the views of :func:`spec_views` in ``blob``; the last + 10 is the law's own length."""
+    n, nc, p, nh, nt = codes[C_N], codes[C_NC], codes[C_P], codes[C_NH], codes[C_NT]
+    o1 = nh * (2 * n + nc)
+    o2 = o1 + nc * (nc + n)
+    o3 = o2 + 5 * p
+    o4 = o3 + JOINT_ROWS * n
+    o5 = o4 + n * n
+    return o1, o2, o3, o4, o5, o5 + nt * nt
+
+
+@jit
 def spec_views(codes, blob):
     """``(H, ABd, box, joint, Ks, T, scalars)``: the constants of a law, as views of ``blob``."""
     n, nc, p, nh, nt = codes[C_N], codes[C_NC], codes[C_P], codes[C_NH], codes[C_NT]
-    m = 2 * n + nc
-    o1 = nh * m
-    o2 = o1 + nc * (nc + n)
-    o3 = o2 + 5 * p
-    o4 = o3 + 9 * n
-    o5 = o4 + n * n
-    o6 = o5 + nt * nt
+    o1, o2, o3, o4, o5, o6 = _offsets(codes)
     return (
-        view2d(blob[:o1], nh, m),
+        view2d(blob[:o1], nh, 2 * n + nc),
         view2d(blob[o1:o2], nc, nc + n),
         view2d(blob[o2:o3], 5, p),
-        view2d(blob[o3:o4], 9, n),
+        view2d(blob[o3:o4], JOINT_ROWS, n),
         view2d(blob[o4:o5], n, n),
         view2d(blob[o5:o6], nt, nt),
         blob[o6 : o6 + 10],
     )
+
+
+def with_layout(spec: LawSpec, ints: np.ndarray, floats: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(codes, blob)`` of ``spec`` followed by a packed regressor layout (read-only copies).
+
+    The arguments :func:`torque_sl` reads the layout from (``codes[N_CODES:]`` and the floats after
+    the law's own), so that the fused step passes two arrays fewer (a compiled call pays per array).
+    """
+    codes = np.concatenate((spec.codes, ints)).astype(np.int64)
+    blob = np.concatenate((spec.blob, floats))
+    codes.setflags(write=False)
+    blob.setflags(write=False)
+    return codes, blob
 
 
 @jit
@@ -148,9 +171,10 @@ class LawSpec:
         ABd: (nc, nc + n) :math:`[A_d | B_d]`, the exact ZOH of (7.5) over :math:`\Delta T`.
         box: (5, p) rows :data:`LOWER`, :data:`UPPER`, :data:`EPS_THETA`, :data:`THETA_M`
             (:math:`\theta_{max} - \theta_{min} + \varepsilon_\theta`, (7.15)), :data:`DT_GAMMA`.
-        joint: (9, n) rows :data:`F_C` (7.48), :data:`TORQUE_LIMIT` (inf = none), :data:`TANH_EPS`
-            (7.20), and the gain law's :data:`K0`, :data:`RATE_K`, :data:`LEAK_K`, :data:`FC0`,
-            :data:`RATE_FC`, :data:`LEAK_FC` (7.55)/(7.66).
+        joint: (10, n) rows :data:`F_C` (7.48), :data:`TORQUE_LIMIT` (inf = none), :data:`TANH_EPS`
+            (7.20), the gain law's :data:`K0`, :data:`RATE_K`, :data:`LEAK_K`, :data:`FC0`,
+            :data:`RATE_FC`, :data:`LEAK_FC` (7.55)/(7.66), and :data:`NEG_TORQUE_LIMIT` (the clip's
+            lower bound, stored so that the step allocates no array for it).
         Ks: (n, n) :math:`K_s` of (7.22) (zeros otherwise).
         T: the gain shape's square root (n, n), or (0, 0) for diagonal gains.
         scalars: (10,) :data:`H_F` [N·m], :data:`GAMMA5`, :data:`DELTA`, :data:`EPS1`, :data:`EPS2`,
@@ -373,8 +397,7 @@ def _torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, st, dq, tr, Y, f0, 
         u += tanh_robust(sigma, h_s, joint[TANH_EPS])
     if not math.isfinite(dot(u, u)):
         return 2
-    lim = joint[TORQUE_LIMIT]
-    clip(u, -lim, lim, u)
+    clip(u, joint[NEG_TORQUE_LIMIT], joint[TORQUE_LIMIT], u)
     # --- advance the states to t + dt ---
     zoh_advance(w, ABd)
     if adapt != OFF:
@@ -407,18 +430,18 @@ def _torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, st, dq, tr, Y, f0, 
 
 
 @jit
-def torque_sl(codes, blob, x, dq, tr, Ya, Yb, L_ints, L_floats, u):
+def torque_sl(codes, blob, x, dq, tr, Ya, Yb, u):
     r""":func:`torque` with :math:`(f_0, Y)` formed from Pinocchio's two regressors of the polarization.
 
     :math:`Y_{SL} = Y(q, u, \ddot q_r) - Y^0(q, w, 0)` (:func:`arc_pin.dynamics.slotine_li_regressor`),
-    then :func:`arc_pin.parameters.map_columns` with the packed layout ``(L_ints, L_floats)``
-    (:meth:`arc_pin.parameters.RegressorLayout.args`).
-    ``Ya`` is overwritten by :math:`Y_{SL}` (both are fresh arrays of the two calls).
+    then :func:`arc_pin.parameters.map_columns` with the packed layout that follows the law in
+    ``codes`` and ``blob`` (:func:`with_layout`). ``Ya`` is overwritten by :math:`Y_{SL}` (both are
+    fresh arrays of the two calls).
     """
     _, ABd, box, joint, Ks, T, sc = spec_views(codes, blob)
     w, th, gx, y, ref, st = state_views(codes, x)
     Ya -= Yb  # in place, no temporary
-    f0, Y = map_columns(Ya, dq, ref[DDQR], L_ints, L_floats)
+    f0, Y = map_columns(Ya, dq, ref[DDQR], codes[N_CODES:], blob[_offsets(codes)[5] + 10 :])
     return _torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, st, dq, tr, Y, f0, u)
 
 

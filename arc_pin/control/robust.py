@@ -70,8 +70,10 @@ def modified_boundary_layer(sigma, h_s, Ks, delta, eps1, eps2):
     r""":math:`\bar h` of (7.22) with :math:`\Delta_h = \Delta/(h_s + \varepsilon_1)` (a new array)."""
     ns = math.sqrt(dot(sigma, sigma))
     dh = delta / (h_s + eps1)
-    if ns <= dh:
-        return -matvec(Ks, sigma, np.empty(sigma.shape[0]))
+    if ns <= dh:  # -K_s sigma, one array
+        out = matvec(Ks, sigma, np.empty(sigma.shape[0]))
+        out *= -1.0
+        return out
     if ns <= (1.0 + eps2) * dh:
         c1 = (ns - dh) / (eps2 * dh)
         return -(1.0 - c1) * matvec(Ks, sigma, np.empty(sigma.shape[0])) - (c1 * h_s / ns) * sigma

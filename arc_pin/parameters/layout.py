@@ -41,7 +41,7 @@ def layout_views(ints, floats):
     return (
         ints[L_IDENTITY] != 0,
         ints[_HEAD:i1],
-        floats[:f1].reshape((nr, p)),  # C-contiguous: the operand of a matrix product
+        view2d(floats[:f1], nr, p),
         floats[f1:f2],
         view2d(floats[f2:f3], 3, nv),
         ints[i1:i2],
