@@ -59,10 +59,21 @@ def friction_rate(robot, q) -> float:
 PAYLOAD_LADDER = (10.0, 5.0, 2.0, 1.0, 0.5, 0.2)
 
 
+def moving_mass(robot) -> float:
+    """The arm's own moving mass [kg]: the sum of the masses of the bodies its joints carry.
+
+    Pinocchio has merged the fixed links into their parent bodies, so this is every body but the
+    world (a world-fixed base does not count). :func:`arm_setup` never offers a payload bound above it.
+    """
+    model = robot.model
+    return float(sum(model.inertias[i].mass for i in range(1, model.njoints)))
+
+
 def arm_setup(robot, seed: int = 0, payload_bound: float | None = None, at_least: float = 0.0):
     """The run's payload box [0, m̄] and its exciting trajectory, feasible at m̄ by construction.
 
-    m̄ is ``payload_bound`` or the largest of :data:`PAYLOAD_LADDER` for which
+    m̄ is ``payload_bound`` or the largest of :data:`PAYLOAD_LADDER` that is **at most the arm's own
+    moving mass** (:func:`moving_mass`) and for which
 
     * :func:`~arc_pin.trajectories.exciting_trajectory` finds a trajectory whose worst-case torque
       over [0, m̄] stays within 60 % of every effort limit (*feasible*), and
@@ -70,6 +81,13 @@ def arm_setup(robot, seed: int = 0, payload_bound: float | None = None, at_least
       reaches the feedback stiffness that the model mismatch at m̄ asks on every joint within the
       sampling limit (*controllable*: no "stiffness below" note). If no feasible bound is
       controllable, the smallest feasible one is used (the run's verdict will tell).
+
+    The mass cap is the rule for arms whose effort limits do not bound the payload: a URDF without
+    effort limits (the double pendulums: none given, so nothing is *feasible* or not) or with
+    generous ones (asr_twodof, 1.1 kg of links and 30 N·m) would otherwise keep 10 kg. A payload
+    heavier than the arm changes M(q) by more than the payload-free model the default gains are
+    shaped on (docs/robots.md, "The robot zoo"). A true payload ``at_least`` above every admissible
+    rung gives the box [0, ``at_least``].
 
     Without ``payload_bound`` only rungs ``>= at_least`` [kg] are tried (the true payload the box
     must contain); a given ``payload_bound`` is used as it is.
@@ -88,7 +106,10 @@ def arm_setup(robot, seed: int = 0, payload_bound: float | None = None, at_least
     if payload_bound is not None:
         ladder: tuple[float, ...] = (float(payload_bound),)
     else:
-        ladder = tuple(m for m in PAYLOAD_LADDER if m >= at_least) or (float(at_least),)
+        cap = max(moving_mass(robot), PAYLOAD_LADDER[-1])
+        ladder = tuple(m for m in PAYLOAD_LADDER if at_least <= m <= cap) or (
+            float(max(at_least, PAYLOAD_LADDER[-1])),
+        )
     err, fallback = None, None
     for m in ladder:
         space = make_parameter_space(robot, "payload", lower=0.0, upper=m, nominal=0.0)
@@ -191,6 +212,7 @@ def run(
         "trajectory": {k: v for k, v in traj.info.items() if k != "payload_box"},
         "physics_substeps": n_sub,
         "friction_compensated": include_friction,
+        "notes": _bound_notes(nominal, bound, payload_bound),
     }
     head = (
         f"{controller} on {nominal.name} ({nominal.nv} joints), uncertain = {uncertain}, "
@@ -203,7 +225,8 @@ def run(
         data["verdict"] = v.to_dict()
         data["wall_s"] = time.perf_counter() - wall
         return Report(name=NAME, text=head + "\n  FAILED: " + "; ".join(v.reasons), data=data, results={})
-    lines = [head, *_index_lines(res, t_final, data)]
+    lines = [head, *[f"  note: {n}" for n in _bound_notes(nominal, bound, payload_bound)]]
+    lines += _index_lines(res, t_final, data)
     if ctrl.p:
         th = res.theta_hat[-1]
         if uncertain == "payload":
@@ -242,6 +265,28 @@ def run(
     return Report(
         name=NAME, text="\n".join(lines), data=data, figures=figures, results={controller: res}, robot=plant
     )
+
+
+def _bound_notes(robot, bound: float, given: float | None) -> list[str]:
+    """What the payload bound rests on: joints without an effort limit, and the moving-mass cap."""
+    from arc_pin.robots.feasibility import given_limit
+
+    lim = given_limit(robot.effort_limit)
+    notes = []
+    if np.any(np.isnan(lim)):
+        names = ", ".join(n for n, x in zip(robot.joint_names, lim, strict=True) if np.isnan(x))
+        notes.append(
+            f"effort limit not given (0 or missing in the URDF) for {names}: not checked; "
+            "give limits (or --payload-bound) to size the payload box"
+        )
+    mass = moving_mass(robot)
+    if (
+        given is None
+        and mass < PAYLOAD_LADDER[0]
+        and bound == max(m for m in PAYLOAD_LADDER if m <= max(mass, 0.2))
+    ):
+        notes.append(f"payload bound {bound:g} kg: capped by the arm's moving mass {mass:.3g} kg")
+    return notes
 
 
 def _index_lines(res, t_final: float, data: dict) -> list[str]:
