@@ -35,10 +35,11 @@ EF_MAX, ESTIMATE_TOL = 0.01, 0.10
 
 #: example-robot-data arms on which DCARC and ASMC track with a correct estimate in the measured
 #: table (docs/robots.md)
-VERIFIED = ("panda", "ur3", "ur5", "ur10", "kinova", "bravo7_no_ee")
+VERIFIED = ("panda", "ur3", "ur5", "ur10", "kinova", "bravo7_no_ee", "double_pendulum", "asr_twodof")
 #: the arms of :data:`VERIFIED` that met the whole acceptance (DCRC(I) too) in the measured table; the
-#: kinova's DCRC(I) ends at 0.0106 rad (docs/robots.md, "The law that does not adapt")
-ACCEPTED = ("panda", "ur3", "ur5", "ur10", "bravo7_no_ee")
+#: kinova's DCRC(I) ends at 0.0106 rad (docs/robots.md, "The law that does not adapt"). The double
+#: pendulum and asr_twodof pass since the payload bound is capped by the arm's moving mass
+ACCEPTED = ("panda", "ur3", "ur5", "ur10", "bravo7_no_ee", "double_pendulum", "asr_twodof")
 
 
 def robot_names() -> list[str]:

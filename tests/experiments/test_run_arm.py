@@ -85,3 +85,33 @@ def test_stiff_friction_arm_gets_substeps_and_feedforward_friction():
     assert rep.data["physics_substeps"] > 1 and rep.data["friction_compensated"]
     assert np.isfinite(rep.data["eM"]) and rep.data["eM"] < 0.2
     assert abs(rep.data["payload_final"] - 1.0) < 0.5
+
+
+def test_payload_bound_never_above_the_arms_moving_mass():
+    # the double pendulum (example-robot-data) has no effort limits (0 in its URDF) and 0.6 kg of links: the
+    # ladder used to keep 10 kg (DCARC eF 0.37 rad, estimate held at the bound); now 0.5 kg, with notes
+    from arc_pin.experiments.run_arm import PAYLOAD_LADDER, arm_setup, moving_mass
+    from arc_pin.robots import load_robot
+
+    pytest.importorskip("example_robot_data")
+    robot = load_robot("double_pendulum", strict=False)
+    mass = moving_mass(robot)
+    assert mass == pytest.approx(sum(robot.model.inertias[i].mass for i in range(1, robot.model.njoints)))
+    _, bound = arm_setup(robot)
+    assert bound <= mass < PAYLOAD_LADDER[0]
+    rep = run(robot, "DCARC", "payload", t_final=3.0, progress=False)
+    d = rep.data
+    assert d["payload_bound"] == bound and d["payload_true"] == 0.5 * bound
+    assert any("effort limit not given" in n for n in d["notes"])
+    assert any("moving mass" in n for n in d["notes"])
+    assert d["verdict"]["ok"], d["verdict"]["reasons"]
+    assert abs(d["payload_final"] - d["payload_true"]) <= 0.1 * d["payload_true"]
+
+
+def test_payload_bound_of_a_heavy_arm_is_not_capped(panda):
+    # the Panda's 16.8 kg of links: the cap does not bind; its bound comes from feasibility and control
+    from arc_pin.experiments.run_arm import moving_mass
+
+    rep = run(panda, "DCARC", "payload", t_final=0.2, progress=False)
+    assert moving_mass(panda) > rep.data["payload_bound"]
+    assert not any("moving mass" in n for n in rep.data["notes"])
