@@ -41,9 +41,13 @@ def friction_rate(robot, q) -> float:
     Some example-robot-data arms carry large viscous friction on links of tiny inertia and no
     armature (xArm7: :math:`B = 2` N·m·s/rad on :math:`1.4\cdot10^{-4}` kg·m²). With
     :math:`\lambda\Delta T \gtrsim 1` the plant needs sub-steps (RK4 is stable for
-    :math:`h\lambda < 2.78`) and compensating the friction at the *measured* velocity, one sample late,
-    is itself an unstable loop. :func:`run` therefore uses ``ceil(λΔT)`` physics sub-steps (at most
-    50) and, when :math:`\lambda\Delta T \ge 0.5`, leaves the friction out of the model of the
+    :math:`h\lambda < 2.78`). Compensating the friction at the *measured* velocity makes the sampled
+    joint look like the inertia :math:`M_{\Delta T} = \Delta T B(I - e^{-M^{-1}B\Delta T})^{-1}`
+    (:math:`\approx B\Delta T` when :math:`\lambda\Delta T \gg 1`, 14× M on the xArm7's joint 7), and the
+    Coulomb term at the measured velocity asks the feedback for :math:`2F_c` at every reversal: neither
+    holds with gains shaped on M (docs/robots.md, "The robot zoo", has the diagnosis). :func:`run`
+    therefore uses ``ceil(λΔT)`` physics sub-steps (at most 50) and, when
+    :math:`\lambda\Delta T \ge 0.5`, leaves the friction out of the model of the
     actual-state laws (ASMC, SLAC: lumped into :math:`\tilde f`, as chapter 7 does); the
     desired-compensation laws keep it, as a feed-forward at :math:`\dot q_d`.
     """
