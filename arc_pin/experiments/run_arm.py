@@ -289,7 +289,9 @@ def _bound_notes(robot, bound: float, given: float | None) -> list[str]:
         and mass < PAYLOAD_LADDER[0]
         and bound == max(m for m in PAYLOAD_LADDER if m <= max(mass, 0.2))
     ):
-        notes.append(f"payload bound {bound:g} kg: capped by the arm's moving mass {mass:.3g} kg")
+        notes.append(
+            f"payload bound {bound:g} kg: bounds above the arm's moving mass ({mass:.3g} kg) not tried"
+        )
     return notes
 
 
