@@ -95,7 +95,7 @@ def rk4_second_order(
     vs = add is None  # a vector space: q ⊕ δ = q + δ, inside the compiled stage
     n = v.shape[0]
     h = dt / 2
-    q2, v2, q3, v3, q4, v4, q5, v5 = (np.empty(n) for _ in range(8))
+    q2, v2, q3, v3, q4, v4, q5, v5 = np.empty((8, n))  # the stages' rows, written by the compiled calls
     a1 = acc(t, q, v)
     _stage(q, v, v, a1, h, vs, q2, v2)
     a2 = acc(t + h, q2 if add is None else add(q, q2), v2)

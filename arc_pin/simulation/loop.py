@@ -490,7 +490,7 @@ def _run(
         # the same guard on every signal: the sum of squares first, entry by entry only if it fails
         ss = 0.0
         for val in sig.values():
-            v = np.ravel(val)
+            v = val.ravel() if type(val) is np.ndarray else np.ravel(val)
             ss += float(v @ v)
         if not (ss <= lim2):
             for key, val in sig.items():
