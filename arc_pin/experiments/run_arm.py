@@ -66,11 +66,13 @@ PAYLOAD_LADDER = (10.0, 5.0, 2.0, 1.0, 0.5, 0.2)
 def moving_mass(robot) -> float:
     """The arm's own moving mass [kg]: the sum of the masses of the bodies its joints carry.
 
-    Pinocchio has merged the fixed links into their parent bodies, so this is every body but the
-    world (a world-fixed base does not count). :func:`arm_setup` never offers a payload bound above it.
+    ``pin.computeTotalMass``: Pinocchio has merged the fixed links into their parent bodies, and the
+    world's body (a world-fixed base) does not count. :func:`arm_setup` never offers a payload bound
+    above it.
     """
-    model = robot.model
-    return float(sum(model.inertias[i].mass for i in range(1, model.njoints)))
+    import pinocchio as pin
+
+    return float(pin.computeTotalMass(robot.model))
 
 
 def arm_setup(robot, seed: int = 0, payload_bound: float | None = None, at_least: float = 0.0):

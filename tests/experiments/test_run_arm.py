@@ -96,9 +96,8 @@ def test_payload_bound_never_above_the_arms_moving_mass():
     pytest.importorskip("example_robot_data")
     robot = load_robot("double_pendulum", strict=False)
     mass = moving_mass(robot)
-    assert mass == pytest.approx(sum(robot.model.inertias[i].mass for i in range(1, robot.model.njoints)))
     _, bound = arm_setup(robot)
-    assert bound <= mass < PAYLOAD_LADDER[0]
+    assert mass < PAYLOAD_LADDER[0] and bound == max(m for m in PAYLOAD_LADDER if m <= mass)
     rep = run(robot, "DCARC", "payload", t_final=3.0, progress=False)
     d = rep.data
     assert d["payload_bound"] == bound and d["payload_true"] == 0.5 * bound
