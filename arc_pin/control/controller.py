@@ -384,8 +384,8 @@ class ARCController(DesiredSamples):
         if self.compensation != "actual":
             self._step_fn = compiled_entry(law.step, *scratch, z, z, tr, np.empty(n))
             return
-        self._ref_fn = compiled_entry(law.reference, *scratch, z, z, tr)
         if self._sl is None:
+            self._ref_fn = compiled_entry(law.reference, *scratch, z, z, tr)
             self._torque_fn = law.torque  # a user's regressor: types vary, use the dispatcher
             self._torque_fn(*scratch, z, tr, self._Y0, self._f00, np.empty(n))
             return

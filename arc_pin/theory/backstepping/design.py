@@ -2,19 +2,9 @@ r"""The symbolic tuning-function backstepping design (3.7)-(3.37), in SymPy.
 
 For a :class:`~arc_pin.theory.backstepping.system.SemiStrictFeedbackSystem`; no number is evaluated here.
 
-Step :math:`i` of the recursion (``1 \le i \le n``), in the original coordinates:
-
-.. math::
-    z_i &= x_i - \alpha_{i-1}, \quad \alpha_0 = x_{1d}, \\
-    \omega_i &= \varphi_i - \sum_{k<i}\frac{\partial\alpha_{i-1}}{\partial x_k}\varphi_k
-      \quad (3.12),(3.22), \qquad \tau_i = \tau_{i-1} + w_i z_i\omega_i, \\
-    h_i &= \theta_M^T|\omega_i| + \delta_i
-      + \sum_{k<i}\Big|\frac{\partial\alpha_{i-1}}{\partial x_k}\Big|\delta_k
-      \quad (3.10),(3.19),(3.33), \\
-    \alpha_i &= -\frac{w_{i-1}}{w_i}z_{i-1} - k_i z_i - h_i\tanh\frac{\kappa h_i z_i}{\varepsilon_i}
-      - \hat\theta_\pi^T\omega_i + \sum_{k<i}\frac{\partial\alpha_{i-1}}{\partial x_k}x_{k+1}
-      + \frac{\partial\alpha_{i-1}}{\partial t} + \frac{\partial\alpha_{i-1}}{\partial\hat\theta}\Gamma\tau_i
-      + \Big(\sum_{k=2}^{i-1} w_k z_k\frac{\partial\alpha_{k-1}}{\partial\hat\theta}\Big)\Gamma\omega_i .
+Step :math:`i` of the recursion (:math:`z_i`, :math:`\omega_i`, :math:`\tau_i`, :math:`h_i`,
+:math:`\alpha_i`, in the original coordinates) is written out in the docstring of
+:mod:`arc_pin.theory.backstepping`; each method below cites its equations.
 
 The symbols: :math:`\hat\theta_\pi` (``P``), the projection derivatives :math:`\pi^{(m)}(\hat\theta)`
 (``D[m-1]``), the reference-filter states :math:`x_{1d}, \dot x_{1d}, \ldots, x_{1d}^{(n)}` (``R``).
