@@ -265,21 +265,22 @@ def full_regressor(
     .. math::
 
         W\,\phi = M(q)\ddot q_r + C(q, \dot q)\dot q_r + G(q)
-            + J_a \odot \ddot q_r + F_v \odot \dot q + F_c \odot \operatorname{sign}(\dot q),
-        \quad W = [Y_{SL},\ \operatorname{diag}(\ddot q_r),\ \operatorname{diag}(\dot q),\
-                   \operatorname{diag}(\operatorname{sign}\dot q)]
+            + J_a \odot \ddot q_r + F_v \odot \dot q_r + F_c \odot \operatorname{sign}(\dot q_r),
+        \quad W = [Y_{SL},\ \operatorname{diag}(\ddot q_r),\ \operatorname{diag}(\dot q_r),\
+                   \operatorname{diag}(\operatorname{sign}\dot q_r)]
 
     for :math:`\phi` of :func:`dynamic_parameters`. ``pin.rnea`` adds the armature term
     :math:`J_a \odot \ddot q` (and ``pin.crba`` adds :math:`J_a` to the diagonal of :math:`M`), so
     :math:`W(q, \dot q, \dot q, \ddot q)\phi` equals ``rnea(q, dq, ddq)`` plus friction. Friction
-    is evaluated at the *actual* velocity argument ``dq`` with the exact sign (sign(0) = 0).
+    is evaluated at the *reference* velocity ``dqr``, with the exact sign (sign(0) = 0), as the
+    law's model takes it (:func:`arc_pin.parameters.map_columns` says why).
 
     Args:
         model: the Pinocchio model.
         data: a ``pin.Data`` of ``model`` (overwritten).
         q: configuration (nq,) [rad].
-        dq: joint velocity (nv,) [rad/s] (argument of C and of the friction).
-        dqr: reference velocity (nv,) [rad/s].
+        dq: joint velocity (nv,) [rad/s] (argument of C).
+        dqr: reference velocity (nv,) [rad/s] (and of the friction).
         ddqr: reference acceleration (nv,) [rad/s²].
         out: optional ``(nv, 10 nb + 3 nv)`` buffer, filled in place and returned (its friction
             and armature blocks must be zero off the diagonal, as a buffer returned before is).
@@ -299,8 +300,8 @@ def full_regressor(
     flat = out.reshape(-1)  # a view (C-contiguous): the diagonals of the three blocks are strided views
     step = ncols + 1
     flat[k : k + nv * step : step] = ddqr
-    flat[k + nv : k + nv + nv * step : step] = dq
-    flat[k + 2 * nv : k + 2 * nv + nv * step : step] = np.sign(dq)
+    flat[k + nv : k + nv + nv * step : step] = dqr
+    flat[k + 2 * nv : k + 2 * nv + nv * step : step] = np.sign(dqr)
     return out
 
 

@@ -119,6 +119,10 @@ class TimingError(SimulationError, ValueError):
     """Sampling periods are inconsistent (physics_dt must divide control_dt exactly, ...)."""
 
 
+class StiffPlantError(TimingError):
+    """The plant's fastest mode needs more integration sub-steps per control period than allowed."""
+
+
 class DivergenceError(SimulationError):
     """The simulated state or a signal became non-finite or exceeded the divergence guard.
 

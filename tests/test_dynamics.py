@@ -122,15 +122,16 @@ def test_full_regressor_armature_and_friction_columns(arm, rng):
         q, dq, dqr, ddqr = _state(m, rng)
         W = full_regressor(m, d, q, dq, dqr, ddqr)
         np.testing.assert_array_equal(W[:, k : k + nv], np.diag(ddqr))
-        np.testing.assert_array_equal(W[:, k + nv : k + 2 * nv], np.diag(dq))
-        np.testing.assert_array_equal(W[:, k + 2 * nv :], np.diag(np.sign(dq)))
+        # friction at the reference velocity (the law's model, parameters.map_columns)
+        np.testing.assert_array_equal(W[:, k + nv : k + 2 * nv], np.diag(dqr))
+        np.testing.assert_array_equal(W[:, k + 2 * nv :], np.diag(np.sign(dqr)))
         M = mass_matrix(m, d, q)  # armature included
         expected = (
             M @ ddqr
             + coriolis_matrix(m, d, q, dq) @ dqr
             + gravity(m, d, q)
-            + m.damping * dq
-            + m.friction * np.sign(dq)
+            + m.damping * dqr
+            + m.friction * np.sign(dqr)
         )
         np.testing.assert_allclose(W @ phi, expected, atol=1e-10)
         # with the actual velocity as reference, W phi is rnea (armature included) + friction

@@ -27,13 +27,13 @@ def _plant(robot):
 
 
 def _dynamics(m, d, q, dq, dqr, ddqr):
-    """M q̈r + C(q, q̇) q̇r + G + friction at q̇ (armature inside crba's M)."""
+    """M q̈r + C(q, q̇) q̇r + G + friction at q̇r (armature inside crba's M)."""
     return (
         mass_matrix(m, d, q) @ ddqr
         + coriolis_matrix(m, d, q, dq) @ dqr
         + pin.computeGeneralizedGravity(m, d, q)
-        + m.damping * dq
-        + m.friction * np.sign(dq)
+        + m.damping * dqr
+        + m.friction * np.sign(dqr)
     )
 
 
@@ -178,7 +178,31 @@ def test_friction_space_columns_and_nonnegative_bounds(scara, rng):
     d = m.createData()
     q, dq, dqr, ddqr = next(_states(m, rng, 1))
     _, Y = space.regressor(m, d, q, dq, dqr, ddqr)
-    np.testing.assert_array_equal(Y, np.hstack([np.diag(dq), np.diag(np.sign(dq))]))
+    np.testing.assert_array_equal(Y, np.hstack([np.diag(dqr), np.diag(np.sign(dqr))]))
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_the_models_friction_error_is_dissipative_along_sigma(request, name, rng):
+    """The plant's friction at the true q̇ minus the model's at q̇r opposes σ = q̇ − q̇r, per joint.
+
+    The term the law leaves to its Lyapunov derivative (7.25), −σᵀ(F(q̇) − F(q̇r)), is then ≤ 0
+    (parameters.map_columns). The plant's friction is PinocchioPlant.friction_torque, the law's model
+    f0 + Y θ at the true θ minus the rigid-body part M q̈r + C q̇r + G.
+    """
+    from arc_pin.simulation.plants.pinocchio import PinocchioPlant
+
+    robot = _plant(request.getfixturevalue(name))
+    m = robot.model
+    d = m.createData()
+    plant = PinocchioPlant(robot)
+    space = make_parameter_space(robot, "friction")
+    for q, dq, dqr, ddqr in _states(m, rng, 8):
+        f0, Y = space.regressor(m, d, q, dq, dqr, ddqr)
+        rigid = mass_matrix(m, d, q) @ ddqr + coriolis_matrix(m, d, q, dq) @ dqr
+        model_friction = f0 + Y @ space.nominal - rigid - pin.computeGeneralizedGravity(m, d, q)
+        residual = plant.friction_torque(dq) - model_friction
+        assert np.all((dq - dqr) * residual >= -1e-9), (dq - dqr) * residual
+        assert np.max(np.abs(residual)) > 0.1  # the two velocities differ: a real residual
 
 
 def test_value_object_is_read_only_and_with_bounds_copies(scara):

@@ -67,7 +67,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -82,6 +82,9 @@ from arc_pin.control.robust import BoundaryLayer, ModifiedBoundaryLayer, NoRobus
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError, ShapeError, TrajectoryError
 from arc_pin.parameters import ParameterSpace, SpaceRegressor
+
+if TYPE_CHECKING:
+    from arc_pin.control.defaults import HoldDesign
 
 __all__ = ["ARCController", "as_gain_matrix", "COMPENSATIONS", "ADAPTATIONS", "Regressor"]
 
@@ -257,6 +260,10 @@ class ARCController(DesiredSamples):
         if not (math.isfinite(gamma5) and gamma5 >= 0):
             raise GainError(f"gamma5 must be finite and >= 0; got {gamma5}")
         self.gamma5 = float(gamma5)
+        #: the :class:`~arc_pin.control.defaults.HoldDesign` of a DCRC(I) built by
+        #: :func:`~arc_pin.control.presets.make_controller` with default gains (its predicted final
+        #: error and what limited it); None otherwise
+        self.hold_design: HoldDesign | None = None
         self.f_c = None if f_c is None else np.asarray(f_c, dtype=float)
         if self.f_c is not None and (self.f_c.shape != (n,) or not np.all(np.isfinite(self.f_c))):
             raise GainError(f"f_c must be a finite vector of shape ({n},); got {f_c!r}")

@@ -441,7 +441,7 @@ def torque_sl(codes, blob, x, dq, tr, Ya, Yb, u):
     _, ABd, box, joint, Ks, T, sc = spec_views(codes, blob)
     w, th, gx, y, ref, st = state_views(codes, x)
     Ya -= Yb  # in place, no temporary
-    f0, Y = map_columns(Ya, dq, ref[DDQR], codes[N_CODES:], blob[_offsets(codes)[5] + 10 :])
+    f0, Y = map_columns(Ya, ref[DQR], ref[DDQR], codes[N_CODES:], blob[_offsets(codes)[5] + 10 :])
     return _torque(codes, ABd, box, joint, Ks, T, sc, w, th, gx, y, st, dq, tr, Y, f0, u)
 
 

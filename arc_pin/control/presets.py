@@ -88,12 +88,13 @@ belongs to the lumped uncertainty :math:`\tilde f` (the chapter-7 assumption).
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
 from arc_pin._checks import as_gain_matrix, effort_limits
 from arc_pin.control.controller import ARCController
-from arc_pin.control.defaults import SCARA_M11, mean_inertia
+from arc_pin.control.defaults import SCARA_M11, HoldDesign, mean_inertia
 from arc_pin.control.gains import GainAdaptation
 from arc_pin.control.options import FIELD_NAMES, ControllerOptions, from_keywords
 from arc_pin.control.robust import ModifiedBoundaryLayer
@@ -232,8 +233,8 @@ def _holds_mismatch(parts, gains) -> bool:
 
 def _default_inertia(
     name, parts, robot, trajectory, uncertain, report, control_dt, gains, cutoff
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """The gain inertia M_g (and, for DCRC(I), the integrator corners ω_σ per joint [rad/s], else None).
+) -> tuple[np.ndarray, HoldDesign | None]:
+    """The gain inertia M_g (and, for DCRC(I), its :class:`~arc_pin.control.defaults.HoldDesign`, else None).
 
     :func:`~arc_pin.control.defaults.gain_inertia` for every preset; a law that holds the box's
     mismatch without adapting (:func:`_holds_mismatch`) gets
@@ -270,7 +271,7 @@ def _default_inertia(
         headroom=headroom,
         omega0=w,
     )
-    return design.scale * gi.M, design.omega
+    return design.scale * gi.M, design
 
 
 def _joint_gain(name, value, n):
@@ -340,9 +341,10 @@ def make_controller(
     space_for_box = g.get("space", uncertain)
     sampled = as_trajectory(trajectory, n)  # every sample taken for the defaults is checked (time named)
     report = _check_feasible(name, robot, sampled, space_for_box, force)
-    Mbar, omega_hold = _default_inertia(
-        name, parts, robot, sampled, space_for_box, report, control_dt, g, cutoff
-    )
+    Mbar, hold = _default_inertia(name, parts, robot, sampled, space_for_box, report, control_dt, g, cutoff)
+    omega_hold = None if hold is None else hold.omega
+    if hold is not None and hold.notes:
+        warnings.warn(f"{name} on {robot.name}: " + "; ".join(hold.notes), stacklevel=2)
     d = np.diag(Mbar).copy()
     ev = np.linalg.eigvalsh(Mbar)
     dmax, dmin = float(ev[-1]), float(ev[0])
@@ -520,7 +522,7 @@ def make_controller(
         lim = effort_limits(robot.effort_limit)
     if g:
         raise GainError(f"gain keyword(s) {sorted(g)} are not used by {name}")
-    return ARCController(
+    ctrl = ARCController(
         n,
         trajectory,
         comp,
@@ -543,3 +545,5 @@ def make_controller(
         torque_limit=lim,
         name=name,
     )
+    ctrl.hold_design = hold  # DCRC(I): the design's predicted residual and notes (None otherwise)
+    return ctrl

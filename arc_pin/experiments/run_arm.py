@@ -9,13 +9,13 @@ r"""One chapter-7 controller on any arm: an unknown payload carried along an exc
   payload, with θ from ``uncertain`` (``"payload"``: θ = m_p, estimate starting at 0 kg;
   ``"links"``: the standard inertial parameters, estimate starting at the payload-free values),
   the default gains (scaled with the arm's inertia, see :mod:`arc_pin.control.presets`) and the
-  model's friction compensated as known when the 1 kHz loop can (see :func:`friction_rate`);
+  model's friction compensated as known, at the reference velocity (see :func:`friction_rate`);
 * the **trajectory** is :func:`~arc_pin.trajectories.exciting_trajectory` (a seeded multi-sine
   feasible at m̄ by construction; persistently exciting for the payload), starting from zero
   tracking error; ``make_controller`` refuses an infeasible run unless ``force``;
 * the report carries a **verdict** (:mod:`arc_pin.verdict`); a diverged run is a failed verdict;
 * ideal sensing (no quantization) at 1 ms, torques saturated at the effort limits; physics
-  sub-steps and the friction model chosen by :func:`friction_rate`.
+  sub-steps from :func:`physics_substeps`.
 
 Gravity acts on these arms (unlike the horizontal SCARA), so the payload enters :math:`G(q)` and
 the estimate is driven mostly by the gravity torque it has to hold.
@@ -23,6 +23,8 @@ the estimate is driven mostly by the gravity torque it has to hold.
 
 from __future__ import annotations
 
+import hashlib
+import threading
 import time
 from pathlib import Path
 
@@ -41,15 +43,10 @@ def friction_rate(robot, q) -> float:
     Some example-robot-data arms carry large viscous friction on links of tiny inertia and no
     armature (xArm7: :math:`B = 2` N·m·s/rad on :math:`1.4\cdot10^{-4}` kg·m²). With
     :math:`\lambda\Delta T \gtrsim 1` the plant needs sub-steps (RK4 is stable for
-    :math:`h\lambda < 2.78`). Compensating the friction at the *measured* velocity makes the sampled
-    joint look like the inertia :math:`M_{\Delta T} = \Delta T B(I - e^{-M^{-1}B\Delta T})^{-1}`
-    (:math:`\approx B\Delta T` when :math:`\lambda\Delta T \gg 1`, 14× M on the xArm7's joint 7), and the
-    Coulomb term at the measured velocity asks the feedback for :math:`2F_c` at every reversal: neither
-    holds with gains shaped on M (docs/robots.md, "The robot zoo", has the diagnosis). :func:`run`
-    therefore uses ``ceil(λΔT)`` physics sub-steps (at most 50) and, when
-    :math:`\lambda\Delta T \ge 0.5`, leaves the friction out of the model of the
-    actual-state laws (ASMC, SLAC: lumped into :math:`\tilde f`, as chapter 7 does); the
-    desired-compensation laws keep it, as a feed-forward at :math:`\dot q_d`.
+    :math:`h\lambda < 2.78`): :func:`physics_substeps`. The law itself is not at risk: its model
+    takes the friction at the reference velocity :math:`\dot q_r`
+    (:func:`arc_pin.parameters.map_columns`), so the friction is always in the model
+    (docs/robots.md, "ASMC on z1 and xArm7").
     """
     import pinocchio as pin
 
@@ -57,6 +54,40 @@ def friction_rate(robot, q) -> float:
     M = symmetric(M)
     B = np.diag(np.asarray(robot.viscous, dtype=float))
     return float(np.max(np.linalg.eigvals(np.linalg.solve(M, B)).real, initial=0.0))
+
+
+#: the most physics sub-steps per control period :func:`physics_substeps` gives
+MAX_SUBSTEPS = 50
+
+
+def physics_substeps(robot, q, control_dt: float) -> int:
+    r"""Physics sub-steps per control period: :math:`\lceil\lambda\Delta T\rceil`, at least 1.
+
+    :math:`\lambda` is :func:`friction_rate` at ``q``; RK4 then steps at :math:`h\lambda \le 1`.
+
+    Raises:
+        StiffPlantError: more than :data:`MAX_SUBSTEPS` would be needed (the joint with the largest
+            :math:`B_{ii}/M_{ii}` is named). A URDF without rotor inertia (armature) on a light link
+            with viscous friction does this (tiago's ``arm_7_joint``: 1 N·m·s/rad on 4e-6 kg·m²).
+    """
+    import pinocchio as pin
+
+    from arc_pin.errors import StiffPlantError
+
+    lam = friction_rate(robot, q)
+    n = int(max(1, np.ceil(lam * control_dt)))
+    if n > MAX_SUBSTEPS:
+        M = pin.crba(robot.model, robot.model.createData(), np.asarray(q, dtype=float))
+        ratio = np.asarray(robot.viscous, dtype=float) / np.diag(M)
+        j = int(np.argmax(ratio))
+        raise StiffPlantError(
+            f"{robot.name}: viscous friction {robot.viscous[j]:g} N·m·s/rad on joint "
+            f"{robot.joint_names[j]!r} with inertia {np.diag(M)[j]:.3g} kg·m² gives a friction rate of "
+            f"{lam:.3g} 1/s; RK4 needs {n} sub-steps per {control_dt * 1e3:g} ms period (h·λ ≤ 1), more "
+            f"than the {MAX_SUBSTEPS} allowed. Give the joints their rotor inertia (armature=, or "
+            f"<dynamics> in the URDF) or lock the joint (lock_joints=[{robot.joint_names[j]!r}])"
+        )
+    return n
 
 
 #: payload bounds [kg] tried from the top by :func:`arm_setup` (the SCARA's 10 kg first)
@@ -98,12 +129,52 @@ def arm_setup(robot, seed: int = 0, payload_bound: float | None = None, at_least
     Without ``payload_bound`` only rungs ``>= at_least`` [kg] are tried (the true payload the box
     must contain); a given ``payload_bound`` is used as it is.
 
+    The result is kept per arm (its dynamic parameters, friction and limits) and arguments, so the
+    three runs of a zoo row or the runs of a sweep search once per process.
+
     Returns:
         ``(trajectory, m̄)``.
 
     Raises:
         InfeasibleError: not even the smallest bound of the ladder (or the given one) is feasible.
     """
+    key = (_fingerprint(robot), int(seed), payload_bound, float(at_least))
+    with _SETUP_LOCK:
+        hit = _SETUP_CACHE.get(key)
+    if hit is None:
+        hit = _arm_setup(robot, seed, payload_bound, at_least)
+        with _SETUP_LOCK:
+            if len(_SETUP_CACHE) >= 32:
+                _SETUP_CACHE.clear()
+            _SETUP_CACHE[key] = hit
+    return hit
+
+
+_SETUP_CACHE: dict = {}
+_SETUP_LOCK = threading.Lock()
+
+
+def _fingerprint(robot) -> str:
+    """A digest of what :func:`arm_setup` reads of an arm: payload site, parameters, friction, limits."""
+    from arc_pin.dynamics import dynamic_parameters
+
+    m = robot.model
+    h = hashlib.sha1(f"{robot.name}|{robot.tip_frame}|{robot.payload_law!r}".encode())
+    for a in (
+        dynamic_parameters(m),
+        robot.viscous,
+        robot.coulomb,
+        robot.effort_limit,
+        robot.velocity_limit,
+        m.lowerPositionLimit,
+        m.upperPositionLimit,
+    ):
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    return h.hexdigest()
+
+
+def _arm_setup(robot, seed, payload_bound, at_least):
+    """:func:`arm_setup` without its cache."""
     from arc_pin.control.defaults import SCARA_M11, gain_inertia
     from arc_pin.errors import InfeasibleError
     from arc_pin.parameters import make_parameter_space
@@ -180,7 +251,7 @@ def run(
         ``verdict`` (``{"ok", "reasons", "checks"}``) and the Result under ``results[controller]``
         (absent if the run diverged).
     """
-    from arc_pin.control.presets import PARTS, _check_name, make_controller
+    from arc_pin.control.presets import PARTS, make_controller
     from arc_pin.errors import DivergenceError
     from arc_pin.parameters import make_parameter_space
     from arc_pin.robots import Robot, load_robot
@@ -193,13 +264,9 @@ def run(
     if payload_mass is None:
         payload_mass = min(2.0, 0.5 * bound)
     plant = nominal.with_payload_mass(payload_mass) if payload_mass else nominal
-    lam = friction_rate(nominal, traj(0.0)[0])
-    n_sub = int(min(50, max(1, np.ceil(lam * control_dt))))
-    # friction at the desired velocity (desired compensation) is pure feed-forward: always model it
-    desired = PARTS[_check_name(controller)]["compensation"] == "desired"
-    include_friction = bool(lam * control_dt < 0.5 or desired)
+    n_sub = physics_substeps(nominal, traj(0.0)[0], control_dt)
     box = {"lower": 0.0, "upper": bound, "nominal": 0.0} if uncertain == "payload" else {}
-    space = make_parameter_space(nominal, uncertain, include_friction=include_friction, **box)
+    space = make_parameter_space(nominal, uncertain, **box)
     ctrl = make_controller(controller, nominal, traj, space, control_dt=control_dt, force=force, **gains)
     if progress:
         print(
@@ -217,7 +284,6 @@ def run(
         "payload_bound": bound,
         "trajectory": {k: v for k, v in traj.info.items() if k != "payload_box"},
         "physics_substeps": n_sub,
-        "friction_compensated": include_friction,
         "notes": _bound_notes(nominal, bound, payload_bound),
     }
     head = (

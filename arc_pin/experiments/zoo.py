@@ -35,11 +35,23 @@ EF_MAX, ESTIMATE_TOL = 0.01, 0.10
 
 #: example-robot-data arms on which DCARC and ASMC track with a correct estimate in the measured
 #: table (docs/robots.md)
-VERIFIED = ("panda", "ur3", "ur5", "ur10", "kinova", "bravo7_no_ee", "double_pendulum", "asr_twodof")
-#: the arms of :data:`VERIFIED` that met the whole acceptance (DCRC(I) too) in the measured table; the
-#: kinova's DCRC(I) ends at 0.0106 rad (docs/robots.md, "The law that does not adapt"). The double
-#: pendulum and asr_twodof pass since the payload bound is capped by the arm's moving mass
-ACCEPTED = ("panda", "ur3", "ur5", "ur10", "bravo7_no_ee", "double_pendulum", "asr_twodof")
+VERIFIED = (
+    "panda",
+    "ur3",
+    "ur5",
+    "ur10",
+    "kinova",
+    "bravo7_no_ee",
+    "xarm7",
+    "z1",
+    "talos_arm",
+    "double_pendulum",
+    "asr_twodof",
+)
+#: the arms of :data:`VERIFIED` that met the whole acceptance (DCRC(I) too) in the measured table. The
+#: kinova's, z1's and talos_arm's DCRC(I) end at 0.011-0.019 rad: its own hold design predicts that
+#: it cannot hold their whole payload box at 1 kHz (docs/robots.md, "The law that does not adapt")
+ACCEPTED = ("panda", "ur3", "ur5", "ur10", "bravo7_no_ee", "xarm7", "double_pendulum", "asr_twodof")
 
 
 def robot_names() -> list[str]:
@@ -58,14 +70,15 @@ def survey(name: str, *, t_final: float = 10.0, controllers=CONTROLLERS) -> dict
         "accepted"}``.
     """
     from arc_pin.errors import ArcPinError
-    from arc_pin.experiments.run_arm import arm_setup, run
+    from arc_pin.experiments.run_arm import arm_setup, physics_substeps, run
     from arc_pin.robots import load_robot
 
     row: dict = {"name": name, "status": "refused"}
     try:
         robot = load_robot(name, strict=False)
         row["nv"] = robot.nv
-        _, bound = arm_setup(robot)
+        traj, bound = arm_setup(robot)
+        physics_substeps(robot, traj(0.0)[0], 1e-3)  # a plant too stiff to integrate is a refusal
     except ArcPinError as exc:
         row.update(error=type(exc).__name__, reason=str(exc).strip().splitlines()[0][:300])
         return row

@@ -14,7 +14,8 @@ The full "physical" parameter vector of a model with :math:`n_b` moving bodies i
 .. math::
 
     f_0 + Y\theta = W\phi_0 + W P\theta
-        = M(q)\ddot q_r + C(q, \dot q)\dot q_r + G(q) + J_a\ddot q_r + F_v\dot q + F_c\,\mathrm{sign}(\dot q),
+        = M(q)\ddot q_r + C(q, \dot q)\dot q_r + G(q) + J_a\ddot q_r + F_v\dot q_r
+          + F_c\,\mathrm{sign}(\dot q_r),
 
 the linear parametrization (7.2) of Yao (1996) (:math:`f_0 = W\phi_0`, :math:`Y = WP`) with
 :math:`\theta \in \Omega_\theta = \{\theta_{\min} \le \theta \le \theta_{\max}\}` (7.4).

@@ -51,14 +51,24 @@ def layout_views(ints, floats):
 
 
 @jit
-def map_columns(Ysl, dq, ddqr, ints, floats):
+def map_columns(Ysl, dqr, ddqr, ints, floats):
     r"""The linear parametrization (7.2) :math:`(f_0, Y)` from the Slotine–Li regressor :math:`Y_{SL}`.
 
     .. math::
         Y = Y_{SL}[:, r]\,P_r + (\text{friction/armature columns}),\qquad
-        f_0 = Y_{SL}\,\phi_{0,rb} + J_{a0}\circ\ddot q_r + F_{v0}\circ\dot q
-            + F_{c0}\circ\mathrm{sign}(\dot q)
+        f_0 = Y_{SL}\,\phi_{0,rb} + J_{a0}\circ\ddot q_r + F_{v0}\circ\dot q_r
+            + F_{c0}\circ\mathrm{sign}(\dot q_r)
 
+    The friction columns are taken at the reference velocity :math:`\dot q_r = \dot q - \sigma`
+    (7.6), like the Coriolis term of :math:`Y_{SL}`, not at the measured :math:`\dot q`. The model
+    error this leaves, :math:`F(\dot q) - F(\dot q_r)` with :math:`F(v) = F_v v + F_c\,\mathrm{sign}(v)`,
+    is dissipative: :math:`\sigma^T(F(\dot q) - F(\dot q_r)) \ge 0` for :math:`F_v, F_c \ge 0`, because
+    :math:`F` is monotone, so it only adds to the :math:`-\sigma^T K_\sigma\sigma` of the Lyapunov
+    derivative (7.25). Its time shape is that of :math:`\dot q_r`, a function of the desired
+    trajectory and the filtered errors, so the law does not push with the old sign of a measured
+    velocity at each reversal, nor close a fast loop through a sampled velocity (docs/robots.md,
+    "ASMC on z1 and xArm7"). For desired compensation (:math:`\dot q_r = \dot q = \dot q_d`) the
+    two are the same.
     with the packed layout ``(ints, floats)`` of a :class:`RegressorLayout` (its
     :meth:`~RegressorLayout.args`, cut by :func:`layout_views`): ``identity`` (:math:`Y = Y_{SL}`),
     ``rows`` :math:`r` and ``P_rows`` :math:`P_r` (the rigid-body rows of :math:`P` that are
@@ -69,7 +79,7 @@ def map_columns(Ysl, dq, ddqr, ints, floats):
     friction/armature rows.
     """
     identity, rows, P_rows, phi0_rb, nominal, tail_kind, tail_joint, P_tail = layout_views(ints, floats)
-    n = dq.shape[0]
+    n = dqr.shape[0]
     p = P_rows.shape[1]
     if identity:
         Y = Ysl.copy() if tail_kind.shape[0] else Ysl
@@ -81,13 +91,13 @@ def map_columns(Ysl, dq, ddqr, ints, floats):
     if nominal[0].any():  # the terms that are identically zero are skipped
         f0 += nominal[0] * ddqr
     if nominal[1].any():
-        f0 += nominal[1] * dq
+        f0 += nominal[1] * dqr
     if nominal[2].any():
-        f0 += nominal[2] * np.sign(dq)
+        f0 += nominal[2] * np.sign(dqr)
     for t in range(tail_kind.shape[0]):
         j = tail_joint[t]
         k = tail_kind[t]
-        s = ddqr[j] if k == 0 else (dq[j] if k == 1 else np.sign(dq[j]))
+        s = ddqr[j] if k == 0 else (dqr[j] if k == 1 else np.sign(dqr[j]))
         Y[j] += s * P_tail[t]
     return f0, Y
 
@@ -166,5 +176,5 @@ class RegressorLayout:
         )
 
     def args(self) -> tuple[np.ndarray, np.ndarray]:
-        """The arguments of :func:`map_columns` after ``(Ysl, dq, ddqr)``: ``(ints, floats)``."""
+        """The arguments of :func:`map_columns` after ``(Ysl, dqr, ddqr)``: ``(ints, floats)``."""
         return self.ints, self.floats

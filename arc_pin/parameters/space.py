@@ -50,7 +50,7 @@ class SpaceRegressor:
         if check:
             q, dq, dqr, ddqr = check_state(self.model, q, dq, dqr, ddqr)
         Ysl = self.slotine_li(q, dq, dqr, ddqr, check=False) if self.layout.needs_rigid_body else self._empty
-        return map_columns(Ysl, dq, ddqr, *self._args)
+        return map_columns(Ysl, dqr, ddqr, *self._args)
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -195,8 +195,8 @@ class ParameterSpace:
 
             f_0 = W(q, \dot q, \dot q_r, \ddot q_r)\,\phi_0,\qquad Y = W(q, \dot q, \dot q_r, \ddot q_r)\,P,
 
-        so that :math:`f_0 + Y\theta = M\ddot q_r + C(q, \dot q)\dot q_r + G + J_a\ddot q_r + F_v\dot q
-        + F_c\,\mathrm{sign}(\dot q)` at :math:`\phi = \phi_0 + P\theta`. Only the rows of ``P`` that
+        so that :math:`f_0 + Y\theta = M\ddot q_r + C(q, \dot q)\dot q_r + G + J_a\ddot q_r + F_v\dot q_r
+        + F_c\,\mathrm{sign}(\dot q_r)` at :math:`\phi = \phi_0 + P\theta`. Only the rows of ``P`` that
         are non-zero are multiplied (a payload space touches 10 columns of :math:`Y_{SL}`).
 
         Args:
@@ -225,7 +225,7 @@ class ParameterSpace:
             Ysl = slotine_li_regressor(model, data, q, dq, dqr, ddqr, check=False)
         else:
             Ysl = np.zeros((self.nv, 0))
-        f0, Y = map_columns(Ysl, dq, ddqr, *L.args())
+        f0, Y = map_columns(Ysl, dqr, ddqr, *L.args())
         if check and not (np.isfinite(f0).all() and np.isfinite(Y).all()):
             raise NonFiniteError(
                 "the regressor (f0, Y) overflowed to non-finite values at finite inputs "

@@ -211,6 +211,10 @@ def position_limits(model) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
+#: samples per block of regressors in :func:`feasibility_report` (bounds its memory on long horizons)
+_BLOCK = 1024
+
+
 def feasibility_report(
     robot, trajectory, space="payload", *, t_final: float = 10.0, dt: float = 0.005
 ) -> FeasibilityReport:
@@ -229,8 +233,9 @@ def feasibility_report(
     """
     import pinocchio as pin
 
-    from arc_pin.dynamics import full_regressor
+    from arc_pin.dynamics import full_regressor, n_phi
     from arc_pin.parameters import make_parameter_space
+    from arc_pin.trajectories import FunctionTrajectory, Trajectory
 
     space = make_parameter_space(robot, space)
     model, data = robot.model, robot.model.createData()
@@ -239,18 +244,27 @@ def feasibility_report(
     phi_c, phi_h = phi0 + P @ (0.5 * (lo + hi)), 0.5 * (hi - lo)
     ts = np.arange(0.0, float(t_final) + 0.5 * dt, dt)
     n = robot.nv
-    tau, speed, pos = np.zeros((ts.size, n)), np.zeros((ts.size, n)), np.zeros((ts.size, n))
+    traj = trajectory if isinstance(trajectory, Trajectory) else FunctionTrajectory(trajectory)
+    if (traj.nq, traj.nv) != (model.nq, n):
+        raise ShapeError(
+            f"trajectory gives qd ({traj.nq},), dqd ({traj.nv},); expected ({model.nq},), ({n},)"
+        )
+    qd, dqd, ddqd = traj.sample(ts)  # one vectorized pass for the closed-form trajectories
+    tau = np.empty((ts.size, n))
+    # W(q_d, q̇_d, q̇_d, q̈_d) per sample into blocks of one buffer, then |W φ_c| + |W P| φ_h per block
+    W = np.zeros((min(ts.size, _BLOCK), n, n_phi(model)))
+    for k0 in range(0, ts.size, _BLOCK):
+        k1 = min(ts.size, k0 + _BLOCK)
+        for k in range(k0, k1):
+            full_regressor(model, data, qd[k], dqd[k], dqd[k], ddqd[k], out=W[k - k0], check=False)
+        Wb = W[: k1 - k0]
+        tau[k0:k1] = np.abs(Wb @ phi_c) + np.abs(Wb @ P) @ phi_h
+    speed = np.abs(dqd)
     q_ref = pin.neutral(model)
-    for k, t in enumerate(ts):
-        qd, dqd, ddqd = (np.asarray(x, dtype=float) for x in trajectory(float(t)))
-        if qd.shape != (model.nq,) or dqd.shape != (n,):
-            raise ShapeError(
-                f"trajectory gives qd {qd.shape}, dqd {dqd.shape}; expected ({model.nq},), ({n},)"
-            )
-        W = full_regressor(model, data, qd, dqd, dqd, ddqd, check=False)
-        tau[k] = np.abs(W @ phi_c) + np.abs(W @ P) @ phi_h
-        speed[k] = np.abs(dqd)
-        pos[k] = pin.difference(model, q_ref, qd)
+    if model.nq == n:  # every joint is revolute or prismatic: the tangent difference is q - q_ref
+        pos = qd - q_ref
+    else:
+        pos = np.array([pin.difference(model, q_ref, qk) for qk in qd]).reshape(ts.size, n)
     ke, ks = tau.argmax(axis=0), speed.argmax(axis=0)
     cols = np.arange(n)
     lower, upper = position_limits(model)

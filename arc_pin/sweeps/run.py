@@ -96,11 +96,11 @@ def _arm(spec: RunSpec):
 
     As :func:`arc_pin.experiments.run_arm.run` builds it (``tests/sweeps/test_run.py`` checks that
     the two give the same run): the exciting trajectory and m̄ of ``arm_setup``, the true payload
-    min(2 kg, m̄/2) by default, physics sub-steps from the friction rate, friction in θ's model when
-    it is slow or compensated at the desired velocity; then ``spec``'s perturbations.
+    min(2 kg, m̄/2) by default, physics sub-steps from the friction rate, the friction in θ's model;
+    then ``spec``'s perturbations.
     """
-    from arc_pin.control.presets import PARTS, make_controller
-    from arc_pin.experiments.run_arm import arm_setup, friction_rate
+    from arc_pin.control.presets import make_controller
+    from arc_pin.experiments.run_arm import arm_setup, physics_substeps
     from arc_pin.parameters import make_parameter_space
     from arc_pin.robots import load_robot
     from arc_pin.simulation.sensors import Sensor
@@ -116,14 +116,11 @@ def _arm(spec: RunSpec):
             viscous=_scaled(spec.friction_scale, nominal.viscous),
             coulomb=_scaled(spec.friction_scale, nominal.coulomb),
         )
-    lam = friction_rate(nominal, traj(0.0)[0])
-    n_sub = int(min(50, max(1, np.ceil(lam * 1e-3))))
-    desired = PARTS[spec.controller]["compensation"] == "desired" if spec.controller in PARTS else False
+    n_sub = physics_substeps(nominal, traj(0.0)[0], 1e-3)
     lower = 0.0 if spec.lower is None else float(spec.lower)
     space = make_parameter_space(
         nominal,
         "payload",
-        include_friction=bool(lam * 1e-3 < 0.5 or desired),
         lower=lower,
         upper=bound,
         nominal=lower,

@@ -79,12 +79,41 @@ def test_cli_run(capsys):
     assert "ASMC on ur5" in capsys.readouterr().out
 
 
-def test_stiff_friction_arm_gets_substeps_and_feedforward_friction():
-    # xArm7 (example-robot-data): viscous friction up to 10 N.m.s/rad on links of ~1e-4 kg.m^2
-    rep = run("xarm7", "DCARC", "payload", t_final=2.0, payload_mass=1.0, out_dir=None, progress=False)
-    assert rep.data["physics_substeps"] > 1 and rep.data["friction_compensated"]
-    assert np.isfinite(rep.data["eM"]) and rep.data["eM"] < 0.2
-    assert abs(rep.data["payload_final"] - 1.0) < 0.5
+def test_stiff_friction_arm_gets_substeps_and_tracks_with_the_actual_state_law():
+    # xArm7 (example-robot-data): viscous friction up to 10 N.m.s/rad and Coulomb 1-2 N.m on links of
+    # ~1e-4 kg.m^2. ASMC compensates it at the reference velocity (parameters.map_columns); at the
+    # measured velocity this run ended at eF = 2.6 rad (docs/robots.md, "ASMC on z1 and xArm7")
+    rep = run("xarm7", "ASMC", "payload", t_final=2.0, payload_mass=0.05, out_dir=None, progress=False)
+    assert rep.data["physics_substeps"] > 1
+    assert rep.data["eM"] < 0.01 and rep.data["eF"] < 0.01, (rep.data["eM"], rep.data["eF"])
+    assert rep.data["verdict"]["ok"], rep.data["verdict"]
+
+
+def test_a_plant_too_stiff_for_the_substep_cap_is_refused_with_the_joint_named():
+    from arc_pin.errors import StiffPlantError
+    from arc_pin.experiments.run_arm import MAX_SUBSTEPS, friction_rate, physics_substeps
+    from arc_pin.robots import load_robot
+
+    robot = load_robot("xarm7")
+    q = pin.neutral(robot.model)
+    lam = friction_rate(robot, q)
+    assert physics_substeps(robot, q, 1e-3) == int(np.ceil(lam * 1e-3)) > 1
+    dt = 2 * MAX_SUBSTEPS / lam  # a period that would need 2 x the cap
+    with pytest.raises(StiffPlantError, match=r"joint 'joint\d'.*needs 10\d sub-steps"):
+        physics_substeps(robot, q, dt)
+
+
+def test_arm_setup_is_kept_per_arm_and_searched_again_when_the_arm_changes():
+    from arc_pin.experiments.run_arm import arm_setup
+    from arc_pin.robots import load_robot
+
+    robot = load_robot("ur5", geometry=False)
+    first = arm_setup(robot)
+    assert arm_setup(load_robot("ur5", geometry=False)) is first  # same arm, same arguments
+    assert arm_setup(robot, seed=1) is not first
+    heavier = load_robot("ur5", geometry=False, viscous=2.0 * robot.viscous + 1.0)
+    again = arm_setup(heavier)
+    assert again is not first and again[0] is not first[0]
 
 
 def test_payload_bound_never_above_the_arms_moving_mass():

@@ -318,6 +318,7 @@ def ctrl4():
     )
 
 
+@pytest.mark.slow  # SymPy builds the four-step recursion in 1-2.5 min: run by .ci/run's `pytest -m slow`
 def test_relative_degree_four_lemma_2_and_lyapunov_decrease(ctrl4):
     from arc_pin.control.projection import SmoothProjectionCk
 

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import pytest
 
-from arc_pin.errors import ArcPinError
 from arc_pin.experiments import zoo
 from arc_pin.experiments.run_arm import run
 
@@ -26,17 +25,12 @@ def test_names_come_from_example_robot_data_itself():
 
 @pytest.mark.parametrize("name", zoo.robot_names())
 def test_every_name_loads_or_is_refused_with_a_documented_named_error(name):
-    from arc_pin.experiments.run_arm import arm_setup
-    from arc_pin.robots import load_robot
-
-    try:
-        robot = load_robot(name, strict=False)
-        arm_setup(robot)
-    except ArcPinError as exc:
-        assert f"`{type(exc).__name__}`" in DOC, f"{type(exc).__name__} is not in docs/robots.md's zoo table"
-        assert str(exc).strip()
+    row = zoo.survey(name, controllers=())  # load, payload box and trajectory, physics sub-steps
+    if row["status"] == "refused":
+        assert f"`{row['error']}`" in DOC, f"{row['error']} is not in docs/robots.md's zoo table"
+        assert row["reason"].strip()
         return
-    assert robot.nv >= 1
+    assert row["nv"] >= 1 and row["payload_bound"] > 0
 
 
 @pytest.mark.parametrize("name", zoo.VERIFIED)
