@@ -4,6 +4,8 @@ The reference (``data/simulate_reference.npz``) was computed once from the code 
 rewrite by ``data/make_reference.py``: three 0.2–0.3 s runs of chapter-7 presets on the SCARA with
 friction, a time- and state-dependent disturbance, RK4 sub-steps, a noisy sensor, smoothed Coulomb
 friction and torque saturation. Every recorded array must agree to 1e-12 (relative to its scale).
+The ``asmc_sensor`` case was rewritten on purpose when the law's friction model changed (the
+actual-state friction at q̇_r, issue 8; see ``make_reference.py``).
 """
 
 from __future__ import annotations

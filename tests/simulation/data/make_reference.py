@@ -3,9 +3,15 @@
 The file was written ONCE, from the code before the one-loop rewrite (issue 9, commit b10a21f), so
 that ``tests/simulation/test_reference.py`` proves the rewrite changed no array beyond 1e-12.
 Re-running this script overwrites the reference with the current code's output (do that only on
-purpose, after a deliberate change of the simulation).
+purpose, after a deliberate change of the simulation); given case names, it rewrites only those
+cases and keeps the others' arrays as they are.
 
-    python tests/simulation/data/make_reference.py
+    python tests/simulation/data/make_reference.py [CASE ...]
+
+Rewritten on purpose since: ``asmc_sensor``, when the actual-state model's friction moved from the
+measured velocity to the reference velocity q̇_r (``parameters.map_columns``, issue 8; ASMC with
+``"payload"`` has the SCARA's friction in its model). The other two cases are still the arrays of
+b10a21f.
 """
 
 from __future__ import annotations
@@ -61,6 +67,17 @@ def arrays(case: str) -> dict[str, np.ndarray]:
 
 
 if __name__ == "__main__":
-    data = {f"{c}/{k}": v for c in CASES for k, v in arrays(c).items()}
-    np.savez_compressed(Path(__file__).with_name("simulate_reference.npz"), **data)
-    print(f"wrote {len(data)} arrays")
+    import sys
+
+    path = Path(__file__).with_name("simulate_reference.npz")
+    cases = sys.argv[1:] or list(CASES)
+    unknown = sorted(set(cases) - set(CASES))
+    if unknown:
+        raise SystemExit(f"unknown cases {unknown}; expected some of {CASES}")
+    data = {}
+    if sys.argv[1:]:  # keep the other cases' arrays as they are
+        with np.load(path, allow_pickle=False) as old:
+            data = {k: old[k] for k in old.files if k.split("/", 1)[0] not in cases}
+    data.update({f"{c}/{k}": v for c in cases for k, v in arrays(c).items()})
+    np.savez_compressed(path, **data)
+    print(f"wrote {len(data)} arrays ({', '.join(cases)} computed now)")
