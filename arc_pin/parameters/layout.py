@@ -59,6 +59,15 @@ def map_columns(Ysl, dqr, ddqr, ints, floats):
         f_0 = Y_{SL}\,\phi_{0,rb} + J_{a0}\circ\ddot q_r + F_{v0}\circ\dot q_r
             + F_{c0}\circ\mathrm{sign}(\dot q_r)
 
+    with the packed layout ``(ints, floats)`` of a :class:`RegressorLayout` (its
+    :meth:`~RegressorLayout.args`, cut by :func:`layout_views`): ``identity`` (:math:`Y = Y_{SL}`),
+    ``rows`` :math:`r` and ``P_rows`` :math:`P_r` (the rigid-body rows of :math:`P` that are
+    non-zero), ``phi0_rb`` (empty when zero), ``nominal`` (3, nv) = the nominal armature, viscous
+    and Coulomb coefficients, and one entry per uncertain friction/armature row of :math:`P`
+    (``tail_kind`` 0 armature, 1 viscous, 2 Coulomb; ``tail_joint``; ``P_tail``). Returns ``f0``
+    (nv,) and ``Y`` (nv, p); ``Y`` is ``Ysl`` itself when the layout is the identity without
+    friction/armature rows.
+
     The friction columns are taken at the reference velocity :math:`\dot q_r = \dot q - \sigma`
     (7.6), like the Coriolis term of :math:`Y_{SL}`, not at the measured :math:`\dot q`. The model
     error this leaves, :math:`F(\dot q) - F(\dot q_r)` with :math:`F(v) = F_v v + F_c\,\mathrm{sign}(v)`,
@@ -69,14 +78,6 @@ def map_columns(Ysl, dqr, ddqr, ints, floats):
     velocity at each reversal, nor close a fast loop through a sampled velocity (docs/robots.md,
     "ASMC on z1 and xArm7"). For desired compensation (:math:`\dot q_r = \dot q = \dot q_d`) the
     two are the same.
-    with the packed layout ``(ints, floats)`` of a :class:`RegressorLayout` (its
-    :meth:`~RegressorLayout.args`, cut by :func:`layout_views`): ``identity`` (:math:`Y = Y_{SL}`),
-    ``rows`` :math:`r` and ``P_rows`` :math:`P_r` (the rigid-body rows of :math:`P` that are
-    non-zero), ``phi0_rb`` (empty when zero), ``nominal`` (3, nv) = the nominal armature, viscous
-    and Coulomb coefficients, and one entry per uncertain friction/armature row of :math:`P`
-    (``tail_kind`` 0 armature, 1 viscous, 2 Coulomb; ``tail_joint``; ``P_tail``). Returns ``f0``
-    (nv,) and ``Y`` (nv, p); ``Y`` is ``Ysl`` itself when the layout is the identity without
-    friction/armature rows.
     """
     identity, rows, P_rows, phi0_rb, nominal, tail_kind, tail_joint, P_tail = layout_views(ints, floats)
     n = dqr.shape[0]

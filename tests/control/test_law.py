@@ -227,3 +227,29 @@ if __name__ == "__main__":  # the subprocess of ``python_runs``
         for k, v in rollout(*case).items():
             runs[f"{_key(case)}|{k}"] = v
     np.savez(sys.argv[1], **runs)
+
+
+@pytest.mark.parametrize("name", ["ASMC", "SLAC"])
+def test_reference_velocity_is_the_measured_velocity_minus_sigma(name):
+    """q̇_r = q̇ − σ (7.6) for the actual-state laws: the velocity of their friction columns.
+
+    parameters.map_columns takes the friction at q̇_r; its error F(q̇) − F(q̇_r) is dissipative along
+    σ only because σ is exactly q̇ − q̇_r.
+    """
+    from arc_pin.control import law
+    from arc_pin.control.presets import PARTS, make_controller
+    from arc_pin.robots import load_robot
+    from arc_pin.trajectories import chapter7_trajectory
+
+    robot, traj = load_robot("ucb_nsk_scara"), chapter7_trajectory()
+    c = make_controller(name, robot, traj, force=True)
+    assert PARTS[name]["compensation"] == "actual"
+    q0, dq0, _ = traj(0.0)
+    c.reset(0.0, q0, dq0)
+    rng = np.random.default_rng(4)
+    for k in range(1, 40):
+        qd, dqd, _ = traj(k * 1e-3)
+        q, dq = qd + 1e-3 * rng.standard_normal(2), dqd + 1e-2 * rng.standard_normal(2)
+        c.step(k * 1e-3, q, dq)
+        st = c.law_state
+        np.testing.assert_allclose(dq - st.ref[law.DQR], st.y[:2], atol=1e-12)
