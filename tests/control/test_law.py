@@ -221,14 +221,6 @@ def test_measurement_and_vector_forms_agree(scara):
         np.testing.assert_array_equal(a.step(k * 1e-3, q, dq), b.step(k * 1e-3, Measurement(q, dq, None)))
 
 
-if __name__ == "__main__":  # the subprocess of ``python_runs``
-    runs = {}
-    for case in CASES:
-        for k, v in rollout(*case).items():
-            runs[f"{_key(case)}|{k}"] = v
-    np.savez(sys.argv[1], **runs)
-
-
 @pytest.mark.parametrize("name", ["ASMC", "SLAC"])
 def test_reference_velocity_is_the_measured_velocity_minus_sigma(name):
     """q̇_r = q̇ − σ (7.6) for the actual-state laws: the velocity of their friction columns.
@@ -253,3 +245,11 @@ def test_reference_velocity_is_the_measured_velocity_minus_sigma(name):
         c.step(k * 1e-3, q, dq)
         st = c.law_state
         np.testing.assert_allclose(dq - st.ref[law.DQR], st.y[:2], atol=1e-12)
+
+
+if __name__ == "__main__":  # the subprocess of ``python_runs``
+    runs = {}
+    for case in CASES:
+        for k, v in rollout(*case).items():
+            runs[f"{_key(case)}|{k}"] = v
+    np.savez(sys.argv[1], **runs)
