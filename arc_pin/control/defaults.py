@@ -258,8 +258,6 @@ def plant_samples(robot, trajectory, space, *, t_span: float = 10.0, n_samples: 
     """
     import pinocchio as pin
 
-    from arc_pin._checks import symmetric
-
     robots = [robot]
     if space is not None and getattr(space, "kind", "") == "payload" and float(space.upper[0]) > 0:
         robots.append(robot.with_payload_mass(float(space.upper[0])))

@@ -253,7 +253,14 @@ def _default_inertia(
 
     def inertia(kp):
         return gain_inertia(
-            robot, trajectory, space, rate=k / SCARA_M11, kp=kp, control_dt=control_dt, headroom=headroom
+            robot,
+            trajectory,
+            space,
+            rate=k / SCARA_M11,
+            kp=kp,
+            control_dt=control_dt,
+            velocity_cutoff_hz=cutoff,
+            headroom=headroom,
         )
 
     if not _holds_mismatch(parts, gains):

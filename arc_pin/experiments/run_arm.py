@@ -297,7 +297,7 @@ def run(
         data["verdict"] = v.to_dict()
         data["wall_s"] = time.perf_counter() - wall
         return Report(name=NAME, text=head + "\n  FAILED: " + "; ".join(v.reasons), data=data, results={})
-    lines = [head, *[f"  note: {n}" for n in _bound_notes(nominal, bound, payload_bound)]]
+    lines = [head, *[f"  note: {n}" for n in data["notes"]]]
     lines += _index_lines(res, t_final, data)
     if ctrl.p:
         th = res.theta_hat[-1]
@@ -355,7 +355,7 @@ def _bound_notes(robot, bound: float, given: float | None) -> list[str]:
     if (
         given is None
         and mass < PAYLOAD_LADDER[0]
-        and bound == max(m for m in PAYLOAD_LADDER if m <= max(mass, 0.2))
+        and bound == max(m for m in PAYLOAD_LADDER if m <= max(mass, PAYLOAD_LADDER[-1]))
     ):
         notes.append(
             f"payload bound {bound:g} kg: bounds above the arm's moving mass ({mass:.3g} kg) not tried"

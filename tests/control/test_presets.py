@@ -174,3 +174,27 @@ def test_bad_trajectory_and_state(scara):
     c.reset(0.0, np.zeros(2), np.zeros(2))
     with pytest.raises(NonFiniteError):
         c.step(0.001, np.array([np.nan, 0.0]), np.zeros(2))
+
+
+def test_velocity_cutoff_caps_the_default_rates(ur5):
+    # the option used to be accepted and ignored; the rule must keep k λmax(M⁻¹ M_g) ≤ 2π f_c / 5
+    import pinocchio as pin
+
+    from arc_pin._checks import symmetric
+    from arc_pin.experiments.run_arm import arm_trajectory
+
+    traj = arm_trajectory(ur5)
+    cap = 2 * np.pi * 5.0 / 5.0
+    data = ur5.model.createData()
+
+    def fastest(c):  # ASMC: K_sigma = 40 M_g / 3.508, the rule's rate k = 100 / 3.508 (robust term on)
+        return max(
+            2.5
+            * np.linalg.eigvals(
+                np.linalg.solve(symmetric(pin.crba(ur5.model, data, traj(t)[0])), c.K_sigma)
+            ).real.max()
+            for t in np.linspace(0.0, 10.0, 41)
+        )
+
+    assert fastest(make_controller("ASMC", ur5, traj)) > 2 * cap  # the cap binds on this arm
+    assert fastest(make_controller("ASMC", ur5, traj, velocity_cutoff_hz=5.0)) <= cap * (1 + 1e-6)

@@ -2,8 +2,8 @@
 
 The full 10 s table (docs/robots.md) comes from ``arc-pin zoo``; here every name is classified
 (loaded, or refused with a named ArcPinError whose class is in docs/robots.md's table), and the
-verified arms run DCARC for 3 s with the default gains and the payload unknown; the accepted arms
-also run DCRC(I) (no adaptation: the payload is held by the integrator of the hold design) for 3 s.
+verified arms run DCARC and ASMC for 3 s with the default gains and the payload unknown; the accepted
+arms also run DCRC(I) (no adaptation: the payload is held by the integrator of the hold design).
 """
 
 from pathlib import Path
@@ -33,21 +33,20 @@ def test_every_name_loads_or_is_refused_with_a_documented_named_error(name):
     assert row["nv"] >= 1 and row["payload_bound"] > 0
 
 
-@pytest.mark.parametrize("name", zoo.VERIFIED)
-def test_verified_arms_track_and_estimate_with_default_gains(name):
-    rep = run(name, "DCARC", "payload", t_final=3.0, progress=False)
+#: the short runs of the acceptance: DCARC and ASMC on every verified arm, DCRC(I) on the accepted ones
+RUNS = [(c, a) for c in ("DCARC", "ASMC") for a in zoo.VERIFIED] + [("DCRC(I)", a) for a in zoo.ACCEPTED]
+
+
+@pytest.mark.parametrize(("controller", "name"), RUNS, ids=[f"{c}-{a}" for c, a in RUNS])
+def test_zoo_arms_track_with_default_gains(controller, name):
+    # ASMC on z1 and xarm7 ended at 0.62 and 2.6 rad (10 s) while its model took the friction at the
+    # measured velocity; DCRC(I) with the defaults before the hold design (omega_sigma = 20 everywhere)
+    # ended these 3 s at 0.023 (Panda) and 0.022 rad (UR3)
+    rep = run(name, controller, "payload", t_final=3.0, progress=False)
     d = rep.data
     assert d["verdict"]["ok"], d["verdict"]["reasons"]
     assert d["eF"] <= zoo.EF_MAX
-    assert abs(d["payload_final"] - d["payload_true"]) <= 0.25 * d["payload_true"]  # 3 s: not yet Tf
-
-
-@pytest.mark.parametrize("name", zoo.ACCEPTED)
-def test_accepted_arms_hold_the_unknown_payload_without_adaptation(name):
-    # with the defaults before the hold design (omega_sigma = 20 everywhere) the Panda and the UR3 end
-    # these 3 s at 0.023 and 0.022 rad
-    rep = run(name, "DCRC(I)", "payload", t_final=3.0, progress=False)
-    d = rep.data
-    assert d["verdict"]["ok"], d["verdict"]["reasons"]
-    assert d["eF"] <= zoo.EF_MAX
-    assert "payload_final" in d and d["payload_final"] == 0.0  # the estimate never moved: no adaptation
+    if controller == "DCARC":
+        assert abs(d["payload_final"] - d["payload_true"]) <= 0.25 * d["payload_true"]  # 3 s: not yet Tf
+    if controller == "DCRC(I)":
+        assert d["payload_final"] == 0.0  # the estimate never moved: no adaptation
