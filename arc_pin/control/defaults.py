@@ -29,9 +29,10 @@ first) and says so in :attr:`GainInertia.notes`: the arm is then expected to tra
 
 A law that does not adapt θ̂ (DCRC(I)) must also hold the box's mismatch :math:`Y\tilde\theta`:
 :func:`hold_design` sizes its integral stiffness for the quasi-static residual
-:math:`K_I^{-1}\dot Y\tilde\theta` (a scale on :math:`M_g` and per-joint integrator corners), within
-the sampling limit, the effort headroom and a damping floor of the loop linearized at both payload
-vertices (:func:`loop_poles`, :func:`plant_samples`).
+:math:`K_I^{-1}\dot Y\tilde\theta` (a scale on :math:`M_g`, per-joint integrator corners and per-joint
+stiffness), within the sampling limit :data:`HOLD_SAMPLING` of the 1 kHz loop, the effort headroom and
+a damping floor of the sampled loop linearized at both payload vertices (:func:`sampled_loop_poles`,
+:func:`plant_samples`).
 """
 
 from __future__ import annotations
@@ -52,11 +53,20 @@ __all__ = [
     "mean_inertia",
     "mismatch_rate",
     "plant_samples",
+    "sampled_loop_poles",
+    "zoh_samples",
+    "HOLD_SAMPLING",
     "SCARA_M11",
 ]
 
 #: SCARA joint-1 inertia M11(0) [kg·m²] that the §7.4.2 gains were tuned for.
 SCARA_M11 = 3.508
+
+#: Closed-loop rates of a law that must hold the box's mismatch without adapting (DCRC(I)) stay below
+#: this fraction of the sampling frequency ω_s = 2π/ΔT [-]: ω_s/20 = 314 1/s at 1 kHz, the low end of
+#: the 20–40 × bandwidth rule for sampled-data control (Franklin, Powell & Workman, *Digital Control
+#: of Dynamic Systems*, 3rd ed., §11.2). Every other default keeps 0.2/ΔT (ω_s/31).
+HOLD_SAMPLING = 1.0 / 20.0
 
 
 @dataclass(frozen=True)
@@ -112,6 +122,11 @@ def _samples(robot, trajectory, space, t_span: float, n_samples: int):
     return Ms, s
 
 
+def sigma_rate(Ms, Mg, rate: float) -> float:
+    r"""The fastest σ-rate :math:`k\,\max_t \lambda_{max}(M(q_d(t))^{-1} M_g)` [1/s] over ``Ms`` (N, n, n)."""
+    return rate * float(np.linalg.eigvals(np.linalg.solve(Ms, Mg)).real.max())
+
+
 def gain_inertia(
     robot,
     trajectory,
@@ -160,9 +175,10 @@ def gain_inertia(
             )
         delta = np.minimum(delta, cap)
 
+    Mstack = np.stack(Ms)
+
     def fastest(d):
-        Mg = Mbar + np.diag(d)
-        return rate * max(float(np.linalg.eigvals(np.linalg.solve(M, Mg)).real.max()) for M in Ms)
+        return sigma_rate(Mstack, Mbar + np.diag(d), rate)
 
     c, lo, hi = 1.0, 0.0, 1.0
     if fastest(delta) > r_max:
@@ -199,6 +215,8 @@ class HoldDesign:
             damping_floor: the floor it was held to [-].
         fastest_pole: the largest :math:`|s|` of the linearized loop [1/s].
         notes: what could not be met.
+        M: the gain inertia the law takes [kg·m²]: c M_g with the raised diagonal entries of step 3.
+        rate_limit: the sampling limit the design kept [1/s].
     """
 
     scale: float
@@ -209,6 +227,8 @@ class HoldDesign:
     damping_floor: float
     fastest_pole: float
     notes: tuple[str, ...]
+    M: np.ndarray
+    rate_limit: float
 
 
 def integrator_loop(Mg, rate: float, omega, q_rate: float):
@@ -245,6 +265,46 @@ def loop_poles(samples, K, KP, KI) -> tuple[float, float]:
         Mi = np.linalg.inv(M)
         A = np.block([[Z, eye, Z], [Z, Z, eye], [-Mi @ KI, -Mi @ (KP + S), -Mi @ (K + D)]])
         ev = np.linalg.eigvals(A)
+        zeta = min(zeta, float((-ev.real / np.abs(ev)).min()))
+        fast = max(fast, float(np.abs(ev).max()))
+    return zeta, fast
+
+
+def zoh_samples(samples, control_dt: float) -> list:
+    r"""``(Φ, Γ)`` per ``(M, S, D)`` of :func:`plant_samples`: the error dynamics under a held torque.
+
+    The linearized error :math:`x = (z, e, \dot e)`, :math:`z = \int e`, obeys
+    :math:`\dot x = A x + B u` with :math:`M\ddot e + D\dot e + S e = u` (u the feedback torque);
+    over one period of ZOH :math:`x_{k+1} = \Phi x_k + \Gamma u_k` with
+    :math:`[\Phi\ \Gamma] = [I\ 0]\,\exp(\Delta T [A\ B; 0\ 0])` (the exact discretization;
+    the gains do not enter, so it is formed once per sample).
+    """
+    from scipy.linalg import expm
+
+    out = []
+    for M, S, D in samples:
+        n = M.shape[0]
+        Z, eye, Mi = np.zeros((n, n)), np.eye(n), np.linalg.inv(M)
+        A = np.block([[Z, eye, Z], [Z, Z, eye], [Z, -Mi @ S, -Mi @ D]])
+        E = expm(control_dt * np.block([[A, np.vstack([Z, Z, Mi])], [np.zeros((n, 4 * n))]]))
+        out.append((E[: 3 * n, : 3 * n], E[: 3 * n, 3 * n :]))
+    return out
+
+
+def sampled_loop_poles(zoh, K, KP, KI, control_dt: float) -> tuple[float, float]:
+    r""":func:`loop_poles` of the **sampled** loop (``zoh`` from :func:`zoh_samples`).
+
+    The feedback :math:`u_k = -(K_I z_k + K_P e_k + K\dot e_k)` is computed at each sample and held
+    for ΔT.
+
+    The poles of :math:`\Phi - \Gamma [K_I\ K_P\ K]` are mapped back by :math:`s = \ln z / \Delta T`,
+    so damping and :math:`|s|` compare with the continuous loop's, and the sampling's phase lag (half
+    a period of ZOH) is in them.
+    """
+    F = np.hstack([KI, KP, K])
+    zeta, fast = np.inf, 0.0
+    for Phi, Gam in zoh:
+        ev = np.log(np.linalg.eigvals(Phi - Gam @ F).astype(complex)) / control_dt
         zeta = min(zeta, float((-ev.real / np.abs(ev)).min()))
         fast = max(fast, float(np.abs(ev).max()))
     return zeta, fast
@@ -300,6 +360,8 @@ def hold_design(
     omega0: float = 20.0,
     q_rate: float = 1e5 / SCARA_M11,
     target: float = 0.01,
+    control_dt: float = 1e-3,
+    velocity_cutoff_hz: float | None = None,
     zeta_floor: float = 0.4,
     error_scale: float = 0.02,
     step: float = 1.15,
@@ -315,7 +377,8 @@ def hold_design(
     :math:`r_i = \max_t \sum_j |K_I^{-1}\dot Y(t)|_{ij}\,\tilde\theta_j` with :math:`\tilde\theta` =
     ``theta_tilde`` (the worst distance of θ̂ to the box). :math:`K_I` grows exactly ∝ c for
     M_g → c M_g and with :math:`\omega_\sigma^2`. Starting from :math:`\omega_\sigma = \omega_0` on
-    every joint:
+    every joint, with the sampling limit :math:`r_{max}` = :data:`HOLD_SAMPLING` · 2π/ΔT (and a
+    fifth of the velocity filter's cut-off [rad/s] when there is one):
 
     1. ``inertia(kp)`` (:func:`gain_inertia` at :math:`k_p = 2\omega_\sigma` per joint) gives M_g;
        it is **scaled** by the smallest c ≥ 1 with :math:`\sum_i r_i \le` ``target``, within the
@@ -323,15 +386,20 @@ def hold_design(
        :math:`2\omega_i k c M_{g,ii}` · ``error_scale`` within ``headroom``, as in :func:`gain_inertia`);
     2. while :math:`\sum_i r_i` > ``target``, the **integrator corners** are raised by ``step``:
        all at once, or else that of one joint, the largest :math:`r_i` first (and 1 redone), the
-       first move for which every pole of the linearized loop along the
-       trajectory (:func:`loop_poles`) keeps a damping ratio of at least min(``zeta_floor``, the
-       damping at :math:`\omega_0`), its largest :math:`|s|` stays below :math:`r_{max}`,
-       :math:`\omega_i \le r_{max}/4`, the raised joints' proportional torque fits their headroom
-       and :math:`\sum_i r_i` decreases.
-       It stops when no move is admissible.
+       first move for which every pole of the sampled loop linearized along the
+       trajectory (:func:`sampled_loop_poles`) keeps a damping ratio of at least the floor, its
+       largest :math:`|s|` stays below :math:`r_{max}`, :math:`\omega_i \le r_{max}/4`, the raised
+       joints' proportional torque fits their headroom and :math:`\sum_i r_i` decreases;
+    3. while :math:`\sum_i r_i` > ``target``, **one diagonal entry** of c M_g (the stiffness of one
+       joint: :math:`K, K_P, K_I` all scale with it) is raised by ``step``, the largest
+       :math:`r_i` first, under the same damping, pole and headroom checks and the σ-rate
+       :math:`k\max_t\lambda_{max}(M^{-1}M_g) \le r_{max}`. Raising a diagonal keeps M_g s.p.d.
 
-    ``zeta_floor`` = 0.4 is the damping of the §7.4.2 SCARA loop at its own inertia (poles at
-    −17.8 ± 38.8j and −10 1/s). Adaptive laws do not need this: θ̃ → 0 removes d.
+    Each step stops when no move is admissible. The damping floor is min(``zeta_floor``, the
+    damping of the default gains: c = 1, :math:`\omega_\sigma = \omega_0`), so the design never
+    leaves the loop less damped than the gains every adaptive preset runs with. ``zeta_floor`` = 0.4
+    is the damping of the §7.4.2 SCARA loop at its own inertia (poles at −17.8 ± 38.8j and −10 1/s).
+    Adaptive laws do not need any of this: θ̃ → 0 removes d.
 
     Returns:
         ``(design, gi)``: the :class:`HoldDesign` and the :class:`GainInertia` at its ω_σ (unscaled).
@@ -341,6 +409,14 @@ def hold_design(
     Yd = mismatch_rate(robot, trajectory, space, t_span=t_span).transpose(1, 0, 2)  # (n, N, p)
     th = np.abs(np.asarray(theta_tilde, dtype=float))
     hr = np.full(n, np.inf) if headroom is None else np.asarray(headroom, dtype=float)
+    zoh = zoh_samples(Ms, control_dt)
+    Mq = np.stack([M for M, _, _ in Ms])
+    rmax = HOLD_SAMPLING * 2.0 * np.pi / control_dt
+    if velocity_cutoff_hz:
+        rmax = min(rmax, 2.0 * np.pi * velocity_cutoff_hz / 5.0)
+
+    def poles(Mg, w):
+        return sampled_loop_poles(zoh, *integrator_loop(Mg, rate, w, q_rate), control_dt)
 
     def residual(Mg, w):
         KI = integrator_loop(Mg, rate, w, q_rate)[2]
@@ -353,18 +429,17 @@ def hold_design(
         r1 = residual(gi.M, w)  # at c = 1; the residual is exactly ∝ 1/c
         with np.errstate(divide="ignore"):
             cap = min(
-                gi.rate_limit / max(gi.fastest_rate, 1e-12),
+                rmax / max(gi.fastest_rate, 1e-12),
                 float(np.min(hr / (2 * w * rate * d * error_scale))),
             )
         c = float(np.clip(r1.sum() / target, 1.0, max(1.0, cap)))
-        zeta, fast = loop_poles(Ms, *integrator_loop(c * gi.M, rate, w, q_rate))
+        zeta, fast = poles(c * gi.M, w)
         fits = 2.0 * w * rate * c * d * error_scale <= np.maximum(hr, 2.0 * omega0 * rate * d * error_scale)
         return dict(w=w, gi=gi, c=c, r=r1 / c, zeta=zeta, fast=fast, fits=fits, asks=r1.sum() / target)
 
     cur = evaluate(np.full(n, float(omega0)))
     r0 = float(cur["r"].sum() * cur["c"])
-    floor = min(zeta_floor, cur["zeta"])
-    rmax = cur["gi"].rate_limit
+    floor = min(zeta_floor, poles(cur["gi"].M, cur["w"])[0])  # the default gains' damping
     while cur["r"].sum() > target:
         order = np.argsort(-cur["r"])
         for move in [None, *order]:  # every corner at once, then one joint, the worst first
@@ -385,15 +460,33 @@ def hold_design(
                 break
         else:
             break
+    gi, w = cur["gi"], cur["w"]
+    Mg, r, zeta, fast = cur["c"] * gi.M, cur["r"], cur["zeta"], cur["fast"]
+    fit = np.maximum(hr, 2.0 * omega0 * rate * np.diag(gi.M) * error_scale)
+    while r.sum() > target:  # 3. one joint's stiffness, the worst first
+        for i in np.argsort(-r):
+            M2 = Mg.copy()
+            M2[i, i] *= step
+            if 2.0 * w[i] * rate * M2[i, i] * error_scale > fit[i] or sigma_rate(Mq, M2, rate) > rmax:
+                continue
+            r2 = residual(M2, w)
+            if r2.sum() >= r.sum():
+                continue
+            z2, f2 = poles(M2, w)
+            if z2 >= floor - 1e-3 and f2 <= rmax:
+                Mg, r, zeta, fast = M2, r2, z2, f2
+                break
+        else:
+            break
     notes = []
     if cur["asks"] > cur["c"]:
         notes.append(
             f"sampling/effort limit the gain scale to {cur['c']:.2f} (the residual asks {cur['asks']:.2f})"
         )
-    if cur["r"].sum() > target:
+    if r.sum() > target:
         notes.append(
-            f"predicted residual {cur['r'].sum():.4f} rad at the worst θ̃ stays above {target:g} rad: "
-            f"damping (≥ {floor:.2f}), sampling and effort headroom limit the integrator corners"
+            f"predicted residual {r.sum():.4f} rad at the worst θ̃ stays above {target:g} rad: damping "
+            f"(≥ {floor:.2f}), sampling ({rmax:.0f} 1/s) and effort headroom limit the corners and stiffness"
         )
-    design = HoldDesign(cur["c"], cur["w"], cur["r"], r0, cur["zeta"], floor, cur["fast"], tuple(notes))
-    return design, cur["gi"]
+    design = HoldDesign(cur["c"], w, r, r0, zeta, floor, fast, tuple(notes), Mg, rmax)
+    return design, gi

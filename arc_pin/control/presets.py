@@ -68,10 +68,11 @@ its extreme eigenvalues :math:`\underline m = \lambda_{min}(\bar M)`,
 * **DCRC(I)** (desired compensation, no adaptation, integrator) must hold the whole mismatch
   :math:`Y\tilde\theta` of the box with its fixed :math:`\hat\theta`: its quasi-static error is
   :math:`K_I^{-1}\dot Y\tilde\theta`. :func:`arc_pin.control.defaults.hold_design` scales
-  :math:`\bar M` by c ≥ 1 (within the sampling limit and the effort headroom) and raises the
+  :math:`\bar M` by c ≥ 1 (within the sampling limit ω_s/20 and the effort headroom), raises the
   integrator corners :math:`\omega_\sigma` per joint (:math:`k_p = 2\omega_\sigma`,
-  :math:`k_i = \omega_\sigma^2`), as long as the linearized loop at both payload vertices stays as
-  damped as min(0.4, its damping at 20 rad/s). Any of ``omega_sigma``, ``kp``, ``ki``,
+  :math:`k_i = \omega_\sigma^2`), then single joints' stiffness, as long as the sampled loop
+  linearized at both payload vertices stays as damped as min(0.4, the default gains' damping).
+  Any of ``omega_sigma``, ``kp``, ``ki``,
   ``compensator``, ``K_sigma``, ``Ks``, ``K_x``, ``Q_sigma``, ``robust`` turns this off.
 
 Why matrices: gains proportional to the *diagonal* of :math:`M` are not enough on arms with nearly
@@ -277,8 +278,10 @@ def _default_inertia(
         theta_tilde=np.maximum(upper - theta0, theta0 - lower),
         headroom=headroom,
         omega0=w,
+        control_dt=control_dt,
+        velocity_cutoff_hz=cutoff,
     )
-    return design.scale * gi.M, design
+    return design.M, design
 
 
 def _joint_gain(name, value, n):

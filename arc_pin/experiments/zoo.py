@@ -48,10 +48,9 @@ VERIFIED = (
     "double_pendulum",
     "asr_twodof",
 )
-#: the arms of :data:`VERIFIED` that met the whole acceptance (DCRC(I) too) in the measured table. The
-#: kinova's, z1's and talos_arm's DCRC(I) end at 0.011-0.019 rad: its own hold design predicts that
-#: it cannot hold their whole payload box at 1 kHz (docs/robots.md, "The law that does not adapt")
-ACCEPTED = ("panda", "ur3", "ur5", "ur10", "bravo7_no_ee", "xarm7", "double_pendulum", "asr_twodof")
+#: the arms of :data:`VERIFIED` that met the whole acceptance (DCRC(I) too) in the measured table: all
+#: of them since DCRC(I)'s hold design checks its sampled loop at up to ω_s/20 (docs/robots.md)
+ACCEPTED = VERIFIED
 
 
 def robot_names() -> list[str]:

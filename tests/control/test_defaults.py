@@ -99,7 +99,7 @@ def test_hold_residual_equals_an_independent_quasi_static_oracle(ur3_case, ur3_h
 
     robot, traj, space = ur3_case
     design, gi = ur3_hold
-    n, w, Mg = robot.nv, design.omega, design.scale * gi.M
+    n, w, Mg = robot.nv, design.omega, design.M
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.diag(w**2), -np.diag(2 * w)]])
     P = solve_continuous_lyapunov(A.T, -(1e5 / 3.508) * np.kron(np.eye(2), Mg))
     KI = RATE * Mg @ np.diag(w**2) + P[n:, :n]
@@ -118,17 +118,51 @@ def test_hold_residual_equals_an_independent_quasi_static_oracle(ur3_case, ur3_h
 def test_hold_design_lowers_the_residual_within_the_sampling_and_damping_limits(ur3_case, ur3_hold):
     robot, traj, _ = ur3_case
     design, gi = ur3_hold
+    assert design.rate_limit == pytest.approx(2 * np.pi / 20e-3)  # omega_s / 20 at 1 kHz: 314 1/s
     assert design.residual.sum() < 0.5 * design.residual_default  # the UR3 needs it: 0.106 rad at 5 kg
-    assert design.scale >= 1.0 and np.all(design.omega >= 20.0) and np.all(design.omega <= 50.0)
+    assert design.scale >= 1.0 and np.all(design.omega >= 20.0)
+    assert np.all(design.omega <= design.rate_limit / 4)
     assert design.damping >= design.damping_floor - 1e-3
-    # sampling: k c max_t lambda_max(M^-1 M_g) on a finer grid than the rule's own
+    # step 3 only raises diagonal entries of c M_g: the off-diagonal couplings stay, M_g stays s.p.d.
+    off = ~np.eye(robot.nv, dtype=bool)
+    np.testing.assert_array_equal(design.M[off], (design.scale * gi.M)[off])
+    assert np.all(np.diag(design.M) >= np.diag(design.scale * gi.M)) and np.linalg.eigvalsh(design.M)[0] > 0
+    # sampling: k max_t lambda_max(M^-1 M_g) on a finer grid than the rule's own
     data0 = robot.model.createData()
     fastest = 0.0
     for t in np.linspace(0.0, 10.0, 157):
         M = pin.crba(robot.model, data0, traj(t)[0])
         M = np.triu(M) + np.triu(M, 1).T
-        fastest = max(fastest, RATE * design.scale * np.linalg.eigvals(np.linalg.solve(M, gi.M)).real.max())
-    assert fastest <= 200.0 * 1.02
+        fastest = max(fastest, RATE * np.linalg.eigvals(np.linalg.solve(M, design.M)).real.max())
+    assert fastest <= design.rate_limit * 1.02
+
+
+def test_sampled_loop_poles_equal_scipys_zoh_discretization():
+    # the sampled loop of a 2-joint plant, discretized by scipy.signal.cont2discrete (an independent ZOH)
+    from scipy.signal import cont2discrete
+
+    from arc_pin.control.defaults import integrator_loop, sampled_loop_poles, zoh_samples
+
+    rng = np.random.default_rng(3)
+    A0 = rng.normal(size=(2, 2))
+    M = A0 @ A0.T + np.eye(2)
+    S, D = np.array([[-3.0, 1.0], [0.5, 2.0]]), np.diag([0.4, 0.1])
+    K, KP, KI = integrator_loop(M, 45.6, np.array([20.0, 35.0]), 1e5 / 3.508)
+    dt = 1e-3
+    Mi, Z, eye = np.linalg.inv(M), np.zeros((2, 2)), np.eye(2)
+    A = np.block([[Z, eye, Z], [Z, Z, eye], [Z, -Mi @ S, -Mi @ D]])
+    Phi, Gam, *_ = cont2discrete((A, np.vstack([Z, Z, Mi]), np.eye(6), np.zeros((6, 2))), dt, method="zoh")
+    s = np.log(np.linalg.eigvals(Phi - Gam @ np.hstack([KI, KP, K])).astype(complex)) / dt
+    zeta, fast = sampled_loop_poles(zoh_samples([(M, S, D)], dt), K, KP, KI, dt)
+    assert zeta == pytest.approx(float((-s.real / np.abs(s)).min()), rel=1e-9)
+    assert fast == pytest.approx(float(np.abs(s).max()), rel=1e-9)
+    # and the sampled loop tends to the continuous one as the period shrinks
+    from arc_pin.control.defaults import loop_poles
+
+    zc, fc = loop_poles([(M, S, D)], K, KP, KI)
+    z6, f6 = sampled_loop_poles(zoh_samples([(M, S, D)], 1e-6), K, KP, KI, 1e-6)
+    assert z6 == pytest.approx(zc, abs=1e-4) and f6 == pytest.approx(fc, rel=1e-4)
+    assert fast > fc  # half a period of ZOH lag makes the sampled loop's fastest pole faster
 
 
 def test_dcrc_i_takes_the_hold_design_and_explicit_gains_switch_it_off(ur3_case):

@@ -105,15 +105,18 @@ def test_default_gains_keep_every_closed_loop_rate_below_the_sampling_limit(ur5)
     from scipy.linalg import solve_continuous_lyapunov
 
     traj = _traj(ur5)
-    c = make_controller("DCRC(I)", ur5, traj, "payload")
-    K = c.K_sigma + c.robust.Ks
+    c = make_controller("DCARC", ur5, traj, "payload")
+    hold = make_controller("DCRC(I)", ur5, traj, "payload")  # holds the box without adapting
     data = ur5.model.createData()
-    fastest = 0.0
+    fastest = {"DCARC": 0.0, "DCRC(I)": 0.0}
     for t in np.linspace(0.0, 10.0, 157):
         M = pin.crba(ur5.model, data, traj(t)[0])
         M = np.triu(M) + np.triu(M, 1).T
-        fastest = max(fastest, np.linalg.eigvals(np.linalg.solve(M, K)).real.max())
-    assert fastest <= 0.2 / 1e-3 * 1.02  # 200 1/s at 1 ms (2 % for the finer grid)
+        for name, ctrl in (("DCARC", c), ("DCRC(I)", hold)):
+            K = ctrl.K_sigma + ctrl.robust.Ks
+            fastest[name] = max(fastest[name], np.linalg.eigvals(np.linalg.solve(M, K)).real.max())
+    assert fastest["DCARC"] <= 0.2 / 1e-3 * 1.02  # 200 1/s at 1 ms (2 % for the finer grid)
+    assert fastest["DCRC(I)"] <= 2 * np.pi / 20e-3 * 1.02  # omega_s / 20 = 314 1/s, the hold design's
     # K_sigma and K_s share one s.p.d. shape (100 : 60 on the SCARA's §7.4.2 ratio)
     np.testing.assert_allclose(60.0 * c.K_sigma, 100.0 * c.robust.Ks, rtol=1e-12)
     assert np.linalg.eigvalsh(c.K_sigma).min() > 0
