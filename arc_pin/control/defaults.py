@@ -63,9 +63,10 @@ __all__ = [
 SCARA_M11 = 3.508
 
 #: Closed-loop rates of a law that must hold the box's mismatch without adapting (DCRC(I)) stay below
-#: this fraction of the sampling frequency ω_s = 2π/ΔT [-]: ω_s/20 = 314 1/s at 1 kHz, the low end of
-#: the 20–40 × bandwidth rule for sampled-data control (Franklin, Powell & Workman, *Digital Control
-#: of Dynamic Systems*, 3rd ed., §11.2). Every other default keeps 0.2/ΔT (ω_s/31).
+#: this fraction of the sampling frequency ω_s = 2π/ΔT [-]: ω_s/20 = 314 1/s at 1 kHz, the low end
+#: of the 20–40 × bandwidth rule for sampled-data control (Franklin, Powell & Workman, *Digital
+#: Control of Dynamic Systems*, 3rd ed., ch. 11 on sample-rate selection). Every other default
+#: keeps 0.2/ΔT (ω_s/31).
 HOLD_SAMPLING = 1.0 / 20.0
 
 

@@ -23,6 +23,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import numpy as np
+
 from arc_pin.experiments.report import Report
 
 NAME = "zoo"
@@ -32,6 +34,9 @@ DESCRIPTION = "every example-robot-data robot: loaded and run with DCARC, ASMC, 
 CONTROLLERS = ("DCARC", "ASMC", "DCRC(I)")
 #: acceptance: eF [rad] and the relative payload-estimate error of DCARC at Tf
 EF_MAX, ESTIMATE_TOL = 0.01, 0.10
+#: the trajectory is a real test: every joint's peak speed reaches this share of its velocity limit
+#: (1 rad/s where none is given), and the most loaded joint this share of its effort limit [-]
+SPEED_MIN, EFFORT_MIN = 1.0 / 3.0, 0.2
 
 #: example-robot-data arms on which DCARC and ASMC track with a correct estimate in the measured
 #: table (docs/robots.md)
@@ -48,6 +53,11 @@ VERIFIED = (
     "double_pendulum",
     "asr_twodof",
 )
+#: arms whose URDF effort limits no trajectory within their velocity limits can load to
+#: :data:`EFFORT_MIN` at the payload bound (``tests/zoo`` checks that even at the full velocity
+#: limits the most loaded joint stays below it): UR3 330/330/150 N·m (the UR10's values),
+#: kinova 40-80 N·m for a 0.5 kg box, asr_twodof 30 N·m on 1.1 kg of links
+LIGHT_LOAD = ("ur3", "kinova", "asr_twodof")
 #: the arms of :data:`VERIFIED` that met the whole acceptance (DCRC(I) too) in the measured table: all
 #: of them since DCRC(I)'s hold design checks its sampled loop at up to ω_s/20 (docs/robots.md)
 ACCEPTED = VERIFIED
@@ -65,12 +75,16 @@ def survey(name: str, *, t_final: float = 10.0, controllers=CONTROLLERS) -> dict
 
     Returns:
         ``{"name", "status": "ran" | "refused", "error", "reason", "nv", "payload_bound",
-        "payload_true", "runs": {controller: {"eF", "payload_final", "verdict_ok", "reasons"}},
-        "accepted"}``.
+        "payload_true", "trajectory": {"speed_fraction", "effort_use"}, "runs": {controller: {"eF",
+        "payload_final", "verdict_ok", "reasons"}}, "accepted", "real_test"}``. ``speed_fraction`` is
+        the least peak speed over the velocity limit, ``effort_use`` the largest worst-case torque
+        over the effort limit (None without effort limits), of the feasibility report over 10 s.
     """
     from arc_pin.errors import ArcPinError
     from arc_pin.experiments.run_arm import arm_setup, physics_substeps, run
+    from arc_pin.parameters import make_parameter_space
     from arc_pin.robots import load_robot
+    from arc_pin.robots.feasibility import feasibility_report
 
     row: dict = {"name": name, "status": "refused"}
     try:
@@ -81,7 +95,14 @@ def survey(name: str, *, t_final: float = 10.0, controllers=CONTROLLERS) -> dict
     except ArcPinError as exc:
         row.update(error=type(exc).__name__, reason=str(exc).strip().splitlines()[0][:300])
         return row
+    space = make_parameter_space(robot, "payload", lower=0.0, upper=bound, nominal=0.0)
+    feas = feasibility_report(robot, traj, space, t_final=10.0, dt=0.005)
+    use = np.asarray(feas.effort_use, dtype=float)
     row.update(status="ran", payload_bound=bound, runs={})
+    row["trajectory"] = {
+        "speed_fraction": float(np.min(feas.speed_peak / np.nan_to_num(feas.velocity_limit, nan=1.0))),
+        "effort_use": float(np.nanmax(use)) if np.any(np.isfinite(use)) else None,
+    }
     for c in controllers:
         try:
             rep = run(robot, c, "payload", t_final=t_final, progress=False)
@@ -97,7 +118,21 @@ def survey(name: str, *, t_final: float = 10.0, controllers=CONTROLLERS) -> dict
             "reasons": d["verdict"]["reasons"],
         }
     row["accepted"] = accepted(row)
+    row["real_test"] = real_test(row)
     return row
+
+
+def real_test(row: dict) -> bool | None:
+    """Whether the row's trajectory is a real test (:data:`SPEED_MIN`, :data:`EFFORT_MIN`).
+
+    None when the URDF gives no effort limit (the speed clause alone is then checked by the caller).
+    """
+    tr = row.get("trajectory") or {}
+    if tr.get("speed_fraction") is None:
+        return False
+    if tr["speed_fraction"] < SPEED_MIN * (1 - 1e-9):
+        return False
+    return None if tr.get("effort_use") is None else bool(tr["effort_use"] >= EFFORT_MIN)
 
 
 def accepted(row: dict) -> bool:
@@ -114,14 +149,14 @@ def accepted(row: dict) -> bool:
 def table(rows: list[dict]) -> str:
     """The Markdown table of :func:`survey` rows (arm, DoF, eF per controller, estimate, outcome)."""
     lines = [
-        "| robot | DoF | payload bound / true [kg] | eF DCARC | eF ASMC | eF DCRC(I) "
-        "| DCARC estimate [kg] | outcome |",
-        "|---|---|---|---|---|---|---|---|",
+        "| robot | DoF | payload bound / true [kg] | speed / limit, effort use | eF DCARC | eF ASMC "
+        "| eF DCRC(I) | DCARC estimate [kg] | outcome |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         if r["status"] == "refused":
             lines.append(
-                f"| {r['name']} | {r.get('nv', '–')} | – | – | – | – | – | refused: `{r['error']}`: "
+                f"| {r['name']} | {r.get('nv', '–')} | – | – | – | – | – | – | refused: `{r['error']}`: "
                 f"{r['reason'].replace('|', '/')} |"
             )
             continue
@@ -136,9 +171,16 @@ def table(rows: list[dict]) -> str:
             return run_c.get("error", "–")
 
         est = runs.get("DCARC", {}).get("payload_final")
+        tr = r.get("trajectory", {})
+        use = tr.get("effort_use")
         outcome = "**accepted**" if r["accepted"] else "fails the acceptance"
+        if r["accepted"] and r.get("real_test") is None:
+            outcome += " (no effort limits in the URDF)"
+        elif r["accepted"] and not r.get("real_test"):
+            outcome = f"tracks; trajectory below the real-test bounds ({SPEED_MIN:.2f}, {EFFORT_MIN:g})"
         lines.append(
             f"| {r['name']} | {r['nv']} | {r['payload_bound']:g} / {r.get('payload_true', 0):g} | "
+            f"{tr.get('speed_fraction', float('nan')):.2f}, {'–' if use is None else f'{use:.2f}'} | "
             f"{ef('DCARC')} | {ef('ASMC')} | {ef('DCRC(I)')} | "
             f"{'–' if est is None else f'{est:.3f}'} | {outcome} |"
         )

@@ -50,3 +50,30 @@ def test_zoo_arms_track_with_default_gains(controller, name):
         assert abs(d["payload_final"] - d["payload_true"]) <= 0.25 * d["payload_true"]  # 3 s: not yet Tf
     if controller == "DCRC(I)":
         assert d["payload_final"] == 0.0  # the estimate never moved: no adaptation
+
+
+@pytest.mark.parametrize("name", zoo.VERIFIED)
+def test_the_default_trajectory_is_a_real_test_or_no_trajectory_can_be(name):
+    # every joint reaches a third of its velocity limit; the most loaded joint a fifth of its effort
+    # limit, except on arms where even the full velocity limits cannot load it that much
+    import numpy as np
+
+    from arc_pin.excitation import exciting_trajectory
+    from arc_pin.parameters import make_parameter_space
+    from arc_pin.robots import load_robot
+    from arc_pin.robots.feasibility import feasibility_report
+
+    row = zoo.survey(name, controllers=())
+    tr = row["trajectory"]
+    assert tr["speed_fraction"] >= zoo.SPEED_MIN * (1 - 1e-9)
+    if tr["effort_use"] is None:  # the URDF gives no effort limit (the double pendulums)
+        return
+    if name not in zoo.LIGHT_LOAD:
+        assert tr["effort_use"] >= zoo.EFFORT_MIN
+        return
+    assert tr["effort_use"] < zoo.EFFORT_MIN
+    robot = load_robot(name, strict=False)
+    space = make_parameter_space(robot, "payload", lower=0.0, upper=row["payload_bound"], nominal=0.0)
+    fastest = exciting_trajectory(robot, space=space, velocity_fraction=1.0)  # at the velocity limits
+    rep = feasibility_report(robot, fastest, space, t_final=10.0, dt=0.005)
+    assert np.nanmax(rep.effort_use) < zoo.EFFORT_MIN
