@@ -461,8 +461,9 @@ def _run(
         t = t0 + float(k) * control_dt  # = t0 + np.arange(N)[k] * control_dt, bit for bit
         y = measure()
         q, dq = y.q, y.dq
-        # the guard: cheap test first (q·q + v·v <= L² implies every |x_i| <= L; NaN fails it)
-        if not (float(q @ q) + (0.0 if dq is None else float(dq @ dq)) <= lim2):
+        # the guard: cheap test first (q·q + v·v <= L² implies every |x_i| <= L; NaN fails it); the
+        # array method .dot costs about half of @ (NumPy's matmul dispatch) on these short vectors
+        if not (float(q.dot(q)) + (0.0 if dq is None else float(dq.dot(dq))) <= lim2):
             _diverged("x" if dq is None else "q", q, t, limit)
             if dq is not None:
                 _diverged("dq", dq, t, limit)
@@ -483,7 +484,7 @@ def _run(
             u_cmd = u_cmd.reshape(-1)
             if u_cmd.shape != (nu,):
                 raise ShapeError(f"controller.step must return shape ({nu},), got {u_cmd.shape}")
-        if not (float(u_cmd @ u_cmd) <= lim2):
+        if not (float(u_cmd.dot(u_cmd)) <= lim2):
             _diverged("u", u_cmd, t, limit)
         u = sat(u_cmd)
         sig = signals()
@@ -491,7 +492,7 @@ def _run(
         ss = 0.0
         for val in sig.values():
             v = val.ravel() if type(val) is np.ndarray else np.ravel(val)
-            ss += float(v @ v)
+            ss += float(v.dot(v))
         if not (ss <= lim2):
             for key, val in sig.items():
                 _diverged(key, np.asarray(val, dtype=float), t, limit)
