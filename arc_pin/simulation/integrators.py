@@ -67,6 +67,9 @@ def rk4_second_order(
     v: np.ndarray,
     dt: float,
     add: Add | None = None,
+    stage: Callable | None = None,
+    args: tuple = (),
+    work: tuple[np.ndarray, ...] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     r""":func:`rk4` for :math:`\dot q = v,\ \dot v = a(t, q, v)`, written on the pair ``(q, v)``.
 
@@ -88,6 +91,16 @@ def rk4_second_order(
         v: velocity (nv,).
         dt: step [s].
         add: ``(q, δq) -> q ⊕ δq`` (``pin.integrate``); ``None`` for ``q + δq`` (nq = nv vector space).
+        stage: the compiled call that forms each next stage, ``stage(q, v, w, a, c, vector_space,
+            q_out, v_out, *args)``: :func:`_stage` (the default), or a function that calls it and
+            then also writes, into one of its ``args``, the part of the next ``acc`` call that
+            depends on ``v_out`` alone (the plant's friction torque at the stage's velocity, one
+            compiled call per stage instead of two). ``acc`` reads that part from the caller's
+            array; the caller forms it for the first stage, at ``v``.
+        args: the further arguments of ``stage`` (none for :func:`_stage`).
+        work: None, or six (nv,) float arrays the intermediate stages
+            :math:`q_2, v_2, q_3, v_3, q_4, v_4` are written into instead of new ones (a caller's
+            scratch, for an ``acc`` and ``add`` that keep no reference to their arguments).
 
     Returns:
         ``(q, v)`` at ``t + dt``.
@@ -95,13 +108,16 @@ def rk4_second_order(
     vs = add is None  # a vector space: q ⊕ δ = q + δ, inside the compiled stage
     n = v.shape[0]
     h = dt / 2
-    q2, v2, q3, v3, q4, v4, q5, v5 = np.empty((8, n))  # the stages' rows, written by the compiled calls
+    st = _stage if stage is None else stage
+    # the stages' rows, written by the compiled calls (q5, v5 are returned: always new)
+    q2, v2, q3, v3, q4, v4 = np.empty((6, n)) if work is None else work
+    q5, v5 = np.empty((2, n))
     a1 = acc(t, q, v)
-    _stage(q, v, v, a1, h, vs, q2, v2)
+    st(q, v, v, a1, h, vs, q2, v2, *args)
     a2 = acc(t + h, q2 if add is None else add(q, q2), v2)
-    _stage(q, v, v2, a2, h, vs, q3, v3)
+    st(q, v, v2, a2, h, vs, q3, v3, *args)
     a3 = acc(t + h, q3 if add is None else add(q, q3), v3)
-    _stage(q, v, v3, a3, dt, vs, q4, v4)
+    st(q, v, v3, a3, dt, vs, q4, v4, *args)
     a4 = acc(t + dt, q4 if add is None else add(q, q4), v4)
     _combine(q, v, v2, v3, v4, a1, a2, a3, a4, dt / 6, vs, q5, v5)
     return (q5 if add is None else add(q, q5)), v5

@@ -43,7 +43,7 @@ from arc_pin._checks import as_vector, effort_limits, symmetric
 from arc_pin._jit import jit
 from arc_pin.errors import NonFiniteError, ShapeError, SimulationError
 from arc_pin.protocols import Measurement
-from arc_pin.simulation.integrators import arm_state_add, euler, is_vector_space, rk4_second_order
+from arc_pin.simulation.integrators import _stage, arm_state_add, euler, is_vector_space, rk4_second_order
 
 __all__ = ["PinocchioPlant", "INTEGRATORS"]
 
@@ -57,9 +57,32 @@ def _minus_friction(tau, dq, viscous, coulomb, out):
 
 
 @jit
+def _stage_friction(q, v, w, a, c, vector_space, q_out, v_out, tau, viscous, coulomb, tau_out):
+    r"""The next RK4 stage and its net torque in one compiled call (``rk4_second_order``'s ``stage``).
+
+    :func:`~arc_pin.simulation.integrators._stage` (``q_out = q ⊕ c w``, ``v_out = v + c a``),
+    then :func:`_minus_friction` at the new velocity: ``tau_out`` =
+    :math:`\tau - F_v v_{out} - F_c\,\mathrm{sgn}(v_{out})` [N·m], what the next ``pin.aba`` call
+    of the stage takes. The same two functions, composed: equal bit for bit to calling them in turn.
+    """
+    _stage(q, v, w, a, c, vector_space, q_out, v_out)
+    _minus_friction(tau, v_out, viscous, coulomb, tau_out)
+
+
+@jit
 def _minus_viscous(tau, dq, viscous, out):
     r"""``out`` = :math:`\tau - F_v\dot q` [N·m]."""
     out[:] = tau - viscous * dq
+
+
+@jit
+def _stage_viscous(q, v, w, a, c, vector_space, q_out, v_out, tau, viscous, tau_out):
+    r""":func:`_stage_friction` without Coulomb friction: ``tau_out`` = :math:`\tau - F_v v_{out}` [N·m].
+
+    :func:`~arc_pin.simulation.integrators._stage`, then :func:`_minus_viscous` at ``v_out``.
+    """
+    _stage(q, v, w, a, c, vector_space, q_out, v_out)
+    _minus_viscous(tau, v_out, viscous, tau_out)
 
 
 class PinocchioPlant:
@@ -129,6 +152,9 @@ class PinocchioPlant:
         self._q = pin.neutral(self.model)
         self._v = np.zeros(self.nv)
         self._t = 0.0
+        # the fused RK4 path of advance: the stages' net torque and intermediate rows (scratch)
+        self._tau_net = np.empty(self.nv)
+        self._work = tuple(np.empty((6, self.nv)))
 
     # -- the Plant protocol -----------------------------------------------------------------------
     def reset(self, t0: float, state0: object = None) -> None:
@@ -228,6 +254,15 @@ class PinocchioPlant:
             tau = tau + self._disturb(t, q, dq)
         return pin.aba(self.model, self.data, q, dq, tau)
 
+    def _aba_net(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """``pin.aba`` [rad/s²] under the net torque the last RK4 stage wrote (``_tau_net``, N·m).
+
+        :meth:`acceleration` without its friction term (formed by :func:`_stage_friction` or
+        :func:`_stage_viscous`) when there is no disturbance and the Coulomb sign, if any, is exact
+        (``t`` [s] is not used then).
+        """
+        return pin.aba(self.model, self.data, q, dq, self._tau_net)
+
     # -- integration ----------------------------------------------------------------------------
     def _add(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
         return q + dv if self.vector_space else pin.integrate(self.model, q, dv)
@@ -243,13 +278,26 @@ class PinocchioPlant:
         Returns:
             ``(q_next (nq,), dq_next (nv,))``.
         """
+        if self.integrator == "rk4":  # rk4 on (q, dq): no stacked state, plain + when nq = nv
+            add = None if self.vector_space else self._integrate
+            if self.disturbance is None and (self._has_coulomb or self._has_viscous):
+                # what acceleration() computes, with each stage's friction in the stage's compiled
+                # call (the first stage's here, at dq) and the stages in the plant's scratch rows
+                net, vis, cou = self._tau_net, self.viscous, self.coulomb
+                if not self._has_coulomb:
+                    _minus_viscous(tau, dq, vis, net)
+                    fr: tuple = (tau, vis, net)
+                    return rk4_second_order(self._aba_net, t, q, dq, dt, add, _stage_viscous, fr, self._work)
+                if self.coulomb_smoothing is None:
+                    _minus_friction(tau, dq, vis, cou, net)
+                    fr = (tau, vis, cou, net)
+                    return rk4_second_order(self._aba_net, t, q, dq, dt, add, _stage_friction, fr, self._work)
+            acc = self.acceleration
+            return rk4_second_order(lambda tt, qq, vv: acc(tt, qq, vv, tau), t, q, dq, dt, add)
         nq, acc = self.nq, self.acceleration
         if self.integrator == "semi_implicit":
             v1 = dq + dt * acc(t, q, dq, tau)
             return self._add(q, dt * v1), v1
-        if self.integrator == "rk4":  # rk4 on (q, dq): no stacked state, plain + when nq = nv
-            add = None if self.vector_space else self._integrate
-            return rk4_second_order(lambda tt, qq, vv: acc(tt, qq, vv, tau), t, q, dq, dt, add)
 
         def f(tt: float, x: np.ndarray) -> np.ndarray:
             v = x[nq:]

@@ -8,7 +8,7 @@ import pytest
 
 from arc_pin.errors import NonFiniteError, ShapeError, SimulationError
 from arc_pin.simulation import PinocchioPlant as Plant
-from arc_pin.simulation.integrators import rk4
+from arc_pin.simulation.integrators import rk4, rk4_second_order
 
 
 def _energy_drift(model, integrator, q0, dt=1e-3, T=2.0):
@@ -180,3 +180,34 @@ def test_disturbance_checks(two_link):
     bad.damping[:] = [-1.0, 0.0]
     with pytest.raises(SimulationError, match="damping"):
         Plant(bad)
+
+
+@pytest.mark.parametrize("friction", [(3.0, 1.0), (0.0, 0.0)])
+@pytest.mark.parametrize("free", [False, True])
+def test_fused_rk4_friction_equals_acceleration_bit_for_bit(two_link, friction, free):
+    """advance's fused RK4 (each stage's friction in its compiled call) is rk4_second_order on acceleration.
+
+    Coulomb + viscous (``_stage_friction``) and viscous only (``_stage_viscous``), on a vector space
+    and through ``pin.integrate`` (a free-flyer humanoid).
+    """
+    if free:
+        model = pin.buildSampleModelHumanoidRandom()
+        model.damping[:] = 0.7
+        model.friction[:] = friction[0]
+        q = pin.randomConfiguration(model)
+    else:
+        model = two_link(armature=(0.1, 0.01), damping=(1.0, 0.3), friction=friction, vertical_axes=False)
+        q = np.array([0.3, -0.2])
+    plant = Plant(model, saturate=False)
+    assert plant._has_viscous and plant._has_coulomb == (friction[0] > 0)
+    rng = np.random.default_rng(3)
+    v, tau = rng.normal(size=model.nv) * 0.01, rng.normal(size=model.nv)
+    add = None if plant.vector_space else (lambda a, b: pin.integrate(model, a, b))
+    for k in range(30):
+        qa, va = plant.advance(k * 1e-3, q, v, tau, 1e-3)
+        qb, vb = rk4_second_order(
+            lambda t, qq, vv: plant.acceleration(t, qq, vv, tau), k * 1e-3, q, v, 1e-3, add
+        )
+        np.testing.assert_array_equal(qa, qb)
+        np.testing.assert_array_equal(va, vb)
+        q, v = qa, va
