@@ -152,9 +152,11 @@ class PinocchioPlant:
         self._q = pin.neutral(self.model)
         self._v = np.zeros(self.nv)
         self._t = 0.0
-        # the fused RK4 path of advance: the stages' net torque and intermediate rows (scratch)
+        # the fused RK4 path of advance: the stages' net torque and intermediate rows (scratch); not
+        # for a subclass that overrides acceleration() (it then runs through that method)
         self._tau_net = np.empty(self.nv)
         self._work = tuple(np.empty((6, self.nv)))
+        self._fusable = type(self).acceleration is PinocchioPlant.acceleration
 
     # -- the Plant protocol -----------------------------------------------------------------------
     def reset(self, t0: float, state0: object = None) -> None:
@@ -280,7 +282,7 @@ class PinocchioPlant:
         """
         if self.integrator == "rk4":  # rk4 on (q, dq): no stacked state, plain + when nq = nv
             add = None if self.vector_space else self._integrate
-            if self.disturbance is None and (self._has_coulomb or self._has_viscous):
+            if self._fusable and self.disturbance is None and (self._has_coulomb or self._has_viscous):
                 # what acceleration() computes, with each stage's friction in the stage's compiled
                 # call (the first stage's here, at dq) and the stages in the plant's scratch rows
                 net, vis, cou = self._tau_net, self.viscous, self.coulomb

@@ -211,3 +211,20 @@ def test_fused_rk4_friction_equals_acceleration_bit_for_bit(two_link, friction, 
         np.testing.assert_array_equal(qa, qb)
         np.testing.assert_array_equal(va, vb)
         q, v = qa, va
+
+
+def test_rk4_runs_through_an_overridden_acceleration(two_link):
+    """A subclass's acceleration() is what advance integrates (the fused path is the base class's own)."""
+    model = two_link(damping=(1.0, 0.3), friction=(3.0, 1.0), vertical_axes=False)
+
+    class Pushed(Plant):
+        def acceleration(self, t, q, dq, tau):
+            return super().acceleration(t, q, dq, tau + 1.0)
+
+    q, v, tau = np.array([0.3, -0.2]), np.array([0.5, -1.0]), np.array([1.0, -0.5])
+    pushed = Pushed(model, saturate=False)
+    qa, va = pushed.advance(0.0, q, v, tau, 1e-3)
+    qb, vb = rk4_second_order(lambda t, qq, vv: pushed.acceleration(t, qq, vv, tau), 0.0, q, v, 1e-3)
+    np.testing.assert_array_equal(qa, qb)
+    np.testing.assert_array_equal(va, vb)
+    assert not np.array_equal(va, Plant(model, saturate=False).advance(0.0, q, v, tau, 1e-3)[1])
