@@ -54,6 +54,7 @@ __all__ = [
     "mismatch_rate",
     "plant_samples",
     "sampled_loop_poles",
+    "sigma_rate",
     "zoh_samples",
     "HOLD_SAMPLING",
     "SCARA_M11",

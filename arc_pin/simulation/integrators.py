@@ -27,7 +27,7 @@ import pinocchio as pin
 
 from arc_pin._jit import jit
 
-__all__ = ["rk4", "rk4_second_order", "euler", "arm_state_add", "is_vector_space"]
+__all__ = ["rk4", "rk4_second_order", "rk4_stage", "euler", "arm_state_add", "is_vector_space"]
 
 Add = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -92,12 +92,12 @@ def rk4_second_order(
         dt: step [s].
         add: ``(q, δq) -> q ⊕ δq`` (``pin.integrate``); ``None`` for ``q + δq`` (nq = nv vector space).
         stage: the compiled call that forms each next stage, ``stage(q, v, w, a, c, vector_space,
-            q_out, v_out, *args)``: :func:`_stage` (the default), or a function that calls it and
+            q_out, v_out, *args)``: :func:`rk4_stage` (the default), or a function that calls it and
             then also writes, into one of its ``args``, the part of the next ``acc`` call that
             depends on ``v_out`` alone (the plant's friction torque at the stage's velocity, one
             compiled call per stage instead of two). ``acc`` reads that part from the caller's
             array; the caller forms it for the first stage, at ``v``.
-        args: the further arguments of ``stage`` (none for :func:`_stage`).
+        args: the further arguments of ``stage`` (none for :func:`rk4_stage`).
         work: None, or six (nv,) float arrays the intermediate stages
             :math:`q_2, v_2, q_3, v_3, q_4, v_4` are written into instead of new ones (a caller's
             scratch, for an ``acc`` and ``add`` that keep no reference to their arguments).
@@ -108,7 +108,7 @@ def rk4_second_order(
     vs = add is None  # a vector space: q ⊕ δ = q + δ, inside the compiled stage
     n = v.shape[0]
     h = dt / 2
-    st = _stage if stage is None else stage
+    st = rk4_stage if stage is None else stage
     # the stages' rows, written by the compiled calls (q5, v5 are returned: always new)
     q2, v2, q3, v3, q4, v4 = np.empty((6, n)) if work is None else work
     q5, v5 = np.empty((2, n))
@@ -124,7 +124,7 @@ def rk4_second_order(
 
 
 @jit
-def _stage(q, v, w, a, c, vector_space, q_out, v_out):
+def rk4_stage(q, v, w, a, c, vector_space, q_out, v_out):
     """``q_out = q + c w`` (``c w`` alone when not ``vector_space``), ``v_out = v + c a``: the next stage.
 
     Written into the caller's arrays (a compiled function that returns new arrays pays for boxing

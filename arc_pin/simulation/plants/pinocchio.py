@@ -43,7 +43,7 @@ from arc_pin._checks import as_vector, effort_limits, symmetric
 from arc_pin._jit import jit
 from arc_pin.errors import NonFiniteError, ShapeError, SimulationError
 from arc_pin.protocols import Measurement
-from arc_pin.simulation.integrators import _stage, arm_state_add, euler, is_vector_space, rk4_second_order
+from arc_pin.simulation.integrators import arm_state_add, euler, is_vector_space, rk4_second_order, rk4_stage
 
 __all__ = ["PinocchioPlant", "INTEGRATORS"]
 
@@ -60,12 +60,12 @@ def _minus_friction(tau, dq, viscous, coulomb, out):
 def _stage_friction(q, v, w, a, c, vector_space, q_out, v_out, tau, viscous, coulomb, tau_out):
     r"""The next RK4 stage and its net torque in one compiled call (``rk4_second_order``'s ``stage``).
 
-    :func:`~arc_pin.simulation.integrators._stage` (``q_out = q ⊕ c w``, ``v_out = v + c a``),
+    :func:`~arc_pin.simulation.integrators.rk4_stage` (``q_out = q ⊕ c w``, ``v_out = v + c a``),
     then :func:`_minus_friction` at the new velocity: ``tau_out`` =
     :math:`\tau - F_v v_{out} - F_c\,\mathrm{sgn}(v_{out})` [N·m], what the next ``pin.aba`` call
     of the stage takes. The same two functions, composed: equal bit for bit to calling them in turn.
     """
-    _stage(q, v, w, a, c, vector_space, q_out, v_out)
+    rk4_stage(q, v, w, a, c, vector_space, q_out, v_out)
     _minus_friction(tau, v_out, viscous, coulomb, tau_out)
 
 
@@ -79,9 +79,9 @@ def _minus_viscous(tau, dq, viscous, out):
 def _stage_viscous(q, v, w, a, c, vector_space, q_out, v_out, tau, viscous, tau_out):
     r""":func:`_stage_friction` without Coulomb friction: ``tau_out`` = :math:`\tau - F_v v_{out}` [N·m].
 
-    :func:`~arc_pin.simulation.integrators._stage`, then :func:`_minus_viscous` at ``v_out``.
+    :func:`~arc_pin.simulation.integrators.rk4_stage`, then :func:`_minus_viscous` at ``v_out``.
     """
-    _stage(q, v, w, a, c, vector_space, q_out, v_out)
+    rk4_stage(q, v, w, a, c, vector_space, q_out, v_out)
     _minus_viscous(tau, v_out, viscous, tau_out)
 
 
