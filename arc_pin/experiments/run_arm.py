@@ -90,6 +90,10 @@ def physics_substeps(robot, q, control_dt: float) -> int:
     return n
 
 
+#: a default trajectory is a real test (issue 8) when every joint's peak speed reaches SPEED_MIN of its
+#: velocity limit (1 rad/s where none is given) and the most loaded joint EFFORT_MIN of its effort limit
+SPEED_MIN, EFFORT_MIN = 1.0 / 3.0, 0.2
+
 #: payload bounds [kg] tried from the top by :func:`arm_setup` (the SCARA's 10 kg first)
 PAYLOAD_LADDER = (10.0, 5.0, 2.0, 1.0, 0.5, 0.2)
 
@@ -284,7 +288,7 @@ def run(
         "payload_bound": bound,
         "trajectory": {k: v for k, v in traj.info.items() if k != "payload_box"},
         "physics_substeps": n_sub,
-        "notes": _bound_notes(nominal, bound, payload_bound),
+        "notes": _bound_notes(nominal, bound, payload_bound) + _load_notes(traj),
     }
     head = (
         f"{controller} on {nominal.name} ({nominal.nv} joints), uncertain = {uncertain}, "
@@ -361,6 +365,19 @@ def _bound_notes(robot, bound: float, given: float | None) -> list[str]:
             f"payload bound {bound:g} kg: bounds above the arm's moving mass ({mass:.3g} kg) not tried"
         )
     return notes
+
+
+def _load_notes(traj) -> list[str]:
+    """A note when the trajectory loads no joint to :data:`EFFORT_MIN` of its effort limit."""
+    use = np.asarray(traj.info.get("effort_use", []), dtype=float) if hasattr(traj, "info") else np.array([])
+    use = use[np.isfinite(use)]
+    if use.size == 0 or use.max() >= EFFORT_MIN:
+        return []
+    return [
+        f"the trajectory loads its most loaded joint to {use.max():.2f} of its effort limit (below "
+        f"{EFFORT_MIN:g}): the URDF's effort limits are generous for this arm at its payload bound, so "
+        "the run does not test the feedback against them"
+    ]
 
 
 def _index_lines(res, t_final: float, data: dict) -> list[str]:

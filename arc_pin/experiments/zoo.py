@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from arc_pin.experiments.report import Report
+from arc_pin.experiments.run_arm import EFFORT_MIN, SPEED_MIN  # the real-test bounds of a trajectory
 
 NAME = "zoo"
 DESCRIPTION = "every example-robot-data robot: loaded and run with DCARC, ASMC, DCRC(I), or refused"
@@ -34,9 +35,6 @@ DESCRIPTION = "every example-robot-data robot: loaded and run with DCARC, ASMC, 
 CONTROLLERS = ("DCARC", "ASMC", "DCRC(I)")
 #: acceptance: eF [rad] and the relative payload-estimate error of DCARC at Tf
 EF_MAX, ESTIMATE_TOL = 0.01, 0.10
-#: the trajectory is a real test: every joint's peak speed reaches this share of its velocity limit
-#: (1 rad/s where none is given), and the most loaded joint this share of its effort limit [-]
-SPEED_MIN, EFFORT_MIN = 1.0 / 3.0, 0.2
 
 #: example-robot-data arms on which DCARC and ASMC track with a correct estimate in the measured
 #: table (docs/robots.md)
