@@ -398,8 +398,8 @@ def hold_design(
        :math:`k\max_t\lambda_{max}(M^{-1}M_g) \le r_{max}`. Raising a diagonal keeps M_g s.p.d.
 
     Each step stops when no move is admissible. The damping floor is min(``zeta_floor``, the
-    damping of the default gains: c = 1, :math:`\omega_\sigma = \omega_0`), so the design never
-    leaves the loop less damped than the gains every adaptive preset runs with. ``zeta_floor`` = 0.4
+    damping of the default gains: c = 1, :math:`\omega_\sigma = \omega_0`, the gains DCARC runs
+    with on the same arm), so the design never leaves the loop less damped than they do. ``zeta_floor`` = 0.4
     is the damping of the §7.4.2 SCARA loop at its own inertia (poles at −17.8 ± 38.8j and −10 1/s).
     Adaptive laws do not need any of this: θ̃ → 0 removes d.
 
