@@ -49,7 +49,6 @@ __all__ = [
     "gain_inertia",
     "hold_design",
     "integrator_loop",
-    "loop_poles",
     "mean_inertia",
     "mismatch_rate",
     "plant_samples",
@@ -251,27 +250,6 @@ def integrator_loop(Mg, rate: float, omega, q_rate: float):
     return K, K * (2.0 * w) + Kx[:, n:], K * (w * w) + Kx[:, :n]
 
 
-def loop_poles(samples, K, KP, KI) -> tuple[float, float]:
-    r"""Least damping ratio and largest :math:`|s|` of the linearized loop along the trajectory.
-
-    Each sample is ``(M, S, D)``: the plant's :math:`M(q_d)`, :math:`S = \partial\tau/\partial q` and
-    :math:`D = \partial\tau/\partial\dot q` (``pin.computeRNEADerivatives``) at one vertex of the
-    box. The desired-compensation law leaves :math:`M\ddot e + (K + D)\dot e + (K_P + S)e +
-    K_I\int e = 0` (state :math:`(z, e, \dot e)`, 3n poles per sample); a pole s has damping
-    :math:`-\mathrm{Re}\,s/|s|`.
-    """
-    n = K.shape[0]
-    zeta, fast = np.inf, 0.0
-    Z, eye = np.zeros((n, n)), np.eye(n)
-    for M, S, D in samples:
-        Mi = np.linalg.inv(M)
-        A = np.block([[Z, eye, Z], [Z, Z, eye], [-Mi @ KI, -Mi @ (KP + S), -Mi @ (K + D)]])
-        ev = np.linalg.eigvals(A)
-        zeta = min(zeta, float((-ev.real / np.abs(ev)).min()))
-        fast = max(fast, float(np.abs(ev).max()))
-    return zeta, fast
-
-
 def zoh_samples(samples, control_dt: float) -> list:
     r"""``(Φ, Γ)`` per ``(M, S, D)`` of :func:`plant_samples`: the error dynamics under a held torque.
 
@@ -294,14 +272,15 @@ def zoh_samples(samples, control_dt: float) -> list:
 
 
 def sampled_loop_poles(zoh, K, KP, KI, control_dt: float) -> tuple[float, float]:
-    r""":func:`loop_poles` of the **sampled** loop (``zoh`` from :func:`zoh_samples`).
+    r"""Least damping ratio and largest :math:`|s|` of the **sampled** loop along the trajectory.
 
-    The feedback :math:`u_k = -(K_I z_k + K_P e_k + K\dot e_k)` is computed at each sample and held
-    for ΔT.
-
-    The poles of :math:`\Phi - \Gamma [K_I\ K_P\ K]` are mapped back by :math:`s = \ln z / \Delta T`,
-    so damping and :math:`|s|` compare with the continuous loop's, and the sampling's phase lag (half
-    a period of ZOH) is in them.
+    ``zoh`` is :func:`zoh_samples` of the plant samples. The feedback
+    :math:`u_k = -(K_I z_k + K_P e_k + K\dot e_k)` is computed at each sample and held for ΔT, so
+    the loop is :math:`x_{k+1} = (\Phi - \Gamma [K_I\ K_P\ K])\,x_k` (3n poles per sample). Its
+    poles are mapped back by :math:`s = \ln z / \Delta T`, so damping :math:`-\mathrm{Re}\,s/|s|`
+    and :math:`|s|` compare with those of the continuous loop
+    :math:`M\ddot e + (K + D)\dot e + (K_P + S)e + K_I\int e = 0` (the limit ΔT → 0), and the
+    sampling's phase lag (half a period of ZOH) is in them.
     """
     F = np.hstack([KI, KP, K])
     zeta, fast = np.inf, 0.0
@@ -313,7 +292,7 @@ def sampled_loop_poles(zoh, K, KP, KI, control_dt: float) -> tuple[float, float]
 
 
 def plant_samples(robot, trajectory, space, *, t_span: float = 10.0, n_samples: int = 41) -> list:
-    """``(M, S, D)`` of :func:`loop_poles` at ``n_samples`` instants, at both payload vertices of the box.
+    """``(M, S, D)`` of :func:`zoh_samples` at ``n_samples`` instants, at both payload vertices of the box.
 
     A payload space gives the payload-free robot and the one at the upper bound (M, S, D are affine
     in the payload mass, so the two vertices bound them); any other space gives the nominal robot.
@@ -417,6 +396,9 @@ def hold_design(
     if velocity_cutoff_hz:
         rmax = min(rmax, 2.0 * np.pi * velocity_cutoff_hz / 5.0)
 
+    def fit(gi):  # the proportional torque a joint may take: its headroom, at least the default's
+        return np.maximum(hr, 2.0 * omega0 * rate * np.diag(gi.M) * error_scale)
+
     def poles(Mg, w):
         return sampled_loop_poles(zoh, *integrator_loop(Mg, rate, w, q_rate), control_dt)
 
@@ -436,7 +418,7 @@ def hold_design(
             )
         c = float(np.clip(r1.sum() / target, 1.0, max(1.0, cap)))
         zeta, fast = poles(c * gi.M, w)
-        fits = 2.0 * w * rate * c * d * error_scale <= np.maximum(hr, 2.0 * omega0 * rate * d * error_scale)
+        fits = 2.0 * w * rate * c * d * error_scale <= fit(gi)
         return dict(w=w, gi=gi, c=c, r=r1 / c, zeta=zeta, fast=fast, fits=fits, asks=r1.sum() / target)
 
     cur = evaluate(np.full(n, float(omega0)))
@@ -464,12 +446,12 @@ def hold_design(
             break
     gi, w = cur["gi"], cur["w"]
     Mg, r, zeta, fast = cur["c"] * gi.M, cur["r"], cur["zeta"], cur["fast"]
-    fit = np.maximum(hr, 2.0 * omega0 * rate * np.diag(gi.M) * error_scale)
+    allowed = fit(gi)
     while r.sum() > target:  # 3. one joint's stiffness, the worst first
         for i in np.argsort(-r):
             M2 = Mg.copy()
             M2[i, i] *= step
-            if 2.0 * w[i] * rate * M2[i, i] * error_scale > fit[i] or sigma_rate(Mq, M2, rate) > rmax:
+            if 2.0 * w[i] * rate * M2[i, i] * error_scale > allowed[i] or sigma_rate(Mq, M2, rate) > rmax:
                 continue
             r2 = residual(M2, w)
             if r2.sum() >= r.sum():

@@ -156,10 +156,10 @@ def test_sampled_loop_poles_equal_scipys_zoh_discretization():
     zeta, fast = sampled_loop_poles(zoh_samples([(M, S, D)], dt), K, KP, KI, dt)
     assert zeta == pytest.approx(float((-s.real / np.abs(s)).min()), rel=1e-9)
     assert fast == pytest.approx(float(np.abs(s).max()), rel=1e-9)
-    # and the sampled loop tends to the continuous one as the period shrinks
-    from arc_pin.control.defaults import loop_poles
-
-    zc, fc = loop_poles([(M, S, D)], K, KP, KI)
+    # and the sampled loop tends to the continuous one, M ë + (K + D) ė + (K_P + S) e + K_I ∫e = 0
+    Ac = np.block([[Z, eye, Z], [Z, Z, eye], [-Mi @ KI, -Mi @ (KP + S), -Mi @ (K + D)]])
+    ev = np.linalg.eigvals(Ac)
+    zc, fc = float((-ev.real / np.abs(ev)).min()), float(np.abs(ev).max())
     z6, f6 = sampled_loop_poles(zoh_samples([(M, S, D)], 1e-6), K, KP, KI, 1e-6)
     assert z6 == pytest.approx(zc, abs=1e-4) and f6 == pytest.approx(fc, rel=1e-4)
     assert fast > fc  # half a period of ZOH lag makes the sampled loop's fastest pole faster
