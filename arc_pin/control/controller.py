@@ -381,6 +381,7 @@ class ARCController(DesiredSamples):
         self._cx = (spec.codes, spec.blob, self.law_state.x)
         self._Y0, self._f00 = np.zeros((n, p)), np.zeros(n)
         self._sl = _fused_regressor(self.regressor) if self.compensation == "actual" else None
+        self._desired_sl = _fused_regressor(self.regressor) if self.compensation == "desired" else None
         o = law.sample_layout(n, p, self.compensation == "desired")[3]
         tr = np.zeros(o + (p * n if self.compensation == "desired" else 0))
         z = np.zeros(n)

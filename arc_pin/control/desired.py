@@ -7,9 +7,11 @@ A sample at :math:`t_k = t_0 + k\Delta T` is ``[q_d, \dot q_d, \ddot q_d]`` and,
 desired-compensation laws (DCARC (7.34), DCAL, DCRC, ARCAG), :math:`Y(q_d, \dot q_d, \dot q_d,
 \ddot q_d)`, :math:`f_0`, :math:`h_\theta` (7.32) and :math:`\Delta T\,\Gamma Y^T` (7.36), laid out
 by :func:`~arc_pin.control.law.sample_layout`. They depend on the trajectory only, so they are
-computed once per grid point: lazily in :meth:`DesiredSamples._at`, or for a whole horizon in one
-vectorized pass by :meth:`DesiredSamples.precompute` (what :func:`arc_pin.simulate` does). The
-cache is bounded by ``cache_mb`` (measured in ``tests/control/test_controller.py``).
+computed once per grid point: lazily in :meth:`DesiredSamples._at`, or for a whole horizon by
+:meth:`DesiredSamples.precompute` (what :func:`arc_pin.simulate` does). Both go through
+:meth:`DesiredSamples._derive_rows`: one Pinocchio regressor call per point, then one compiled call
+(:func:`~arc_pin.control.law.desired_rows`) for all the points given. The cache is bounded by
+``cache_mb`` (measured in ``tests/control/test_desired.py``).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import math
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from arc_pin.control import law
 from arc_pin.errors import NonFiniteError, NotResetError, ShapeError, TrajectoryError
@@ -27,6 +30,8 @@ __all__ = ["DesiredSamples"]
 #: bytes a cache entry costs beyond its array's data (the ndarray object and the dict slot), measured
 #: with tracemalloc (233 B on CPython 3.11 / NumPy 2); tests/control/test_controller.py holds the bound
 _CACHE_ENTRY_OVERHEAD = 256
+
+_pin_regressor = pin.computeJointTorqueRegressor
 
 
 class DesiredSamples:
@@ -53,6 +58,7 @@ class DesiredSamples:
     cache_mb: float
     _cache_cap: int | None
     _constants: tuple[int, np.ndarray, bool]
+    _desired_sl: Any  # the SpaceRegressor behind `regressor` (set by the controller), or None
 
     def _sample(self, t: float) -> np.ndarray:
         r"""One sample of the desired trajectory at ``t`` (see :func:`~arc_pin.control.law.sample_layout`)."""
@@ -87,12 +93,47 @@ class DesiredSamples:
         """The cached sample of the checked ``qd, dqd, ddqd`` (n,) at ``t`` (with Y, f0, h_θ, ΔTΓYᵀ)."""
         if self.compensation != "desired":
             return np.concatenate([qd, dqd, ddqd])
-        f0, Y = self._call_regressor(qd, dqd, dqd, ddqd)
-        size, dt_gamma, bound = self._desired_constants()
-        out = np.empty(size)
-        if not law.desired_sample(qd, dqd, ddqd, Y, f0, self.theta_M, dt_gamma, bound, out):
-            raise NonFiniteError(f"the regressor returned non-finite values at the desired state t={t}")
+        out = np.empty(self._desired_constants()[0])
+        self._derive_rows(t, 0.0, qd[None], dqd[None], ddqd[None], out[None])
         return out
+
+    def _derive_rows(self, t0: float, dt: float, qd, dqd, ddqd, out: np.ndarray) -> None:
+        r"""The ``"desired"`` samples of m grid points ``t0 + i dt`` into ``out`` (m, size); inputs (m, n).
+
+        With the space's own regressor (:attr:`_desired_sl`, a
+        :class:`~arc_pin.parameters.space.SpaceRegressor`), one Pinocchio call per point forms
+        :math:`Y_{SL}(q_d, \dot q_d, \ddot q_d)` and one compiled call,
+        :func:`~arc_pin.control.law.desired_rows`, forms every sample; a user's regressor is called
+        point by point, then :func:`~arc_pin.control.law.desired_sample`. Both give the same numbers
+        as the space's regressor called point by point.
+
+        Raises:
+            NonFiniteError: the regressor is not finite at a point (the first one is named).
+        """
+        size, dt_gamma, bound = self._desired_constants()
+        m = qd.shape[0]
+        reg = self._desired_sl
+        bad = -1
+        if reg is not None:
+            sl = reg.slotine_li
+            model, data = sl.model, sl.data
+            Ysl = np.empty((m, self.nv, 10 * reg.space.nb if reg.layout.needs_rigid_body else 0))
+            if Ysl.shape[2]:
+                for i in range(m):
+                    Ysl[i] = _pin_regressor(model, data, qd[i], dqd[i], ddqd[i])
+            ints, floats = reg.layout.args()
+            bad = law.desired_rows(qd, dqd, ddqd, Ysl, ints, floats, self.theta_M, dt_gamma, bound, out)
+        else:
+            for i in range(m):
+                f0, Y = self._call_regressor(qd[i], dqd[i], dqd[i], ddqd[i])
+                theta_M = self.theta_M
+                if not law.desired_sample(qd[i], dqd[i], ddqd[i], Y, f0, theta_M, dt_gamma, bound, out[i]):
+                    bad = i
+                    break
+        if bad >= 0:
+            raise NonFiniteError(
+                f"the regressor returned non-finite values at the desired state t={t0 + bad * dt}"
+            )
 
     def _sample_size(self) -> int:
         """Floats per sample (:func:`~arc_pin.control.law.sample_layout`)."""
@@ -191,8 +232,11 @@ class DesiredSamples:
                     self._store(k, rows[k].copy())  # a copy: a view would keep all N rows alive
             return
         n_p = self._sample_size()
-        cap = max(1000, int(self.cache_mb * 1e6 / (8 * n_p + _CACHE_ENTRY_OVERHEAD)))
-        dt = self.control_dt
-        for k in range(min(N, cap)):  # the rest lazily, from the grid
-            if k not in self._cache:  # one regressor call per point, the same function as the lazy path
-                self._store(k, self._derive(t0 + k * dt, g[0][k], g[1][k], g[2][k]))
+        m = min(N, max(1000, int(self.cache_mb * 1e6 / (8 * n_p + _CACHE_ENTRY_OVERHEAD))))
+        todo = [k for k in range(m) if k not in self._cache]  # the rest lazily, from the grid
+        if todo:
+            k0, k1 = todo[0], todo[-1] + 1  # one block (the cache holds a prefix of the grid)
+            rows = np.empty((k1 - k0, n_p))
+            self._derive_rows(t0 + k0 * dt, dt, g[0][k0:k1], g[1][k0:k1], g[2][k0:k1], rows)
+            for k in todo:
+                self._store(k, rows[k - k0].copy())  # copies: the cache's bound counts each entry

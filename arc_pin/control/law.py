@@ -56,6 +56,7 @@ __all__ = [
     "sample_layout",
     "with_layout",
     "desired_sample",
+    "desired_rows",
     "h_theta",
     "spec_views",
     "state_views",
@@ -294,6 +295,25 @@ def desired_sample(qd, dqd, ddqd, Y, f0, theta_M, dt_gamma, bound, out):
     o += 1
     view2d(out[o : o + p * n], p, n)[:] = dt_gamma.reshape((p, 1)) * Y.T
     return finite
+
+
+@jit
+def desired_rows(qd, dqd, ddqd, Ysl, ints, floats, theta_M, dt_gamma, bound, out):
+    r""":func:`desired_sample` of m grid points in one call, (f_0, Y) formed from Pinocchio's regressor.
+
+    Row k: :math:`(f_0, Y)` = :func:`~arc_pin.parameters.map_columns` of
+    :math:`Y_{SL} = Y(q_d, \dot q_d, \ddot q_d)` = ``Ysl[k]`` (n, 10 nb) with the parameter space's
+    packed layout ``(ints, floats)`` (:meth:`~arc_pin.parameters.layout.RegressorLayout.args`),
+    then :func:`desired_sample` into ``out[k]``: what the space's regressor and
+    :func:`desired_sample` give point by point (for :math:`\dot q_r = \dot q = \dot q_d` the
+    Slotine–Li regressor is that one call, :func:`arc_pin.dynamics.slotine_li_regressor`). ``qd``,
+    ``dqd``, ``ddqd`` are (m, n). Returns the first row whose Y or f0 is not finite, else −1.
+    """
+    for k in range(qd.shape[0]):
+        f0, Y = map_columns(Ysl[k], dqd[k], ddqd[k], ints, floats)
+        if not desired_sample(qd[k], dqd[k], ddqd[k], Y, f0, theta_M, dt_gamma, bound, out[k]):
+            return k
+    return -1
 
 
 @jit

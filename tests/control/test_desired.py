@@ -106,3 +106,45 @@ def test_the_trajectory_cache_honours_its_memory_bound(name):
     tracemalloc.stop()
     assert used <= ctrl.cache_mb * 1e6
     assert used > 0.5 * ctrl.cache_mb * 1e6  # the cache did fill up to (near) its bound
+
+
+@pytest.mark.parametrize(("robot", "uncertain"), [("ucb_nsk_scara", "payload"), ("panda", "links")])
+def test_precompute_in_one_pass_equals_the_regressor_point_by_point(robot, uncertain):
+    """The whole-grid pass (one Pinocchio call per point, one compiled call for the grid) gives, bit for
+    bit, the samples of the space's regressor and ``law.desired_sample`` called point by point, and
+    so does the lazy path (no precompute)."""
+    from arc_pin.control import law, make_controller
+    from arc_pin.experiments.run_arm import arm_trajectory
+
+    arm = load_robot(robot)
+    traj = chapter7_trajectory() if robot == "ucb_nsk_scara" else arm_trajectory(arm)
+    ctrl = make_controller("DCARC", arm, traj, uncertain, control_dt=1e-3, force=True)
+    lazy = make_controller("DCARC", arm, traj, uncertain, control_dt=1e-3, force=True)
+    assert ctrl._desired_sl is not None  # the space's regressor: the one-pass path is taken
+    qd, dqd, _ = traj(0.0)
+    ctrl.reset(0.0, qd, dqd)
+    lazy.reset(0.0, qd, dqd)
+    N = 60
+    grid = tuple(np.array(a) for a in zip(*(traj(k * 1e-3) for k in range(N)), strict=True))
+    ctrl.precompute((N - 1) * 1e-3, grid)
+    size, dt_gamma, bound = ctrl._desired_constants()
+    for k in range(N):
+        f0, Y = ctrl.regressor(grid[0][k], grid[1][k], grid[1][k], grid[2][k])
+        ref = np.empty(size)
+        qd, dqd, ddqd = grid[0][k], grid[1][k], grid[2][k]
+        assert law.desired_sample(qd, dqd, ddqd, Y, f0, ctrl.theta_M, dt_gamma, bound, ref)
+        np.testing.assert_array_equal(ctrl._cache[k], ref)
+        np.testing.assert_array_equal(lazy._at(k * 1e-3), ref)
+
+
+def test_precompute_names_the_first_point_where_the_regressor_is_not_finite():
+    from arc_pin.control import make_controller
+    from arc_pin.errors import NonFiniteError
+
+    traj = chapter7_trajectory()
+    ctrl = make_controller("DCARC", load_robot("ucb_nsk_scara"), traj, force=True)
+    ctrl.reset(0.0, *traj(0.0)[:2])
+    grid = tuple(np.array(a) for a in zip(*(traj(k * 1e-3) for k in range(11)), strict=True))
+    grid[2][7] = 1e308  # finite, but M(q) q̈ overflows
+    with pytest.raises(NonFiniteError, match="t=0.007"):
+        ctrl.precompute(0.01, grid)
