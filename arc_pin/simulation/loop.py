@@ -203,34 +203,102 @@ def _initial_state(plant, joint_traj, t0, q0, dq0, x0):
     return q, np.zeros(getattr(plant, "nv", plant.nu)) if v is None else v
 
 
+_EMPTY = np.zeros(0)
+_EMPTY.setflags(write=False)
+
+
+class _Packed:
+    """One recorded mapping ``name -> array`` (``controller.signals()``, ``plant.record()``, the loop's own).
+
+    Its layout (names and shapes) is fixed at the first sample; :meth:`vector` then packs a sample
+    into one float vector (one concatenation), which the guard tests with one dot product and the
+    records store as one row. The values are unpacked into named rows once, at the end of the run.
+    """
+
+    def __init__(self, source: str, values: Mapping):
+        self.source = source
+        self.keys = tuple(values)
+        self.shapes = [np.shape(v) for v in values.values()]
+        self.width = sum(int(np.prod(sh, dtype=np.int64)) for sh in self.shapes)
+        self.flat = all(type(v) is np.ndarray and v.ndim == 1 for v in values.values())
+
+    def vector(self, values: Mapping, t: float) -> np.ndarray:
+        """The sample packed (float, ``width``); SimulationError if its keys or sizes changed."""
+        if len(values) != len(self.keys):
+            self._changed(values, t)
+        if not self.width:
+            return _EMPTY
+        try:
+            parts = list(values.values()) if self.flat else [np.ravel(a) for a in values.values()]
+            v = np.concatenate(parts, dtype=float)
+        except ValueError:  # a value that is no longer a 1-D array: ravel each
+            v = np.concatenate([np.ravel(a) for a in values.values()], dtype=float)
+        if v.shape[0] != self.width:
+            self._changed(values, t)
+        return v
+
+    def check_keys(self, values: Mapping, t: float) -> None:
+        """At a recorded instant: the names must be those of the first sample, in order."""
+        if tuple(values) != self.keys:
+            self._changed(values, t)
+
+    def _changed(self, values: Mapping, t: float):
+        raise SimulationError(
+            f"{self.source} changed its keys or sizes at t = {t} s: {sorted(values)} "
+            f"({len(self.keys)} keys, {self.width} values at the first sample: {list(self.keys)})"
+        )
+
+    def unpack(self, block: np.ndarray) -> dict[str, np.ndarray]:
+        """``name -> (n, *shape)`` rows (contiguous copies) of a block of packed rows ``(n, width)``."""
+        out, o = {}, 0
+        for key, sh in zip(self.keys, self.shapes, strict=True):
+            size = int(np.prod(sh, dtype=np.int64))
+            out[key] = np.ascontiguousarray(block[:, o : o + size]).reshape(block.shape[0], *sh)
+            o += size
+        return out
+
+
 class _Recorder:
-    """Rows of one run: arrays of N samples allocated at the first sample, one per recorded name."""
+    """Rows of one run: one (N, width) block per recorded mapping (:class:`_Packed`), allocated at k = 0."""
 
     def __init__(self, n: int, every: int = 1):
         self.n, self.k, self.every = n, 0, every
-        self.rows: dict[str, np.ndarray] = {}
-        self.sizes: dict[str, int] = {}
+        self.sources: dict[str, tuple[_Packed, np.ndarray]] = {}
         self.nbytes = 0
 
-    def put(self, k: int, name: str, value, t: float) -> None:
-        a = self.rows.get(name)
-        if a is None:
-            if k:
-                raise SimulationError(
-                    f"signal {name!r} changed its keys: new at t = {t} s, not at the first sample"
-                )
-            self.nbytes += 8 * self.n * int(np.prod(np.shape(value), dtype=np.int64))
-            if self.nbytes > RECORD_LIMIT_BYTES:
-                raise SimulationError(
-                    f"the records of {self.n} samples would take more than {self.nbytes / 2**30:.2f} GiB, "
-                    f"above the bound of {RECORD_LIMIT_BYTES / 2**30:.0f} GiB (RECORD_LIMIT_BYTES); pass "
-                    f"record_every=k to keep every k-th sample (the controller still runs every period)"
-                )
-            a = self.rows[name] = np.empty((self.n, *np.shape(value)), dtype=float)
-        a[k] = value
+    def add(self, source: str, values: Mapping) -> tuple[_Packed, np.ndarray]:
+        """The packer and the block of ``source`` (called at the first sample, before the records grow)."""
+        packer = _Packed(source, values)
+        self.nbytes += 8 * self.n * packer.width
+        if self.nbytes > RECORD_LIMIT_BYTES:
+            raise SimulationError(
+                f"the records of {self.n} samples would take more than {self.nbytes / 2**30:.2f} GiB, "
+                f"above the bound of {RECORD_LIMIT_BYTES / 2**30:.0f} GiB (RECORD_LIMIT_BYTES); pass "
+                f"record_every=k to keep every k-th sample (the controller still runs every period)"
+            )
+        entry = self.sources[source] = (packer, np.empty((self.n, packer.width)))
+        return entry
 
     def stacked(self, n_done: int) -> dict[str, np.ndarray]:
-        return {k: v[:n_done] for k, v in self.rows.items()}
+        """The recorded rows by name (a later source's name wins).
+
+        The loop's and the reference's first, then ``plant.record()``'s, then the controller's, whose
+        names other than ``theta_hat``, ``qd``, ``dqd`` (result fields) become internal (``"_" + name``).
+        """
+        out: dict[str, np.ndarray] = {}
+        for source in (_OWN, _REFERENCE, _PLANT, _CONTROLLER):
+            if source in self.sources:
+                packer, block = self.sources[source]
+                rows = packer.unpack(block[:n_done])
+                if source in (_PLANT, _CONTROLLER):
+                    rows = {k if k in ("theta_hat", "qd", "dqd") else "_" + k: v for k, v in rows.items()}
+                out.update(rows)
+        return out
+
+
+#: the recorded mappings of one run (:class:`_Recorder`)
+_OWN, _REFERENCE = "the loop's records", "the reference"
+_PLANT, _CONTROLLER = "plant.record()", "controller.signals()"
 
 
 def simulate(
@@ -456,7 +524,6 @@ def _run(
     ideal = sensor.is_ideal
     measure, step, sat, signals, plant_step = plant.measure, law.step, plant.saturate, law.signals, plant.step
     lim2 = limit * limit
-    put = rec.put
     for k in range(N):
         t = t0 + float(k) * control_dt  # = t0 + np.arange(N)[k] * control_dt, bit for bit
         y = measure()
@@ -488,35 +555,42 @@ def _run(
             _diverged("u", u_cmd, t, limit)
         u = sat(u_cmd)
         sig = signals()
-        # the same guard on every signal: the sum of squares first, entry by entry only if it fails
-        ss = 0.0
-        for val in sig.values():
-            v = val.ravel() if type(val) is np.ndarray else np.ravel(val)
-            ss += float(v.dot(v))
-        if not (ss <= lim2):
+        if k == 0:
+            sig_pack, sig_rows = rec.add(_CONTROLLER, sig)
+        # the same guard on the signals, packed into one vector: its sum of squares, then entry by entry
+        packed = sig_pack.vector(sig, t)
+        if not (float(packed.dot(packed)) <= lim2):
             for key, val in sig.items():
                 _diverged(key, np.asarray(val, dtype=float), t, limit)
         if k % every == 0:  # a recorded instant
             i = k // every  # the record index
-            put(i, "q", q, t)
+            own = {"q": q, "q_meas": y.q, "u": u, "u_cmd": u_cmd}
             if dq is not None:
-                put(i, "dq", dq, t)
-                put(i, "dq_meas", y.dq, t)
-            put(i, "q_meas", y.q, t)
+                own["dq"], own["dq_meas"] = dq, y.dq
             if y.force is not None:
-                put(i, "force", y.force, t)
-            put(i, "u", u, t)
-            put(i, "u_cmd", u_cmd, t)
-            if grid is not None:
-                put(i, "qd", grid[0][k], t)
-                put(i, "dqd", grid[1][k], t)
-            elif joint_traj is not None:
+                own["force"] = y.force
+            if k == 0:
+                own_pack, own_rows = rec.add(_OWN, own)
+                if grid is not None:  # the reference's records are the grid's rows, stored once
+                    _, ref_rows = rec.add(_REFERENCE, {"qd": grid[0][0], "dqd": grid[1][0]})
+                    nq = grid[0].shape[1]
+                    ref_rows[:, :nq] = grid[0][::every]
+                    ref_rows[:, nq:] = grid[1][::every]
+            if grid is None and joint_traj is not None:
                 qd, dqd, _ = joint_traj(t)
-                put(i, "qd", qd, t)
-                put(i, "dqd", dqd, t)
+                ref = {"qd": qd, "dqd": dqd}
+                if k == 0:
+                    ref_pack, ref_rows = rec.add(_REFERENCE, ref)
+                ref_rows[i] = ref_pack.vector(ref, t)
+            own_rows[i] = own_pack.vector(own, t)
             if recorder is not None:
-                _put_all(rec, i, recorder(t, y, reference), t, "plant.record()")
-            _put_all(rec, i, sig, t, "controller.signals()")
+                extra = recorder(t, y, reference)
+                if k == 0:
+                    plant_pack, plant_rows = rec.add(_PLANT, extra)
+                plant_pack.check_keys(extra, t)
+                plant_rows[i] = plant_pack.vector(extra, t)
+            sig_pack.check_keys(sig, t)
+            sig_rows[i] = packed
             rec.k = i + 1
         if k == N - 1:
             break
@@ -524,16 +598,3 @@ def _run(
             plant_step(t + j * h, u, h)
         if bar is not None and (k & 255) == 255:
             bar.update(256)
-
-
-def _put_all(rec: _Recorder, k: int, values: Mapping, t: float, source: str) -> None:
-    """Record a mapping: ``theta_hat``, ``qd``, ``dqd`` as result fields, other names as internal.
-
-    Raises:
-        SimulationError: the mapping does not have the keys it had at the first sample.
-    """
-    n = rec.sizes.setdefault(source, len(values)) if k == 0 else rec.sizes[source]
-    if len(values) != n:
-        raise SimulationError(f"{source} changed its keys at t = {t} s: {sorted(values)} ({n} keys before)")
-    for key, val in values.items():
-        rec.put(k, key if key in ("theta_hat", "qd", "dqd") else "_" + key, val, t)
