@@ -63,14 +63,36 @@ def _filtered(v, qm, q_prev, k, alpha):
 
 
 @jit
-def _encoder_step(q, dq, q_prev, v, inv_res, res, k, alpha, qm_out, v_out):
-    """One noiseless encoder sample (:func:`_quantize`, :func:`_filtered`) into ``qm_out``, ``v_out``.
+def _encoder_step(q, dq, q_prev, v, inv_res, res, k, alpha, sq, sv, noise, qm_out, vm_out):
+    r"""One encoder sample (:func:`_quantize`, :func:`_filtered`, the noises) in one compiled call.
+
+    :math:`q_m` = ``_quantize(q + s_q n_q)`` into ``qm_out`` and ``q_prev`` (the previous sample,
+    updated in place), the filtered difference into ``v`` (the filter's state, in place) and
+    :math:`v + s_v n_v` into ``vm_out``. ``noise`` is the sample's row of standard normals
+    ``[n_q, n_v]``; ``sq`` / ``sv`` are empty when there is no position / velocity noise (the
+    row then has no such part). The operations are those of :meth:`Sensor._position`,
+    :func:`_filtered` and :meth:`Sensor._velocity_out`.
 
     Returns whether the sums of ``q`` and ``dq`` are finite (the cheap test of :meth:`Sensor.measure`).
     """
-    qm_out[:] = _quantize(q, inv_res, res)
-    v_out[:] = _filtered(v, qm_out, q_prev, k, alpha)
+    nq = sq.shape[0]
+    if nq:
+        qm_out[:] = _quantize(q + sq * noise[:nq], inv_res, res)
+    else:
+        qm_out[:] = _quantize(q, inv_res, res)
+    v[:] = _filtered(v, qm_out, q_prev, k, alpha)
+    q_prev[:] = qm_out
+    if sv.shape[0]:
+        vm_out[:] = v + sv * noise[nq:]
+    else:
+        vm_out[:] = v
     return math.isfinite(q.sum()) and math.isfinite(dq.sum())
+
+
+#: rows of standard normals a noisy sensor draws at a time (one row per sample: the stream is the same)
+_NOISE_ROWS = 256
+_NONE = np.zeros(0)
+_NONE.setflags(write=False)
 
 
 class Sensor:
@@ -185,6 +207,9 @@ class Sensor:
                 raise SimulationError(f"{nm} must be finite and >= 0, got {s}")
         self.alpha = 1.0 if self.cutoff_hz is None else 1.0 - math.exp(-2.0 * math.pi * self.cutoff_hz * dt)
         self._rng = np.random.default_rng(self.seed)
+        self._width = (0 if self._sq is None else self.nq) + (0 if self._sv is None else self.nv)
+        self._noise, self._row = np.zeros((0, self._width)), 0
+        self._noise_row = _NONE
         qm = self._position(q0)
         self._q_prev = qm
         self._v = dq0.copy()
@@ -196,14 +221,29 @@ class Sensor:
             return np.array(q, dtype=float)
         return _quantize(np.asarray(q, dtype=float), self._inv_res, self._res)
 
+    def _draw(self) -> np.ndarray:
+        r"""The next sample's row of standard normals ``[n_q, n_v]`` (``_width`` of them).
+
+        Drawn :data:`_NOISE_ROWS` rows at a time: ``standard_normal((m, w))`` is the stream of m
+        draws of w, so the noise is the one a draw per sample gives (a test holds this).
+        """
+        i = self._row
+        if i == self._noise.shape[0]:
+            self._noise, i = self._rng.standard_normal((_NOISE_ROWS, self._width)), 0
+        self._row = i + 1
+        return self._noise[i]
+
     def _position(self, q: np.ndarray) -> np.ndarray:
+        """``quantize(q + s_q n_q)`` [rad]; the sample's noise row is drawn here (kept for the velocity)."""
+        if self._width:
+            self._noise_row = self._draw()
         if self._sq is not None:
-            q = q + self._sq * self._rng.standard_normal(self.nq)
+            q = q + self._sq * self._noise_row[: self.nq]
         return self.quantize(q)
 
     def _velocity_out(self, v: np.ndarray) -> np.ndarray:
         if self._sv is not None:
-            return v + self._sv * self._rng.standard_normal(self.nv)
+            return v + self._sv * self._noise_row[self._width - self.nv :]
         return v
 
     def measure(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -212,16 +252,26 @@ class Sensor:
             raise SimulationError("Sensor.measure called before Sensor.reset")
         if self._ideal:
             return q.copy(), dq.copy()
-        if self.differentiate and self._res is not None and self._sq is None:  # one compiled call
-            qm, v = np.empty(self.nq), np.empty(self.nv)  # written by the compiled call
-            k = self.alpha / self.dt
+        if self.differentiate and self._res is not None:  # one compiled call
+            qm, vm = np.empty(self.nq), np.empty(self.nv)  # written by the compiled call (new: the caller's)
             finite = _encoder_step(
-                q, dq, self._q_prev, self._v, self._inv_res, self._res, k, self.alpha, qm, v
+                q,
+                dq,
+                self._q_prev,
+                self._v,
+                self._inv_res,
+                self._res,
+                self.alpha / self.dt,
+                self.alpha,
+                _NONE if self._sq is None else self._sq,
+                _NONE if self._sv is None else self._sv,
+                self._draw() if self._width else _NONE,
+                qm,
+                vm,
             )
             if not finite and not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
                 raise NonFiniteError("sensor input (true q, dq) is not finite")
-            self._q_prev, self._v = qm, v
-            return qm.copy(), self._velocity_out(v.copy())  # copies: the caller may modify them
+            return qm, vm
         if not (math.isfinite(q.sum()) and math.isfinite(dq.sum())) and not (
             np.all(np.isfinite(q)) and np.all(np.isfinite(dq))
         ):

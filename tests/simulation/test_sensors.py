@@ -92,6 +92,40 @@ def test_seeded_noise_is_reproducible():
     assert first == second
 
 
+@pytest.mark.parametrize(("sq", "sv"), [(None, None), (2e-4, None), (None, 0.02), (2e-4, 0.02)])
+def test_encoder_sample_is_the_documented_model_with_one_noise_draw_per_sample(sq, sv):
+    """Quantized noisy position, filtered difference, velocity noise (the module's equations), with the
+    noise of ``default_rng(seed)`` drawn sample by sample: n_q then n_v (the sensor draws blocks of
+    rows, which must be the same stream), over more samples than one block."""
+    counts, fc, n = 4096, 80.0, 3
+    s = Sensor(counts, cutoff_hz=fc, position_noise_std=sq, velocity_noise_std=sv, seed=11)
+    rng = np.random.default_rng(11)
+    res, alpha = 2 * math.pi / counts, 1 - math.exp(-2 * math.pi * fc * DT)
+
+    def draw():
+        nq = rng.standard_normal(n) if sq is not None else np.zeros(n)
+        nv = rng.standard_normal(n) if sv is not None else np.zeros(n)
+        return (0.0 if sq is None else sq) * nq, (0.0 if sv is None else sv) * nv
+
+    t = np.arange(700) * DT
+    q = np.stack([np.sin(3 * t + j) for j in range(n)], axis=1)
+    dq = np.stack([3 * np.cos(3 * t + j) for j in range(n)], axis=1)
+    wq, wv = draw()
+    qm_prev = np.rint((q[0] + wq) / res) * res
+    v = dq[0].copy()
+    got = s.reset(q[0], dq[0], DT)
+    np.testing.assert_allclose(got[0], qm_prev, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(got[1], v + wv, rtol=0, atol=1e-12)
+    for k in range(1, t.size):
+        wq, wv = draw()
+        qm = np.rint((q[k] + wq) / res) * res
+        v = v + alpha * ((qm - qm_prev) / DT - v)
+        qm_prev = qm
+        got = s.measure(q[k], dq[k])
+        np.testing.assert_allclose(got[0], qm, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(got[1], v + wv, rtol=1e-9, atol=1e-9)
+
+
 def test_from_robot_metadata():
     robot = SimpleNamespace(metadata={"encoder_counts_per_rev": [153600, 153600]})
     s = Sensor.from_robot(robot, cutoff_hz=50.0)
