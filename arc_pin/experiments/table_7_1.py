@@ -500,5 +500,5 @@ def reproduce(out_dir: Path | None = None, *, quick: bool = False, progress: boo
     if out_dir is not None:
         from arc_pin.plots.chapter7 import table_7_1_figures
 
-        figures = table_7_1_figures(results, rows, Path(out_dir), paper=PAPER)
+        figures = table_7_1_figures(results, rows, Path(out_dir), paper=PAPER, workers=2)
     return Report(name=NAME, text="\n".join(lines), data=data, figures=figures, results=results)

@@ -7,6 +7,8 @@ estimates (Fig. 7.8), the adapted feedback gains (Fig. 7.9), and DCARC's trackin
 
 from __future__ import annotations
 
+import concurrent.futures as cf
+import multiprocessing as mp
 from pathlib import Path
 
 import numpy as np
@@ -109,14 +111,36 @@ def errors_and_torques(result, err_path: Path, tau_path: Path, name: str = "DCAR
     return out
 
 
-def table_7_1_figures(results: dict, rows: dict, out_dir: Path, paper: dict | None = None) -> list[Path]:
-    """Write Figures 7.3–7.11 into ``out_dir``; returns the PNG paths."""
+def table_7_1_figures(
+    results: dict, rows: dict, out_dir: Path, paper: dict | None = None, *, workers: int = 1
+) -> list[Path]:
+    """Write Figures 7.3–7.11 into ``out_dir``; returns the PNG paths (in figure order).
+
+    With ``workers`` > 1 and the ``fork`` start method available (Linux), the nine figures are drawn
+    in that many processes (matplotlib spends ~0.2 s of CPU on each); each is given only the runs it
+    plots. Otherwise they are drawn here, one after the other.
+    """
     out_dir = Path(out_dir)
-    paths = [index_bars(rows, keys, title, out_dir / fn, paper) for fn, title, keys in _BARS]
-    paths.append(payload_estimates(results, out_dir / "fig_7_8_payload.png"))
-    paths.append(gain_estimates(results, out_dir / "fig_7_9_gains.png"))
+    jobs: list[tuple] = [(index_bars, rows, keys, title, out_dir / fn, paper) for fn, title, keys in _BARS]
+    adaptive = _some(results, ("DCARC", "ASMC", "DCAL", "SLAC"))
+    jobs.append((payload_estimates, adaptive, out_dir / "fig_7_8_payload.png"))
+    jobs.append((gain_estimates, _some(results, ("PIDAC", "ARCAG")), out_dir / "fig_7_9_gains.png"))
     if "DCARC" in results:
-        paths += errors_and_torques(
-            results["DCARC"], out_dir / "fig_7_10_dcarc_errors.png", out_dir / "fig_7_11_dcarc_torques.png"
+        jobs.append(
+            (
+                errors_and_torques,
+                results["DCARC"],
+                out_dir / "fig_7_10_dcarc_errors.png",
+                out_dir / "fig_7_11_dcarc_torques.png",
+            )
         )
-    return paths
+    if workers > 1 and "fork" in mp.get_all_start_methods():
+        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork")) as ex:
+            done = [f.result() for f in [ex.submit(*job) for job in jobs]]
+    else:
+        done = [job[0](*job[1:]) for job in jobs]
+    return [p for d in done for p in (d if isinstance(d, list) else [d])]
+
+
+def _some(results: dict, names) -> dict:
+    return {n: results[n] for n in names if n in results}

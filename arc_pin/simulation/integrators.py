@@ -109,9 +109,10 @@ def rk4_second_order(
     n = v.shape[0]
     h = dt / 2
     st = rk4_stage if stage is None else stage
-    # the stages' rows, written by the compiled calls (q5, v5 are returned: always new)
+    # the stages' rows, written by the compiled calls (q5, v5 are returned: always new; two np.empty
+    # cost less than unpacking the rows of one)
     q2, v2, q3, v3, q4, v4 = np.empty((6, n)) if work is None else work
-    q5, v5 = np.empty((2, n))
+    q5, v5 = np.empty(n), np.empty(n)
     a1 = acc(t, q, v)
     st(q, v, v, a1, h, vs, q2, v2, *args)
     a2 = acc(t + h, q2 if add is None else add(q, q2), v2)

@@ -58,3 +58,12 @@ def test_table_7_1_figures_writes_the_nine_pngs(tmp_path, runs):
     paths = chapter7.table_7_1_figures(runs, rows, tmp_path)
     assert len(paths) == 9 and all(is_png(p) for p in paths)
     assert {p.name for p in paths} >= {"fig_7_3_eM.png", "fig_7_8_payload.png", "fig_7_11_dcarc_torques.png"}
+
+
+def test_table_7_1_figures_in_two_processes_are_the_same_files(tmp_path, runs):
+    """Drawn in forked workers (``workers=2``), the nine PNGs are byte for byte the serial ones, in order."""
+    rows = {n: dict.fromkeys(KEYS, 0.1) for n in runs}
+    serial = chapter7.table_7_1_figures(runs, rows, tmp_path / "serial")
+    forked = chapter7.table_7_1_figures(runs, rows, tmp_path / "forked", workers=2)
+    assert [p.name for p in forked] == [p.name for p in serial]
+    assert all(a.read_bytes() == b.read_bytes() for a, b in zip(serial, forked, strict=True))
