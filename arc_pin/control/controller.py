@@ -591,8 +591,9 @@ class ARCController(DesiredSamples):
         if self._t0 is None:
             return {}
         st = self.law_state
-        out = {"z": self.z, "sigma": st.y[: self.nv].copy(), "h_s": np.array([st.scalars[law.H_S]])}
-        out.update(self.gain_hat)
+        out = {"z": self.z, "sigma": st.y[: self.nv].copy(), "h_s": st.scalars[law.H_S : law.H_S + 1].copy()}
+        if self.gain_adaptation is not None:
+            out.update(self.gain_hat)
         if self._smooth is not None:
             out["theta_raw"] = st.theta.copy()
         return out
