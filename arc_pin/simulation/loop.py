@@ -259,45 +259,63 @@ class _Packed:
 
 
 class _Recorder:
-    """Rows of one run: one (N, width) block per recorded mapping (:class:`_Packed`), allocated at k = 0."""
+    """Rows of one run, allocated at k = 0.
+
+    Named (N, ...) rows for the loop's own signals and the reference; one (N, width) block per
+    recorded mapping (:class:`_Packed`).
+    """
 
     def __init__(self, n: int, every: int = 1):
         self.n, self.k, self.every = n, 0, every
+        self.rows: dict[str, np.ndarray] = {}
         self.sources: dict[str, tuple[_Packed, np.ndarray]] = {}
         self.nbytes = 0
 
-    def add(self, source: str, values: Mapping) -> tuple[_Packed, np.ndarray]:
-        """The packer and the block of ``source`` (called at the first sample, before the records grow)."""
-        packer = _Packed(source, values)
-        self.nbytes += 8 * self.n * packer.width
+    def _count(self, floats_per_sample: int) -> None:
+        self.nbytes += 8 * self.n * floats_per_sample
         if self.nbytes > RECORD_LIMIT_BYTES:
             raise SimulationError(
                 f"the records of {self.n} samples would take more than {self.nbytes / 2**30:.2f} GiB, "
                 f"above the bound of {RECORD_LIMIT_BYTES / 2**30:.0f} GiB (RECORD_LIMIT_BYTES); pass "
                 f"record_every=k to keep every k-th sample (the controller still runs every period)"
             )
+
+    def add_rows(self, values: Mapping) -> list[np.ndarray]:
+        """One (N, *shape) row array per name of ``values`` (at the first sample), in their order."""
+        out = []
+        for name, v in values.items():
+            shape = np.shape(v)
+            self._count(int(np.prod(shape, dtype=np.int64)))
+            out.append(self.rows.setdefault(name, np.empty((self.n, *shape))))
+        return out
+
+    def add(self, source: str, values: Mapping) -> tuple[_Packed, np.ndarray]:
+        """The packer and the block of a mapping ``source`` (at the first sample)."""
+        packer = _Packed(source, values)
+        self._count(packer.width)
         entry = self.sources[source] = (packer, np.empty((self.n, packer.width)))
         return entry
 
     def stacked(self, n_done: int) -> dict[str, np.ndarray]:
-        """The recorded rows by name (a later source's name wins).
+        """The recorded rows by name (a later source's name wins); called once, it empties the recorder.
 
-        The loop's and the reference's first, then ``plant.record()``'s, then the controller's, whose
-        names other than ``theta_hat``, ``qd``, ``dqd`` (result fields) become internal (``"_" + name``).
+        The loop's own rows and the reference first, then ``plant.record()``'s, then the controller's,
+        whose names other than ``theta_hat``, ``qd``, ``dqd`` (result fields) become internal
+        (``"_" + name``).
         """
-        out: dict[str, np.ndarray] = {}
-        for source in (_OWN, _REFERENCE, _PLANT, _CONTROLLER):
+        out = {k: v[:n_done] for k, v in self.rows.items()}
+        for source in (_PLANT, _CONTROLLER):
             if source in self.sources:
-                packer, block = self.sources[source]
+                # each block is released once its rows are copied out: the peak memory is the
+                # records plus one block, not twice the records (tests/simulation/test_soak.py)
+                packer, block = self.sources.pop(source)
                 rows = packer.unpack(block[:n_done])
-                if source in (_PLANT, _CONTROLLER):
-                    rows = {k if k in ("theta_hat", "qd", "dqd") else "_" + k: v for k, v in rows.items()}
-                out.update(rows)
+                del block
+                out.update({k if k in ("theta_hat", "qd", "dqd") else "_" + k: v for k, v in rows.items()})
         return out
 
 
 #: the recorded mappings of one run (:class:`_Recorder`)
-_OWN, _REFERENCE = "the loop's records", "the reference"
 _PLANT, _CONTROLLER = "plant.record()", "controller.signals()"
 
 
@@ -564,25 +582,37 @@ def _run(
                 _diverged(key, np.asarray(val, dtype=float), t, limit)
         if k % every == 0:  # a recorded instant
             i = k // every  # the record index
-            own = {"q": q, "q_meas": y.q, "u": u, "u_cmd": u_cmd}
-            if dq is not None:
-                own["dq"], own["dq_meas"] = dq, y.dq
-            if y.force is not None:
-                own["force"] = y.force
-            if k == 0:
-                own_pack, own_rows = rec.add(_OWN, own)
-                if grid is not None:  # the reference's records are the grid's rows, stored once
-                    _, ref_rows = rec.add(_REFERENCE, {"qd": grid[0][0], "dqd": grid[1][0]})
-                    nq = grid[0].shape[1]
-                    ref_rows[:, :nq] = grid[0][::every]
-                    ref_rows[:, nq:] = grid[1][::every]
+            if k == 0:  # the rows, bound once; dq and force are there or not for the whole run
+                own = {"q": q, "q_meas": y.q, "u": u, "u_cmd": u_cmd}
+                if dq is not None:
+                    own["dq"], own["dq_meas"] = dq, y.dq
+                if y.force is not None:
+                    own["force"] = y.force
+                r_q, r_qm, r_u, r_uc, *r_more = rec.add_rows(own)
+                r_v = (r_more[0], r_more[1]) if dq is not None else None
+                r_f = r_more[-1] if y.force is not None else None
+                if grid is not None:  # the reference's records are the grid's rows, copied once
+                    r_qd, r_dqd = rec.add_rows({"qd": grid[0][0], "dqd": grid[1][0]})
+                    r_qd[:] = grid[0][::every]
+                    r_dqd[:] = grid[1][::every]
+                elif joint_traj is not None:
+                    qd, dqd, _ = joint_traj(t)
+                    r_qd, r_dqd = rec.add_rows({"qd": qd, "dqd": dqd})
+            r_q[i] = q
+            r_qm[i] = y.q
+            r_u[i] = u
+            r_uc[i] = u_cmd
+            if r_v is not None:
+                r_v[0][i] = dq
+                r_v[1][i] = y.dq
+            if (r_f is None) != (y.force is None):
+                raise SimulationError(f"the plant's measurement changed its force entry at t = {t} s")
+            if r_f is not None:
+                r_f[i] = y.force
             if grid is None and joint_traj is not None:
                 qd, dqd, _ = joint_traj(t)
-                ref = {"qd": qd, "dqd": dqd}
-                if k == 0:
-                    ref_pack, ref_rows = rec.add(_REFERENCE, ref)
-                ref_rows[i] = ref_pack.vector(ref, t)
-            own_rows[i] = own_pack.vector(own, t)
+                r_qd[i] = qd
+                r_dqd[i] = dqd
             if recorder is not None:
                 extra = recorder(t, y, reference)
                 if k == 0:
