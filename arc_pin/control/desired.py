@@ -124,9 +124,9 @@ class DesiredSamples:
             ints, floats = reg.layout.args()
             bad = law.desired_rows(qd, dqd, ddqd, Ysl, ints, floats, self.theta_M, dt_gamma, bound, out)
         else:
+            theta_M = self.theta_M
             for i in range(m):
                 f0, Y = self._call_regressor(qd[i], dqd[i], dqd[i], ddqd[i])
-                theta_M = self.theta_M
                 if not law.desired_sample(qd[i], dqd[i], ddqd[i], Y, f0, theta_M, dt_gamma, bound, out[i]):
                     bad = i
                     break

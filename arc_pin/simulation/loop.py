@@ -208,7 +208,7 @@ _EMPTY.setflags(write=False)
 
 
 class _Packed:
-    """One recorded mapping ``name -> array`` (``controller.signals()``, ``plant.record()``, the loop's own).
+    """One recorded mapping ``name -> array`` (``controller.signals()`` or ``plant.record()``).
 
     Its layout (names and shapes) is fixed at the first sample; :meth:`vector` then packs a sample
     into one float vector (one concatenation), which the guard tests with one dot product and the

@@ -361,6 +361,34 @@ def test_any_plant_records_forces_and_its_own_signals():
     assert np.isnan(r.qd).all()  # a plant with record() has no joint reference
 
 
+def test_a_plant_whose_records_or_force_change_is_refused():
+    """A record mapping that changes its keys or sizes, or a force that comes or goes, is an error."""
+    ref = lambda t: np.array([0.5 * t])  # noqa: E731
+
+    class Forgetful(_Spring):
+        n = 0
+
+        def measure(self):
+            self.n += 1
+            y = super().measure()
+            return Measurement(y.q, y.dq, y.force if self.n < 5 else None)
+
+    with pytest.raises(SimulationError, match="force entry"):
+        simulate(Forgetful(), _Push(), 0.5, trajectory=ref)
+
+    class Growing(_Spring):
+        n = 0
+
+        def record(self, t, y, reference):
+            self.n += 1
+            out = super().record(t, y, reference)
+            out["penetration"] = [0.0] * (1 if self.n < 5 else 2)
+            return out
+
+    with pytest.raises(SimulationError, match="changed its keys or sizes"):
+        simulate(Growing(), _Push(), 0.5, trajectory=ref)
+
+
 def test_a_controller_in_protocol_form_gives_the_legacy_form_result(two_link, pd_controller):
     """PDGravity (step(t, q, dq)) through the adapter = the same law written as a Controller."""
     model = two_link(damping=(1.0, 0.2))
