@@ -462,3 +462,33 @@ def test_a_disturbance_that_changes_its_shape_is_a_shape_error(two_link, pd_cont
 
     with pytest.raises(ShapeError, match=r"disturbance\(t=.*must return shape \(2,\)"):
         simulate(model, pd_controller(model, chapter7_trajectory()), 0.01, disturbance=disturbance)
+
+
+def test_a_run_holds_its_records_about_once():
+    """tracemalloc peak of a 30 s SCARA run (30 001 samples): the records, the reference grid and the
+    controller's cache, plus at most half the records (the packed signals are copied out at the end)
+    and 2 MB. The 600 s soak bounds the same with 64 MB of slack, which hides a doubled record at 60 s."""
+    import tracemalloc
+
+    from arc_pin import load_robot
+    from arc_pin.control import make_controller
+
+    robot, traj = load_robot("ucb_nsk_scara"), chapter7_trajectory()
+
+    def run(tf):
+        ctrl = make_controller("DCARC", robot, traj, force=True)
+        ctrl.cache_mb = 1.0
+        tracemalloc.start()
+        res = simulate(robot, ctrl, tf, progress=False)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        return res, peak
+
+    run(0.05)  # compiled code and caches first
+    res, peak = run(30.0)
+    records = res.theta_hat.nbytes + sum(v.nbytes for v in res.internal.values())
+    records += sum(
+        a.nbytes for a in (res.t, res.q, res.dq, res.q_meas, res.dq_meas, res.qd, res.dqd, res.u, res.u_cmd)
+    )
+    grid = 3 * res.qd.nbytes  # qd, dqd, ddqd on the control grid
+    assert peak <= 1.5 * records + grid + 1e6 + 2e6, (peak / 1e6, records / 1e6)
