@@ -32,6 +32,8 @@ __all__ = ["DesiredSamples"]
 _CACHE_ENTRY_OVERHEAD = 256
 
 _pin_regressor = pin.computeJointTorqueRegressor
+#: grid points whose desired samples :meth:`DesiredSamples.precompute` forms in one compiled call
+_BLOCK = 512
 
 
 class DesiredSamples:
@@ -233,9 +235,13 @@ class DesiredSamples:
             return
         n_p = self._sample_size()
         m = min(N, max(1000, int(self.cache_mb * 1e6 / (8 * n_p + _CACHE_ENTRY_OVERHEAD))))
-        todo = [k for k in range(m) if k not in self._cache]  # the rest lazily, from the grid
-        if todo:
-            k0, k1 = todo[0], todo[-1] + 1  # one block (the cache holds a prefix of the grid)
+        # the rest lazily, from the grid; blocks of _BLOCK points bound the scratch (the Panda's
+        # Pinocchio regressor is 7 x 70 floats a point: 235 MB for a whole 60 s grid at 1 ms)
+        for a in range(0, m, _BLOCK):
+            todo = [k for k in range(a, min(a + _BLOCK, m)) if k not in self._cache]
+            if not todo:
+                continue
+            k0, k1 = todo[0], todo[-1] + 1
             rows = np.empty((k1 - k0, n_p))
             self._derive_rows(t0 + k0 * dt, dt, g[0][k0:k1], g[1][k0:k1], g[2][k0:k1], rows)
             for k in todo:

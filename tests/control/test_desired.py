@@ -148,3 +148,26 @@ def test_precompute_names_the_first_point_where_the_regressor_is_not_finite():
     grid[2][7] = 1e308  # finite, but M(q) q̈ overflows
     with pytest.raises(NonFiniteError, match="t=0.007"):
         ctrl.precompute(0.01, grid)
+
+
+def test_precompute_scratch_is_bounded_by_blocks():
+    """The one-pass precompute works in blocks: on the Panda (7 x 70 regressor floats a point) a 10 s grid
+    costs its cache entries plus a few MB, not a whole-grid regressor (39 MB); measured with tracemalloc."""
+    import tracemalloc
+
+    from arc_pin.control import make_controller
+    from arc_pin.experiments.run_arm import arm_trajectory
+
+    arm = load_robot("panda")
+    traj = arm_trajectory(arm)
+    ctrl = make_controller("DCARC", arm, traj, "payload", control_dt=1e-3, force=True)
+    qd, dqd, _ = traj(0.0)
+    ctrl.reset(0.0, qd, dqd)
+    grid = tuple(np.ascontiguousarray(a) for a in traj.sample(np.arange(10_001) * 1e-3))
+    tracemalloc.start()
+    ctrl.precompute(10.0, grid)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    entries = sum(v.nbytes + 256 for v in ctrl._cache.values())  # the cache's own accounting
+    assert len(ctrl._cache) == 10_001
+    assert peak <= entries + 8e6, (peak / 1e6, entries / 1e6)
