@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -30,6 +30,7 @@ from arc_pin.errors import DivergenceError, NonFiniteError, ShapeError, Simulati
 from arc_pin.progress import bar
 from arc_pin.protocols import Controller, Measurement, Plant
 from arc_pin.simulation.plants.pinocchio import PinocchioPlant
+from arc_pin.simulation.records import CONTROLLER, PLANT, Recorder
 from arc_pin.simulation.result import Result
 from arc_pin.simulation.sensors import Sensor
 from arc_pin.trajectories import as_trajectory
@@ -38,8 +39,6 @@ __all__ = ["simulate", "substeps", "progress_bar", "DIVERGENCE_LIMIT"]
 
 #: Default divergence guard: a state, input or signal entry above this bound stops the run.
 DIVERGENCE_LIMIT = 1e10
-#: bound [bytes] on the records of one run (refused at the first sample, before they are allocated)
-RECORD_LIMIT_BYTES = 2 << 30
 #: bound [bytes] on the joint reference evaluated for the whole horizon in one pass
 GRID_LIMIT_BYTES = 64 << 20
 #: Relative tolerance on "integer" ratios (control_dt/physics_dt, t_final/control_dt); the loop then
@@ -203,122 +202,6 @@ def _initial_state(plant, joint_traj, t0, q0, dq0, x0):
     return q, np.zeros(getattr(plant, "nv", plant.nu)) if v is None else v
 
 
-_EMPTY = np.zeros(0)
-_EMPTY.setflags(write=False)
-
-
-class _Packed:
-    """One recorded mapping ``name -> array`` (``controller.signals()`` or ``plant.record()``).
-
-    Its layout (names and shapes) is fixed at the first sample; :meth:`vector` then packs a sample
-    into one float vector (one concatenation), which the guard tests with one dot product and the
-    records store as one row. The values are unpacked into named rows once, at the end of the run.
-    """
-
-    def __init__(self, source: str, values: Mapping):
-        self.source = source
-        self.keys = tuple(values)
-        self.shapes = [np.shape(v) for v in values.values()]
-        self.width = sum(int(np.prod(sh, dtype=np.int64)) for sh in self.shapes)
-        self.flat = all(type(v) is np.ndarray and v.ndim == 1 for v in values.values())
-
-    def vector(self, values: Mapping, t: float) -> np.ndarray:
-        """The sample packed (float, ``width``); SimulationError if its keys or sizes changed."""
-        if len(values) != len(self.keys):
-            self._changed(values, t)
-        if not self.width:
-            return _EMPTY
-        try:
-            parts = list(values.values()) if self.flat else [np.ravel(a) for a in values.values()]
-            v = np.concatenate(parts, dtype=float)
-        except ValueError:  # a value that is no longer a 1-D array: ravel each
-            v = np.concatenate([np.ravel(a) for a in values.values()], dtype=float)
-        if v.shape[0] != self.width:
-            self._changed(values, t)
-        return v
-
-    def check_keys(self, values: Mapping, t: float) -> None:
-        """At a recorded instant: the names must be those of the first sample, in order."""
-        if tuple(values) != self.keys:
-            self._changed(values, t)
-
-    def _changed(self, values: Mapping, t: float):
-        raise SimulationError(
-            f"{self.source} changed its keys or sizes at t = {t} s: {sorted(values)} "
-            f"({len(self.keys)} keys, {self.width} values at the first sample: {list(self.keys)})"
-        )
-
-    def unpack(self, block: np.ndarray) -> dict[str, np.ndarray]:
-        """``name -> (n, *shape)`` rows (contiguous copies) of a block of packed rows ``(n, width)``."""
-        out, o = {}, 0
-        for key, sh in zip(self.keys, self.shapes, strict=True):
-            size = int(np.prod(sh, dtype=np.int64))
-            out[key] = np.ascontiguousarray(block[:, o : o + size]).reshape(block.shape[0], *sh)
-            o += size
-        return out
-
-
-class _Recorder:
-    """Rows of one run, allocated at k = 0.
-
-    Named (N, ...) rows for the loop's own signals and the reference; one (N, width) block per
-    recorded mapping (:class:`_Packed`).
-    """
-
-    def __init__(self, n: int, every: int = 1):
-        self.n, self.k, self.every = n, 0, every
-        self.rows: dict[str, np.ndarray] = {}
-        self.sources: dict[str, tuple[_Packed, np.ndarray]] = {}
-        self.nbytes = 0
-
-    def _count(self, floats_per_sample: int) -> None:
-        self.nbytes += 8 * self.n * floats_per_sample
-        if self.nbytes > RECORD_LIMIT_BYTES:
-            raise SimulationError(
-                f"the records of {self.n} samples would take more than {self.nbytes / 2**30:.2f} GiB, "
-                f"above the bound of {RECORD_LIMIT_BYTES / 2**30:.0f} GiB (RECORD_LIMIT_BYTES); pass "
-                f"record_every=k to keep every k-th sample (the controller still runs every period)"
-            )
-
-    def add_rows(self, values: Mapping) -> list[np.ndarray]:
-        """One (N, *shape) row array per name of ``values`` (at the first sample), in their order."""
-        out = []
-        for name, v in values.items():
-            shape = np.shape(v)
-            self._count(int(np.prod(shape, dtype=np.int64)))
-            out.append(self.rows.setdefault(name, np.empty((self.n, *shape))))
-        return out
-
-    def add(self, source: str, values: Mapping) -> tuple[_Packed, np.ndarray]:
-        """The packer and the block of a mapping ``source`` (at the first sample)."""
-        packer = _Packed(source, values)
-        self._count(packer.width)
-        entry = self.sources[source] = (packer, np.empty((self.n, packer.width)))
-        return entry
-
-    def stacked(self, n_done: int) -> dict[str, np.ndarray]:
-        """The recorded rows by name (a later source's name wins); called once, it empties the recorder.
-
-        The loop's own rows and the reference first, then ``plant.record()``'s, then the controller's,
-        whose names other than ``theta_hat``, ``qd``, ``dqd`` (result fields) become internal
-        (``"_" + name``).
-        """
-        out = {k: v[:n_done] for k, v in self.rows.items()}
-        for source in (_PLANT, _CONTROLLER):
-            if source in self.sources:
-                # each block is released once its rows are copied out: the peak memory is the
-                # records plus one block, not twice the records (tests/simulation/test_soak.py)
-                packer, block = self.sources.pop(source)
-                rows = packer.unpack(block[:n_done])
-                del block
-                out.update({k if k in ("theta_hat", "qd", "dqd") else "_" + k: v for k, v in rows.items()})
-        return out
-
-
-#: the recorded mappings of one run (:class:`_Recorder`)
-_PLANT, _CONTROLLER = "plant.record()", "controller.signals()"
-
-
 def simulate(
     plant,
     controller,
@@ -389,8 +272,9 @@ def simulate(
         saturate: clip the torque at the robot's effort limits (Robot only).
         record_every: record the instants k = 0, m, 2m, ... only (m = ``record_every``; the
             controller, the plant and the divergence guard still run every period), so a long run fits
-            in bounded memory: records above :data:`RECORD_LIMIT_BYTES` (2 GiB) are refused at the
-            first sample with a :class:`~arc_pin.errors.SimulationError` suggesting ``record_every``.
+            in bounded memory: records above
+            :data:`~arc_pin.simulation.records.RECORD_LIMIT_BYTES` (2 GiB) are refused at the first
+            sample with a :class:`~arc_pin.errors.SimulationError` suggesting ``record_every``.
 
     Returns:
         A :class:`~arc_pin.simulation.result.Result`.
@@ -438,7 +322,7 @@ def simulate(
 
     N = n_steps + 1
     every = _record_every(record_every)
-    rec = _Recorder((N - 1) // every + 1, every)  # the records are allocated (and bounded) at k = 0
+    rec = Recorder((N - 1) // every + 1, every)  # the records are allocated (and bounded) at k = 0
     grid = _grid(joint_traj, t0, N, control_dt)
     pre = getattr(controller, "precompute", None)
     if grid is not None and callable(pre) and traj is getattr(controller, "trajectory", None):
@@ -480,7 +364,7 @@ def simulate(
     return result
 
 
-def _result(T: np.ndarray, rec: _Recorder, meta: dict) -> Result:
+def _result(T: np.ndarray, rec: Recorder, meta: dict) -> Result:
     """The :class:`Result` of the ``rec.k`` samples recorded (the named rows as fields, the rest internal)."""
     n_done = rec.k
     rows = rec.stacked(n_done)
@@ -574,7 +458,7 @@ def _run(
         u = sat(u_cmd)
         sig = signals()
         if k == 0:
-            sig_pack, sig_rows = rec.add(_CONTROLLER, sig)
+            sig_pack, sig_rows = rec.add(CONTROLLER, sig)
         # the same guard on the signals, packed into one vector: its sum of squares, then entry by entry
         packed = sig_pack.vector(sig, t)
         if not (float(packed.dot(packed)) <= lim2):
@@ -616,7 +500,7 @@ def _run(
             if recorder is not None:
                 extra = recorder(t, y, reference)
                 if k == 0:
-                    plant_pack, plant_rows = rec.add(_PLANT, extra)
+                    plant_pack, plant_rows = rec.add(PLANT, extra)
                 plant_pack.check_keys(extra, t)
                 plant_rows[i] = plant_pack.vector(extra, t)
             sig_pack.check_keys(sig, t)
