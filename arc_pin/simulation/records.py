@@ -101,7 +101,7 @@ class Recorder:
             )
 
     def add_rows(self, values: Mapping) -> list[np.ndarray]:
-        """One (N, *shape) row array per name of ``values`` (at the first sample), in their order."""
+        """One ``(N, *shape)`` row array per name of ``values`` (at the first sample), in their order."""
         out = []
         for name, v in values.items():
             shape = np.shape(v)
