@@ -4,7 +4,7 @@ Usage: ``python benchmarks/rk4_parts.py [--robot NAME] [--n N]``.
 
 Each line is the best of 5 loops of ``--n`` calls [µs per step]: ``PinocchioPlant.step`` (RK4 at
 1 ms), four ``pin.aba`` calls, four friction terms (``_minus_friction``), the three stages and the
-combine of ``integrators`` (``rk4_stage``, ``_combine``), and ``rk4_second_order`` with an
+combine of ``integrators`` (``rk4_stage``, ``rk4_combine``), and ``rk4_second_order`` with an
 acceleration that returns a constant (its own Python: the rest is the glue around the calls).
 """
 
@@ -24,7 +24,7 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
 
     from arc_pin.robots import load_robot
-    from arc_pin.simulation.integrators import _combine, rk4_second_order, rk4_stage
+    from arc_pin.simulation.integrators import rk4_combine, rk4_second_order, rk4_stage
     from arc_pin.simulation.plants.pinocchio import PinocchioPlant, _minus_friction
 
     robot = load_robot(a.robot)
@@ -53,7 +53,7 @@ def main(argv=None) -> int:
         for _ in range(N):
             for _ in range(3):
                 rk4_stage(q, v, v, u, 5e-4, True, q2, v2)
-            _combine(q, v, v, v, v, u, u, u, u, 1e-3 / 6, True, q2, v2)
+            rk4_combine(q, v, v, v, v, u, u, u, u, 1e-3 / 6, True, q2, v2)
 
     def rk4_body():
         def acc(t, qq, vv):

@@ -27,7 +27,7 @@ import pinocchio as pin
 
 from arc_pin._jit import jit
 
-__all__ = ["rk4", "rk4_second_order", "rk4_stage", "euler", "arm_state_add", "is_vector_space"]
+__all__ = ["rk4", "rk4_second_order", "rk4_stage", "rk4_combine", "euler", "arm_state_add", "is_vector_space"]
 
 Add = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -67,9 +67,6 @@ def rk4_second_order(
     v: np.ndarray,
     dt: float,
     add: Add | None = None,
-    stage: Callable | None = None,
-    args: tuple = (),
-    work: tuple[np.ndarray, ...] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     r""":func:`rk4` for :math:`\dot q = v,\ \dot v = a(t, q, v)`, written on the pair ``(q, v)``.
 
@@ -91,16 +88,6 @@ def rk4_second_order(
         v: velocity (nv,).
         dt: step [s].
         add: ``(q, δq) -> q ⊕ δq`` (``pin.integrate``); ``None`` for ``q + δq`` (nq = nv vector space).
-        stage: the compiled call that forms each next stage, ``stage(q, v, w, a, c, vector_space,
-            q_out, v_out, *args)``: :func:`rk4_stage` (the default), or a function that calls it and
-            then also writes, into one of its ``args``, the part of the next ``acc`` call that
-            depends on ``v_out`` alone (the plant's friction torque at the stage's velocity, one
-            compiled call per stage instead of two). ``acc`` reads that part from the caller's
-            array; the caller forms it for the first stage, at ``v``.
-        args: the further arguments of ``stage`` (none for :func:`rk4_stage`).
-        work: None, or six (nv,) float arrays the intermediate stages
-            :math:`q_2, v_2, q_3, v_3, q_4, v_4` are written into instead of new ones (a caller's
-            scratch, for an ``acc`` and ``add`` that keep no reference to their arguments).
 
     Returns:
         ``(q, v)`` at ``t + dt``.
@@ -108,19 +95,17 @@ def rk4_second_order(
     vs = add is None  # a vector space: q ⊕ δ = q + δ, inside the compiled stage
     n = v.shape[0]
     h = dt / 2
-    st = rk4_stage if stage is None else stage
-    # the stages' rows, written by the compiled calls (q5, v5 are returned: always new; two np.empty
-    # cost less than unpacking the rows of one)
-    q2, v2, q3, v3, q4, v4 = np.empty((6, n)) if work is None else work
+    # the stages' rows, written by the compiled calls (q5, v5 are returned: always new)
+    q2, v2, q3, v3, q4, v4 = np.empty((6, n))
     q5, v5 = np.empty(n), np.empty(n)
     a1 = acc(t, q, v)
-    st(q, v, v, a1, h, vs, q2, v2, *args)
+    rk4_stage(q, v, v, a1, h, vs, q2, v2)
     a2 = acc(t + h, q2 if add is None else add(q, q2), v2)
-    st(q, v, v2, a2, h, vs, q3, v3, *args)
+    rk4_stage(q, v, v2, a2, h, vs, q3, v3)
     a3 = acc(t + h, q3 if add is None else add(q, q3), v3)
-    st(q, v, v3, a3, dt, vs, q4, v4, *args)
+    rk4_stage(q, v, v3, a3, dt, vs, q4, v4)
     a4 = acc(t + dt, q4 if add is None else add(q, q4), v4)
-    _combine(q, v, v2, v3, v4, a1, a2, a3, a4, dt / 6, vs, q5, v5)
+    rk4_combine(q, v, v2, v3, v4, a1, a2, a3, a4, dt / 6, vs, q5, v5)
     return (q5 if add is None else add(q, q5)), v5
 
 
@@ -138,7 +123,7 @@ def rk4_stage(q, v, w, a, c, vector_space, q_out, v_out):
 
 
 @jit
-def _combine(q, v, v2, v3, v4, a1, a2, a3, a4, c, vector_space, q_out, v_out):
+def rk4_combine(q, v, v2, v3, v4, a1, a2, a3, a4, c, vector_space, q_out, v_out):
     """The update ``q_out = q + c (v + 2v2 + 2v3 + v4)``, ``v_out = v + c (a1 + 2a2 + 2a3 + a4)``.
 
     The increment of q alone when not ``vector_space``; in the order of operations of :func:`rk4`.

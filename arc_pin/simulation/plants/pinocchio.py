@@ -43,7 +43,14 @@ from arc_pin._checks import as_vector, effort_limits, symmetric
 from arc_pin._jit import jit
 from arc_pin.errors import NonFiniteError, ShapeError, SimulationError
 from arc_pin.protocols import Measurement
-from arc_pin.simulation.integrators import arm_state_add, euler, is_vector_space, rk4_second_order, rk4_stage
+from arc_pin.simulation.integrators import (
+    arm_state_add,
+    euler,
+    is_vector_space,
+    rk4_combine,
+    rk4_second_order,
+    rk4_stage,
+)
 
 __all__ = ["PinocchioPlant", "INTEGRATORS"]
 
@@ -57,32 +64,76 @@ def _minus_friction(tau, dq, viscous, coulomb, out):
 
 
 @jit
-def _stage_friction(q, v, w, a, c, vector_space, q_out, v_out, tau, viscous, coulomb, tau_out):
-    r"""The next RK4 stage and its net torque in one compiled call (``rk4_second_order``'s ``stage``).
-
-    :func:`~arc_pin.simulation.integrators.rk4_stage` (``q_out = q ⊕ c w``, ``v_out = v + c a``),
-    then :func:`_minus_friction` at the new velocity: ``tau_out`` =
-    :math:`\tau - F_v v_{out} - F_c\,\mathrm{sgn}(v_{out})` [N·m], what the next ``pin.aba`` call
-    of the stage takes. The same two functions, composed: equal bit for bit to calling them in turn.
-    """
-    rk4_stage(q, v, w, a, c, vector_space, q_out, v_out)
-    _minus_friction(tau, v_out, viscous, coulomb, tau_out)
-
-
-@jit
 def _minus_viscous(tau, dq, viscous, out):
     r"""``out`` = :math:`\tau - F_v\dot q` [N·m]."""
     out[:] = tau - viscous * dq
 
 
-@jit
-def _stage_viscous(q, v, w, a, c, vector_space, q_out, v_out, tau, viscous, tau_out):
-    r""":func:`_stage_friction` without Coulomb friction: ``tau_out`` = :math:`\tau - F_v v_{out}` [N·m].
+# The rows of the plant's RK4 work matrix ``W`` (15, nv): the step's q, v and torque, the friction
+# coefficients, the net torque of the stage under way, the stages q2..v4 and the accelerations a1..a3.
+_Q, _V, _TAU, _VIS, _COU, _NET = 0, 1, 2, 3, 4, 5
+_Q2, _V2, _Q3, _V3, _Q4, _V4 = 6, 7, 8, 9, 10, 11
+_A1 = 12  # a1, a2, a3 in rows 12, 13, 14
 
-    :func:`~arc_pin.simulation.integrators.rk4_stage`, then :func:`_minus_viscous` at ``v_out``.
+
+@jit
+def _net_torque(W, v, coulomb):
+    r"""``W[_NET]`` = :math:`\tau - F_v v - F_c\,\mathrm{sgn}(v)` [N·m] (:func:`_minus_friction`).
+
+    Without Coulomb friction :math:`\tau - F_v v` (:func:`_minus_viscous`).
     """
-    rk4_stage(q, v, w, a, c, vector_space, q_out, v_out)
-    _minus_viscous(tau, v_out, viscous, tau_out)
+    if coulomb:
+        _minus_friction(W[_TAU], v, W[_VIS], W[_COU], W[_NET])
+    else:
+        _minus_viscous(W[_TAU], v, W[_VIS], W[_NET])
+
+
+@jit
+def _rk4_begin(W, q, v, tau, vector_space, coulomb):
+    """The step's q (on a vector space), v, torque into ``W``; the net torque of the first stage (at ``v``).
+
+    Off a vector space the stages hold increments of q and never read ``W[_Q]``.
+    """
+    if vector_space:
+        W[_Q] = q
+    W[_V] = v
+    W[_TAU] = tau
+    _net_torque(W, W[_V], coulomb)
+
+
+@jit
+def _rk4_next(W, a, i, c, vector_space, coulomb):
+    r"""Stage ``i`` (1..3) done: :math:`a_i` = ``a`` into ``W``; stage i + 1 and its net torque.
+
+    :func:`~arc_pin.simulation.integrators.rk4_stage` (:math:`q_{i+1} = q \oplus c\,v_i`,
+    :math:`v_{i+1} = v + c\,a_i`), then :func:`_net_torque` at :math:`v_{i+1}`: the functions of
+    :func:`~arc_pin.simulation.integrators.rk4_second_order`'s stages, composed, equal bit for bit.
+    """
+    W[_A1 + i - 1] = a
+    w = W[_V] if i == 1 else W[_V2 + 2 * (i - 2)]
+    q_out, v_out = W[_Q2 + 2 * (i - 1)], W[_V2 + 2 * (i - 1)]
+    rk4_stage(W[_Q], W[_V], w, a, c, vector_space, q_out, v_out)
+    _net_torque(W, v_out, coulomb)
+
+
+@jit
+def _rk4_end(W, a4, c, vector_space, q_out, v_out):
+    """The RK4 update (:func:`~arc_pin.simulation.integrators.rk4_combine`) from ``W`` and :math:`a_4`."""
+    rk4_combine(
+        W[_Q],
+        W[_V],
+        W[_V2],
+        W[_V3],
+        W[_V4],
+        W[_A1],
+        W[_A1 + 1],
+        W[_A1 + 2],
+        a4,
+        c,
+        vector_space,
+        q_out,
+        v_out,
+    )
 
 
 class PinocchioPlant:
@@ -152,10 +203,11 @@ class PinocchioPlant:
         self._q = pin.neutral(self.model)
         self._v = np.zeros(self.nv)
         self._t = 0.0
-        # the fused RK4 path of advance: the stages' net torque and intermediate rows (scratch); not
-        # for a subclass that overrides acceleration() (it then runs through that method)
-        self._tau_net = np.empty(self.nv)
-        self._work = tuple(np.empty((6, self.nv)))
+        # the fused RK4 path (_rk4_rows): the work matrix and the row views pin.aba reads; not for a
+        # subclass that overrides acceleration() (it then runs through that method)
+        W = self._W = np.zeros((15, self.nv))
+        W[_VIS], W[_COU] = self.viscous, self.coulomb
+        self._rows = (W[_Q], W[_V], W[_NET], W[_Q2], W[_V2], W[_Q3], W[_V3], W[_Q4], W[_V4])
         self._fusable = type(self).acceleration is PinocchioPlant.acceleration
 
     # -- the Plant protocol -----------------------------------------------------------------------
@@ -187,9 +239,14 @@ class PinocchioPlant:
     def step(self, t: float, u: np.ndarray, dt: float) -> None:
         """Advance the state by ``dt`` [s] from time ``t`` [s] with the applied torque ``u`` [N·m] held.
 
-        ``u`` is the torque *applied* (the loop calls :meth:`saturate` on the command first).
+        ``u`` is the torque *applied* (the loop calls :meth:`saturate` on the command first). On the
+        fused RK4 path of a vector-space arm the state is updated in place (:meth:`measure` returns
+        copies).
         """
-        self._q, self._v = self.advance(t, self._q, self._v, u, dt)
+        if self._fused_rk4 and self.vector_space:
+            self._rk4_rows(self._q, self._v, u, dt, self._q, self._v)
+        else:
+            self._q, self._v = self.advance(t, self._q, self._v, u, dt)
         self._t = t + dt
 
     def measure(self) -> Measurement:
@@ -256,16 +313,45 @@ class PinocchioPlant:
             tau = tau + self._disturb(t, q, dq)
         return pin.aba(self.model, self.data, q, dq, tau)
 
-    def _aba_net(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """``pin.aba`` [rad/s²] under the net torque the last RK4 stage wrote (``_tau_net``, N·m).
-
-        :meth:`acceleration` without its friction term (formed by :func:`_stage_friction` or
-        :func:`_stage_viscous`) when there is no disturbance and the Coulomb sign, if any, is exact
-        (``t`` [s] is not used then).
-        """
-        return pin.aba(self.model, self.data, q, dq, self._tau_net)
-
     # -- integration ----------------------------------------------------------------------------
+    @property
+    def _fused_rk4(self) -> bool:
+        """Whether an RK4 step runs :meth:`_rk4_rows` (the class's acceleration, friction, no disturbance)."""
+        return (
+            self.integrator == "rk4"
+            and self._fusable
+            and self.disturbance is None
+            and (self._has_coulomb or self._has_viscous)
+            and (not self._has_coulomb or self.coulomb_smoothing is None)
+        )
+
+    def _rk4_rows(self, q, v, tau, dt: float, q_out: np.ndarray, v_out: np.ndarray) -> None:
+        r""":func:`~arc_pin.simulation.integrators.rk4_second_order` of :meth:`acceleration` on ``W``'s rows.
+
+        Each stage is one ``pin.aba`` call under the net torque of the stage (friction at the
+        stage's velocity) and one compiled call (:func:`_rk4_next`) that stores the acceleration,
+        forms the next stage and its net torque: the operations of ``rk4_second_order`` with
+        :meth:`acceleration`, in their order (equal bit for bit; a test holds this), with four
+        arguments per compiled call instead of twelve. ``q_out`` is :math:`q^+` on a vector space,
+        else the increment (the caller integrates it). On a vector space ``q_out``/``v_out`` may be
+        ``q``/``v`` (the step's q and v are copied into ``W`` first).
+        """
+        W, m, d, vs, cou = self._W, self.model, self.data, self.vector_space, self._has_coulomb
+        q1, v1, net, q2, v2, q3, v3, q4, v4 = self._rows
+        _rk4_begin(W, q, v, tau, vs, cou)
+        h = dt / 2
+        if vs:
+            _rk4_next(W, pin.aba(m, d, q1, v1, net), 1, h, vs, cou)
+            _rk4_next(W, pin.aba(m, d, q2, v2, net), 2, h, vs, cou)
+            _rk4_next(W, pin.aba(m, d, q3, v3, net), 3, dt, vs, cou)
+            _rk4_end(W, pin.aba(m, d, q4, v4, net), dt / 6, vs, q_out, v_out)
+            return
+        integrate = pin.integrate  # q ⊕ δq: q (nq,) is read from the argument, never written
+        _rk4_next(W, pin.aba(m, d, q, v1, net), 1, h, vs, cou)
+        _rk4_next(W, pin.aba(m, d, integrate(m, q, q2), v2, net), 2, h, vs, cou)
+        _rk4_next(W, pin.aba(m, d, integrate(m, q, q3), v3, net), 3, dt, vs, cou)
+        _rk4_end(W, pin.aba(m, d, integrate(m, q, q4), v4, net), dt / 6, vs, q_out, v_out)
+
     def _add(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
         return q + dv if self.vector_space else pin.integrate(self.model, q, dv)
 
@@ -281,19 +367,12 @@ class PinocchioPlant:
             ``(q_next (nq,), dq_next (nv,))``.
         """
         if self.integrator == "rk4":  # rk4 on (q, dq): no stacked state, plain + when nq = nv
+            if self._fused_rk4:
+                q_out = np.empty(self.nq if self.vector_space else self.nv)
+                v_out = np.empty(self.nv)
+                self._rk4_rows(q, dq, tau, dt, q_out, v_out)
+                return (q_out if self.vector_space else pin.integrate(self.model, q, q_out)), v_out
             add = None if self.vector_space else self._integrate
-            if self._fusable and self.disturbance is None and (self._has_coulomb or self._has_viscous):
-                # what acceleration() computes, with each stage's friction in the stage's compiled
-                # call (the first stage's here, at dq) and the stages in the plant's scratch rows
-                net, vis, cou = self._tau_net, self.viscous, self.coulomb
-                if not self._has_coulomb:
-                    _minus_viscous(tau, dq, vis, net)
-                    fr: tuple = (tau, vis, net)
-                    return rk4_second_order(self._aba_net, t, q, dq, dt, add, _stage_viscous, fr, self._work)
-                if self.coulomb_smoothing is None:
-                    _minus_friction(tau, dq, vis, cou, net)
-                    fr = (tau, vis, cou, net)
-                    return rk4_second_order(self._aba_net, t, q, dq, dt, add, _stage_friction, fr, self._work)
             acc = self.acceleration
             return rk4_second_order(lambda tt, qq, vv: acc(tt, qq, vv, tau), t, q, dq, dt, add)
         nq, acc = self.nq, self.acceleration

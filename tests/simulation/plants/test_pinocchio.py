@@ -199,17 +199,26 @@ def test_fused_rk4_friction_equals_acceleration_bit_for_bit(two_link, friction, 
         model = two_link(armature=(0.1, 0.01), damping=(1.0, 0.3), friction=friction, vertical_axes=False)
         q = np.array([0.3, -0.2])
     plant = Plant(model, saturate=False)
-    assert plant._has_viscous and plant._has_coulomb == (friction[0] > 0)
+    assert plant._has_viscous and plant._has_coulomb == (friction[0] > 0) and plant._fused_rk4
+    stepped = Plant(model, saturate=False)  # step(): in place on a vector space
     rng = np.random.default_rng(3)
     v, tau = rng.normal(size=model.nv) * 0.01, rng.normal(size=model.nv)
+    stepped.reset(0.0, (q, v))
     add = None if plant.vector_space else (lambda a, b: pin.integrate(model, a, b))
     for k in range(30):
+        q_in, v_in = q.copy(), v.copy()
         qa, va = plant.advance(k * 1e-3, q, v, tau, 1e-3)
+        np.testing.assert_array_equal(q, q_in)  # advance is pure
+        np.testing.assert_array_equal(v, v_in)
         qb, vb = rk4_second_order(
             lambda t, qq, vv: plant.acceleration(t, qq, vv, tau), k * 1e-3, q, v, 1e-3, add
         )
         np.testing.assert_array_equal(qa, qb)
         np.testing.assert_array_equal(va, vb)
+        stepped.step(k * 1e-3, tau, 1e-3)
+        y = stepped.measure()
+        np.testing.assert_array_equal(y.q, qa)
+        np.testing.assert_array_equal(y.dq, va)
         q, v = qa, va
 
 
