@@ -56,6 +56,10 @@ class Controller(Protocol):
     controller's own states (compensator, estimates, adapted gains) to :math:`t_{k+1}`.
     ``signals()`` returns the internal signals *of the last step* (before the advance), e.g.
     ``{"theta_hat": ..., "z": ...}``; each keeps its shape over a run, and the loop records them.
+    A controller may also have ``signal_vector()``, the same values packed into one float vector in
+    key order (as :meth:`~arc_pin.control.controller.ARCController.signal_vector` gathers them from
+    its state); the loop then calls it instead of ``signals()`` after the first sample, where it
+    checks the two agree.
     """
 
     control_dt: float

@@ -79,6 +79,7 @@ from arc_pin.control.desired import DesiredSamples
 from arc_pin.control.gains import GainAdaptation
 from arc_pin.control.projection import BoxProjection, SmoothProjection
 from arc_pin.control.robust import BoundaryLayer, ModifiedBoundaryLayer, NoRobust, TanhRobust
+from arc_pin.control.signals import LawSignals
 from arc_pin.control.sliding import DynamicCompensator
 from arc_pin.errors import BoundsError, GainError, NonFiniteError, NotResetError, ShapeError, TrajectoryError
 from arc_pin.parameters import ParameterSpace, SpaceRegressor
@@ -170,7 +171,7 @@ def _measured(y) -> tuple[Any, Any]:
     return y[0], y[1]
 
 
-class ARCController(DesiredSamples):
+class ARCController(DesiredSamples, LawSignals):
     r"""The chapter-7 law built from parts (see the module docstring for the math).
 
     Args:
@@ -379,6 +380,7 @@ class ARCController(DesiredSamples):
         n, p = self.nv, self.p
         spec = self.spec
         self._cx = (spec.codes, spec.blob, self.law_state.x)
+        self._signal_views, self._signal_index = self._plain_signals()
         self._Y0, self._f00 = np.zeros((n, p)), np.zeros(n)
         self._sl = _fused_regressor(self.regressor) if self.compensation == "actual" else None
         self._desired_sl = _fused_regressor(self.regressor) if self.compensation == "desired" else None
@@ -541,59 +543,3 @@ class ARCController(DesiredSamples):
         if q.shape != (n,) or dq.shape != (n,):
             raise ShapeError(f"q and dq must have shape ({n},); got {q.shape} and {dq.shape}")
         return q, dq
-
-    def signals(self) -> dict[str, np.ndarray]:
-        r"""``theta_hat`` (:attr:`theta_hat`) and the internal states of :meth:`state` (copies)."""
-        out = {"theta_hat": self.theta_hat} if self.p else {}
-        out.update(self.state())
-        return out
-
-    # --- estimates and states -----------------------------------------------------------------------
-    @property
-    def z(self) -> np.ndarray:
-        """Compensator state :math:`z` (n_c,) (a copy)."""
-        n = self.nv
-        return self.law_state.w[n : n + self.compensator.nc].copy()
-
-    @property
-    def theta_hat(self) -> np.ndarray:
-        r"""The estimate used by the law, :math:`\hat\theta_\pi` [units of θ], shape (p,) (a copy)."""
-        if self._t0 is None:
-            return self.theta0.copy()
-        th = self.law_state.theta
-        return self._smooth(th) if self._smooth is not None else th.copy()
-
-    @property
-    def gain_hat(self) -> dict[str, np.ndarray]:
-        r"""Current gain estimates of (7.55)/(7.66).
-
-        ``K_hat`` (diagonal of :math:`\hat K_\sigma`), ``gamma5_hat`` and ``fc_hat``; with a gain
-        shape also ``theta_K``; empty without gain adaptation.
-        """
-        ga = self.gain_adaptation
-        if ga is None:
-            return {}
-        n, x = self.nv, self.law_state.gains
-        if self._t0 is None:
-            x = ga.initial_state()
-        K = x[:n]
-        T = ga.T
-        out = {"K_hat": K.copy() if T is None else np.diag(T @ np.diag(K) @ T).copy()}
-        out["gamma5_hat"] = np.array([x[n]])
-        if T is not None:
-            out["theta_K"] = K.copy()
-        if ga.adapt_fc:
-            out["fc_hat"] = x[n + 1 :].copy()
-        return out
-
-    def state(self) -> dict[str, np.ndarray]:
-        r"""Internal states after the last step: ``z``, ``sigma``, ``h_s`` and the gain estimates."""
-        if self._t0 is None:
-            return {}
-        st = self.law_state
-        out = {"z": self.z, "sigma": st.y[: self.nv].copy(), "h_s": st.scalars[law.H_S : law.H_S + 1].copy()}
-        if self.gain_adaptation is not None:
-            out.update(self.gain_hat)
-        if self._smooth is not None:
-            out["theta_raw"] = st.theta.copy()
-        return out

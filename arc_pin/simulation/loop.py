@@ -114,6 +114,15 @@ def _diverged(name: str, v: np.ndarray, t: float, limit: float) -> None:
         )
 
 
+def _same_signals(vector: np.ndarray, packed: np.ndarray, pack) -> None:
+    """SimulationError unless ``controller.signal_vector()`` is ``controller.signals()`` packed."""
+    if vector.shape != packed.shape or not np.array_equal(vector, packed, equal_nan=True):
+        raise SimulationError(
+            f"controller.signal_vector() must be controller.signals() packed in key order "
+            f"({pack.width} values: {list(pack.keys)}); got {vector.shape[0]} values"
+        )
+
+
 class _ArmLaw:
     """Adapter of a controller with ``reset(t0, q, dq)``, ``step(t, q, dq)``, ``theta_hat``, ``state()``.
 
@@ -425,6 +434,7 @@ def _run(
     nu = plant.nu
     ideal = sensor.is_ideal
     measure, step, sat, signals, plant_step = plant.measure, law.step, plant.saturate, law.signals, plant.step
+    vector = getattr(law, "signal_vector", None)  # signals() packed, without the dict (optional)
     lim2 = limit * limit
     for k in range(N):
         t = t0 + float(k) * control_dt  # = t0 + np.arange(N)[k] * control_dt, bit for bit
@@ -456,14 +466,24 @@ def _run(
         if not (float(u_cmd.dot(u_cmd)) <= lim2):
             _diverged("u", u_cmd, t, limit)
         u = sat(u_cmd)
-        sig = signals()
         if k == 0:
+            sig = signals()
             sig_pack, sig_rows = rec.add(CONTROLLER, sig)
+            packed = sig_pack.vector(sig, t)
+            if vector is not None:
+                _same_signals(vector(), packed, sig_pack)
+        elif vector is None:
+            sig = signals()
+            packed = sig_pack.vector(sig, t)
+        else:
+            packed = vector()
+            if packed.shape[0] != sig_pack.width:
+                _same_signals(packed, np.zeros(sig_pack.width), sig_pack)
         # the same guard on the signals, packed into one vector: its sum of squares, then entry by entry
-        packed = sig_pack.vector(sig, t)
         if not (float(packed.dot(packed)) <= lim2):
-            for key, val in sig.items():
+            for key, val in signals().items():
                 _diverged(key, np.asarray(val, dtype=float), t, limit)
+            _diverged("controller.signal_vector()", packed, t, limit)
         if k % every == 0:  # a recorded instant
             i = k // every  # the record index
             if k == 0:  # the rows, bound once; dq and force are there or not for the whole run
@@ -503,7 +523,8 @@ def _run(
                     plant_pack, plant_rows = rec.add(PLANT, extra)
                 plant_pack.check_keys(extra, t)
                 plant_rows[i] = plant_pack.vector(extra, t)
-            sig_pack.check_keys(sig, t)
+            if vector is None:
+                sig_pack.check_keys(sig, t)
             sig_rows[i] = packed
             rec.k = i + 1
         if k == N - 1:

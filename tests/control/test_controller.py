@@ -353,3 +353,52 @@ def test_step_refuses_non_numeric_vectors():
     for q in ("q", None, [[1, 2], [3]]):
         with pytest.raises(ShapeError, match=r"shape \(2,\)"):
             ctrl.step(0.001, q, dqd)
+
+
+def _legacy_signals(ctrl):
+    """signals() as defined before signal_vector: theta_hat (when p > 0), then state()."""
+    out = {"theta_hat": ctrl.theta_hat} if ctrl.p else {}
+    out.update(ctrl.state())
+    return out
+
+
+@pytest.mark.parametrize("variant", ["ten", "smooth", "gain_shape", "gains_fc"], ids=lambda v: v)
+def test_signals_and_signal_vector_are_the_estimates_and_states(plant, variant):
+    """signals() is theta_hat + state() (copies); signal_vector() packs it in key order.
+
+    The gather of signal_vector is used when every signal is a plain copy of the state; a smooth
+    projection or a gain shape T computes entries, and the concatenation is used instead.
+    """
+    from arc_pin.experiments import table_7_1 as T
+
+    ga_args = (2, [20.0, 3.0], [1000.0, 10.0], [3e-5, 3e-3], 500.0, 1e4, 1e-4)
+    if variant == "ten":
+        nominal, traj = T.nominal_robot(), T.desired_trajectory()
+        ctrls = [T.controller(n, robot=nominal, trajectory=traj) for n in T.PRESET_NAMES]
+    elif variant == "smooth":
+        ctrls = [scara_law("actual", adaptation="smooth", theta0=UP, Gamma=500.0)]
+    elif variant == "gain_shape":
+        shape = np.array([[2.0, 0.3], [0.3, 1.0]])
+        ctrls = [scara_law("desired", gain_adaptation=GainAdaptation(*ga_args, shape=shape))]
+    else:
+        fc = dict(fc0=[1.0, 0.5], rate_fc=[5.0, 5.0], leak_fc=[1e-3, 1e-3])
+        ctrls = [scara_law("desired", gain_adaptation=GainAdaptation(*ga_args, **fc))]
+    gathered = 0
+    for ctrl in ctrls:
+        traj = ctrl.trajectory
+        q, dq, _ = traj(0.0)
+        ctrl.reset(0.0, q, dq)
+        for k in range(40):  # off the desired state, so the estimates and gains move
+            ctrl.step(k * 1e-3, q + 0.01 * np.sin(k / 7.0), dq - 0.2)
+        sig, ref = ctrl.signals(), _legacy_signals(ctrl)
+        assert list(sig) == list(ref), ctrl.name
+        for key in ref:
+            np.testing.assert_array_equal(sig[key], ref[key], err_msg=f"{ctrl.name} {key}")
+        vec = ctrl.signal_vector()
+        np.testing.assert_array_equal(vec, np.concatenate([np.ravel(v) for v in ref.values()]))
+        for v in (*sig.values(), vec):  # copies: writing them leaves the controller alone
+            v[...] = 1e9
+        np.testing.assert_array_equal(ctrl.signal_vector(), np.concatenate(list(ref.values())))
+        gathered += ctrl._signal_index is not None
+    plain = {"ten": len(ctrls), "smooth": 0, "gain_shape": 0, "gains_fc": 1}[variant]
+    assert gathered == plain

@@ -299,6 +299,50 @@ def test_a_controller_that_changes_its_signals_is_refused():
         simulate(StateSpacePlant(lambda t, x, u: -x, 1), Fickle(0.01), 1.0, x0=[1.0])
 
 
+def test_a_controller_signal_vector_is_what_the_loop_records_and_guards():
+    """signal_vector(), when a controller has it, replaces signals() after k = 0; it must pack them."""
+
+    class Packs(Ramp):  # signals() packed: recorded as the signals
+        def signal_vector(self):
+            return np.concatenate(list(self._s.values()))
+
+    plant = lambda: StateSpacePlant(lambda t, x, u: -x, 1)  # noqa: E731
+    r = simulate(plant(), Packs(0.01), 1.0, x0=[1.0])
+    assert np.array_equal(r.signals["k"][:, 0], np.arange(101.0))
+
+    class Lies(Ramp):  # the vector is not the signals
+        def signal_vector(self):
+            return np.array([self.k + 1.0])
+
+    with pytest.raises(SimulationError, match="signal_vector"):
+        simulate(plant(), Lies(0.01), 1.0, x0=[1.0])
+
+    class Grows(Packs):  # a vector that changes its size later
+        def signal_vector(self):
+            return np.zeros(1 if self.k < 5 else 2)
+
+    with pytest.raises(SimulationError, match="signal_vector"):
+        simulate(plant(), Grows(0.01), 1.0, x0=[1.0])
+
+    class Loud(Packs):  # the guard reads the vector, and names the signal from signals()
+        def step(self, t, y):
+            u = super().step(t, y)
+            self._s = {"k": np.array([10.0**self.k])}
+            return u
+
+    with pytest.raises(DivergenceError) as ei:
+        simulate(plant(), Loud(0.01), 1.0, x0=[1.0], divergence_limit=1e5)
+    assert ei.value.signal == "k" and ei.value.t == pytest.approx(0.05)
+
+    class LoudLater(Packs):  # a vector that leaves its signals later: the vector is named
+        def signal_vector(self):
+            return super().signal_vector() * (1.0 if self.k < 5 else 1e9)
+
+    with pytest.raises(DivergenceError) as ei:
+        simulate(plant(), LoudLater(0.01), 1.0, x0=[1.0], divergence_limit=1e5)
+    assert ei.value.signal == "controller.signal_vector()"
+
+
 # --- any Plant: forces and the plant's own records ------------------------------------------------
 class _Spring:
     """A unit mass on a spring against a wall: measures its contact force, records its penetration."""
