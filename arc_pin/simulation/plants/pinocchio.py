@@ -69,6 +69,12 @@ def _minus_viscous(tau, dq, viscous, out):
     out[:] = tau - viscous * dq
 
 
+@jit
+def _clip(u, lower, upper, out):
+    """``out`` = ``minimum(maximum(u, lower), upper)`` [N·m] (the effort limits; NaN stays NaN)."""
+    out[:] = np.minimum(np.maximum(u, lower), upper)
+
+
 # The rows of the plant's RK4 work matrix ``W`` (15, nv): the step's q, v and torque, the friction
 # coefficients, the net torque of the stage under way, the stages q2..v4 and the accelerations a1..a3.
 _Q, _V, _TAU, _VIS, _COU, _NET = 0, 1, 2, 3, 4, 5
@@ -234,7 +240,11 @@ class PinocchioPlant:
         """Torque actually applied: ``clip(u, -effort_limit, effort_limit)`` [N·m] (or ``u`` if disabled)."""
         if not self._clip:
             return u
-        return np.minimum(np.maximum(u, self._neg_limit), self.effort_limit)
+        if type(u) is not np.ndarray or u.dtype != np.float64:
+            u = np.asarray(u, dtype=float)
+        out = np.empty(self.nu)  # written by the compiled call (a new array: the loop records it)
+        _clip(u, self._neg_limit, self.effort_limit, out)
+        return out
 
     def step(self, t: float, u: np.ndarray, dt: float) -> None:
         """Advance the state by ``dt`` [s] from time ``t`` [s] with the applied torque ``u`` [N·m] held.

@@ -110,6 +110,9 @@ def test_saturation(two_link):
     np.testing.assert_array_equal(plant.saturate(np.array([300.0, -50.0])), [245.0, -39.2])
     np.testing.assert_array_equal(plant.saturate(np.array([100.0, -10.0])), [100.0, -10.0])
     assert plant.saturate(np.array([1e9, 1e9])) is not None
+    u = np.array([100.0, -10.0])
+    assert plant.saturate(u) is not u  # a new array: the loop records it beside u_cmd
+    np.testing.assert_array_equal(plant.saturate([300, -50]), [245.0, -39.2])  # a list of ints
     np.testing.assert_array_equal(Plant(model, saturate=False).saturate(np.array([300.0, 0.0])), [300.0, 0.0])
     # a zero/absent effort limit means "no limit" for that joint
     model.effortLimit[:] = [0.0, 39.2]
