@@ -8,7 +8,8 @@ times (default 5) in rotation, and prints the minimum µs per period of each:
 * ``base``: as ``reproduce table-7.1`` runs it;
 * ``noise``: plus Gaussian encoder noise of one count (what the Monte-Carlo study adds);
 * ``ideal``: the ideal sensor (no encoder, no filter): the sensor's share;
-* ``nosig``: the controller's ``signals()`` (and ``signal_vector()``) return nothing: the share of the signals' guard and records;
+* ``nosig``: the controller's ``signals()`` (and ``signal_vector()``) return nothing: the share of
+  the signals' guard and records;
 * ``noplant``: the plant's ``step`` does nothing: the share of the RK4 plant step.
 
 A period is ``meta["wall_time_s"] / (n_samples - 1)``, the controller's precompute included. The
