@@ -40,7 +40,7 @@ import numpy as np
 import pinocchio as pin
 
 from arc_pin._checks import as_vector, effort_limits, symmetric
-from arc_pin._jit import jit
+from arc_pin._jit import clip, compiled_entry, jit
 from arc_pin.errors import NonFiniteError, ShapeError, SimulationError
 from arc_pin.protocols import Measurement
 from arc_pin.simulation.integrators import (
@@ -70,9 +70,9 @@ def _minus_viscous(tau, dq, viscous, out):
 
 
 @jit
-def _clip(u, lower, upper, out):
-    """``out`` = ``minimum(maximum(u, lower), upper)`` [N·m] (the effort limits; NaN stays NaN)."""
-    out[:] = np.minimum(np.maximum(u, lower), upper)
+def _saturated(u, lower, upper, out):
+    """``out`` = ``u`` clipped to ``[lower, upper]`` [N·m] (:func:`arc_pin._jit.clip`; NaN stays NaN)."""
+    clip(u, lower, upper, out)
 
 
 # The rows of the plant's RK4 work matrix ``W`` (15, nv): the step's q, v and torque, the friction
@@ -140,6 +140,18 @@ def _rk4_end(W, a4, c, vector_space, q_out, v_out):
         q_out,
         v_out,
     )
+
+
+def _rk4_entries(n: int) -> tuple:
+    """:func:`_rk4_next` and :func:`_rk4_end` as compiled entry points (no type dispatch per call).
+
+    Their arrays are float64 and C-contiguous by construction (the plant's work matrix, ``pin.aba``'s
+    output, and the outputs of :meth:`PinocchioPlant._rk4_rows`: the plant's own state or new
+    arrays), so the types are those of these scratch arguments.
+    """
+    W, a = np.zeros((15, n)), np.zeros(n)
+    nxt = compiled_entry(_rk4_next, W, a, 1, 0.5, True, True)
+    return nxt, compiled_entry(_rk4_end, W, a, 0.5, True, np.zeros(n), np.zeros(n))
 
 
 class PinocchioPlant:
@@ -214,6 +226,7 @@ class PinocchioPlant:
         W = self._W = np.zeros((15, self.nv))
         W[_VIS], W[_COU] = self.viscous, self.coulomb
         self._rows = (W[_Q], W[_V], W[_NET], W[_Q2], W[_V2], W[_Q3], W[_V3], W[_Q4], W[_V4])
+        self._next, self._end = _rk4_entries(self.nv)
         self._fusable = type(self).acceleration is PinocchioPlant.acceleration
 
     # -- the Plant protocol -----------------------------------------------------------------------
@@ -243,7 +256,7 @@ class PinocchioPlant:
         if type(u) is not np.ndarray or u.dtype != np.float64:
             u = np.asarray(u, dtype=float)
         out = np.empty(self.nu)  # written by the compiled call (a new array: the loop records it)
-        _clip(u, self._neg_limit, self.effort_limit, out)
+        _saturated(u, self._neg_limit, self.effort_limit, out)
         return out
 
     def step(self, t: float, u: np.ndarray, dt: float) -> None:
@@ -348,19 +361,20 @@ class PinocchioPlant:
         """
         W, m, d, vs, cou = self._W, self.model, self.data, self.vector_space, self._has_coulomb
         q1, v1, net, q2, v2, q3, v3, q4, v4 = self._rows
-        _rk4_begin(W, q, v, tau, vs, cou)
-        h = dt / 2
+        nxt, end = self._next, self._end  # entry points: W, pin.aba's output and scalars only
+        _rk4_begin(W, q, v, tau, vs, cou)  # the dispatcher: q, v, tau are the caller's
+        h, dt, c = float(dt) / 2, float(dt), float(dt) / 6
         if vs:
-            _rk4_next(W, pin.aba(m, d, q1, v1, net), 1, h, vs, cou)
-            _rk4_next(W, pin.aba(m, d, q2, v2, net), 2, h, vs, cou)
-            _rk4_next(W, pin.aba(m, d, q3, v3, net), 3, dt, vs, cou)
-            _rk4_end(W, pin.aba(m, d, q4, v4, net), dt / 6, vs, q_out, v_out)
+            nxt(W, pin.aba(m, d, q1, v1, net), 1, h, vs, cou)
+            nxt(W, pin.aba(m, d, q2, v2, net), 2, h, vs, cou)
+            nxt(W, pin.aba(m, d, q3, v3, net), 3, dt, vs, cou)
+            end(W, pin.aba(m, d, q4, v4, net), c, vs, q_out, v_out)
             return
         integrate = pin.integrate  # q ⊕ δq: q (nq,) is read from the argument, never written
-        _rk4_next(W, pin.aba(m, d, q, v1, net), 1, h, vs, cou)
-        _rk4_next(W, pin.aba(m, d, integrate(m, q, q2), v2, net), 2, h, vs, cou)
-        _rk4_next(W, pin.aba(m, d, integrate(m, q, q3), v3, net), 3, dt, vs, cou)
-        _rk4_end(W, pin.aba(m, d, integrate(m, q, q4), v4, net), dt / 6, vs, q_out, v_out)
+        nxt(W, pin.aba(m, d, q, v1, net), 1, h, vs, cou)
+        nxt(W, pin.aba(m, d, integrate(m, q, q2), v2, net), 2, h, vs, cou)
+        nxt(W, pin.aba(m, d, integrate(m, q, q3), v3, net), 3, dt, vs, cou)
+        end(W, pin.aba(m, d, integrate(m, q, q4), v4, net), c, vs, q_out, v_out)
 
     def _add(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
         return q + dv if self.vector_space else pin.integrate(self.model, q, dv)
