@@ -30,13 +30,39 @@ against anything: it is never taken as a real limit of 0, and never silently as 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import hashlib
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from arc_pin.errors import InfeasibleError, ShapeError
 
 __all__ = ["FeasibilityReport", "feasibility_report", "check_feasible", "given_limit", "position_limits"]
+
+
+#: the reports of the last inputs, keyed by the digest of everything a report is computed from (a
+#: sweep builds the same controller on the same trajectory for each of its runs); bounded, locked
+_REPORTS: OrderedDict[str, FeasibilityReport] = OrderedDict()
+_REPORTS_KEPT = 32
+_REPORTS_LOCK = threading.Lock()
+
+
+def _digest(model, *parts) -> str:
+    """SHA-256 of the model and of the other inputs (strings, and arrays with shapes and dtypes).
+
+    The model enters as Pinocchio's serialization: every inertia, placement, joint and limit.
+    """
+    h = hashlib.sha256(model.saveToString().encode())
+    for part in parts:
+        if isinstance(part, np.ndarray):
+            a = np.ascontiguousarray(part)
+            h.update(f"{a.dtype.str}{a.shape}".encode())
+            h.update(a.tobytes())
+        else:
+            h.update(repr(part).encode())
+    return h.hexdigest()
 
 
 def given_limit(raw) -> np.ndarray:
@@ -250,6 +276,14 @@ def feasibility_report(
             f"trajectory gives qd ({traj.nq},), dqd ({traj.nv},); expected ({model.nq},), ({n},)"
         )
     qd, dqd, ddqd = traj.sample(ts)  # one vectorized pass for the closed-form trajectories
+    effort, velocity = given_limit(robot.effort_limit), given_limit(robot.velocity_limit)
+    key = _digest(
+        model, robot.name, tuple(robot.joint_names), effort, velocity, phi0, P, lo, hi, ts, qd, dqd, ddqd
+    )
+    with _REPORTS_LOCK:
+        known = _REPORTS.get(key)
+    if known is not None:
+        return known
     tau = np.empty((ts.size, n))
     # W(q_d, q̇_d, q̇_d, q̈_d) per sample into blocks of one buffer, then |W φ_c| + |W P| φ_h per block
     W = np.zeros((min(ts.size, _BLOCK), n, n_phi(model)))
@@ -268,15 +302,15 @@ def feasibility_report(
     ke, ks = tau.argmax(axis=0), speed.argmax(axis=0)
     cols = np.arange(n)
     lower, upper = position_limits(model)
-    return FeasibilityReport(
+    report = FeasibilityReport(
         robot=robot.name,
         joints=tuple(robot.joint_names),
         effort_peak=tau[ke, cols],
         effort_time=ts[ke],
-        effort_limit=given_limit(robot.effort_limit),
+        effort_limit=effort,
         speed_peak=speed[ks, cols],
         speed_time=ts[ks],
-        velocity_limit=given_limit(robot.velocity_limit),
+        velocity_limit=velocity,
         position_min=pos.min(axis=0),
         position_max=pos.max(axis=0),
         lower=lower,
@@ -284,6 +318,15 @@ def feasibility_report(
         t_final=float(t_final),
         box=(lo, hi),
     )
+    for f in fields(report):  # shared by every caller with these inputs: read-only
+        value = getattr(report, f.name)
+        if isinstance(value, np.ndarray):
+            value.setflags(write=False)
+    with _REPORTS_LOCK:
+        _REPORTS[key] = report
+        while len(_REPORTS) > _REPORTS_KEPT:
+            _REPORTS.popitem(last=False)
+    return report
 
 
 def check_feasible(report: FeasibilityReport, *, force: bool = False, what: str = "the run") -> None:

@@ -52,3 +52,50 @@ def test_limits_of_zero_are_not_given_and_said_so():
     assert rep.feasible  # nothing given, nothing violated
     check_feasible(rep)  # no raise
     assert "note: effort limit not given" in rep.text()
+
+
+def test_a_report_is_computed_once_per_inputs_and_never_stale(monkeypatch):
+    """The same (model, trajectory samples, box) gives the kept report, computed once; any change of
+    an input (a payload, the friction, the trajectory, the box, the horizon) computes a new one."""
+    import arc_pin.dynamics as dyn
+
+    calls = {"n": 0}
+    real = dyn.full_regressor
+
+    def counted(*a, **k):
+        calls["n"] += 1
+        return real(*a, **k)
+
+    monkeypatch.setattr(dyn, "full_regressor", counted)
+    scara = arc_pin.load_robot("ucb_nsk_scara", viscous=0, coulomb=0)
+    traj = chapter7_trajectory()
+    first = feasibility_report(scara, traj, "payload", t_final=1.0)
+    n_first = calls["n"]
+    assert n_first > 0
+    again = feasibility_report(
+        arc_pin.load_robot("ucb_nsk_scara", viscous=0, coulomb=0), traj, "payload", t_final=1.0
+    )
+    assert again is first and calls["n"] == n_first  # a new Robot object with the same content
+    with pytest.raises(ValueError):
+        first.effort_peak[0] = 0.0  # shared: read-only
+    changed = [
+        feasibility_report(
+            arc_pin.load_robot("ucb_nsk_scara", viscous=0, coulomb=0, payload_mass=2.0),
+            traj,
+            "payload",
+            t_final=1.0,
+        ),
+        feasibility_report(arc_pin.load_robot("ucb_nsk_scara"), traj, "payload", t_final=1.0),
+        feasibility_report(scara, Sinusoid(np.zeros(2), 0.3, 0.5), "payload", t_final=1.0),
+        feasibility_report(
+            scara,
+            traj,
+            make_parameter_space(scara, "payload", lower=0.0, upper=2.0, nominal=1.0),
+            t_final=1.0,
+        ),
+        feasibility_report(scara, traj, "payload", t_final=1.5),
+    ]
+    assert calls["n"] > n_first * 5  # each computed
+    for rep in changed:
+        assert rep is not first
+        assert not np.array_equal(rep.effort_peak, first.effort_peak) or rep.t_final != first.t_final
