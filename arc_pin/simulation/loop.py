@@ -116,6 +116,7 @@ def _diverged(name: str, v: np.ndarray, t: float, limit: float) -> None:
 
 def _same_signals(vector: np.ndarray, packed: np.ndarray, pack) -> None:
     """SimulationError unless ``controller.signal_vector()`` is ``controller.signals()`` packed."""
+    vector = np.asarray(vector, dtype=float).reshape(-1)
     if vector.shape != packed.shape or not np.array_equal(vector, packed, equal_nan=True):
         raise SimulationError(
             f"controller.signal_vector() must be controller.signals() packed in key order "
@@ -477,8 +478,10 @@ def _run(
             packed = sig_pack.vector(sig, t)
         else:
             packed = vector()
-            if packed.shape[0] != sig_pack.width:
-                _same_signals(packed, np.zeros(sig_pack.width), sig_pack)
+            if type(packed) is not np.ndarray or packed.shape != sig_pack.shape:
+                packed = np.asarray(packed, dtype=float).reshape(-1)  # a list, or the wrong size
+                if packed.shape != sig_pack.shape:
+                    _same_signals(packed, np.zeros(sig_pack.width), sig_pack)
         # the same guard on the signals, packed into one vector: its sum of squares, then entry by entry
         if not (float(packed.dot(packed)) <= lim2):
             for key, val in signals().items():

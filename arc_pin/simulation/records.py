@@ -40,6 +40,7 @@ class Packed:
         self.keys = tuple(values)
         self.shapes = [np.shape(v) for v in values.values()]
         self.width = sum(int(np.prod(sh, dtype=np.int64)) for sh in self.shapes)
+        self.shape = (self.width,)  # of a packed sample
         self.flat = all(type(v) is np.ndarray and v.ndim == 1 for v in values.values())
 
     def vector(self, values: Mapping, t: float) -> np.ndarray:

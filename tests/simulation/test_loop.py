@@ -310,6 +310,13 @@ def test_a_controller_signal_vector_is_what_the_loop_records_and_guards():
     r = simulate(plant(), Packs(0.01), 1.0, x0=[1.0])
     assert np.array_equal(r.signals["k"][:, 0], np.arange(101.0))
 
+    class Listed(Ramp):  # a list is packed too
+        def signal_vector(self):
+            return [float(self._s["k"][0])]
+
+    r = simulate(plant(), Listed(0.01), 1.0, x0=[1.0])
+    assert np.array_equal(r.signals["k"][:, 0], np.arange(101.0))
+
     class Lies(Ramp):  # the vector is not the signals
         def signal_vector(self):
             return np.array([self.k + 1.0])

@@ -170,6 +170,10 @@ class PinocchioPlant:
         saturate: clip the commanded torque to ``±model.effortLimit`` (entries that are not finite
             and positive are not clipped).
         integrator: ``"rk4"``, ``"semi_implicit"`` or ``"euler"``.
+
+    The friction coefficients ``viscous`` and ``coulomb`` [N·m·s/rad, N·m] are taken from the model
+    at construction; they are rows of the plant's RK4 work matrix (changed in place, every path
+    sees the change; which friction terms exist at all is fixed at construction).
     """
 
     def __init__(
@@ -225,6 +229,7 @@ class PinocchioPlant:
         # subclass that overrides acceleration() (it then runs through that method)
         W = self._W = np.zeros((15, self.nv))
         W[_VIS], W[_COU] = self.viscous, self.coulomb
+        self.viscous, self.coulomb = W[_VIS], W[_COU]  # one copy of each: the rows the stages read
         self._rows = (W[_Q], W[_V], W[_NET], W[_Q2], W[_V2], W[_Q3], W[_V3], W[_Q4], W[_V4])
         self._next, self._end = _rk4_entries(self.nv)
         self._fusable = type(self).acceleration is PinocchioPlant.acceleration

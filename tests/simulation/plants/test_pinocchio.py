@@ -240,3 +240,17 @@ def test_rk4_runs_through_an_overridden_acceleration(two_link):
     np.testing.assert_array_equal(qa, qb)
     np.testing.assert_array_equal(va, vb)
     assert not np.array_equal(va, Plant(model, saturate=False).advance(0.0, q, v, tau, 1e-3)[1])
+
+
+def test_friction_changed_in_place_is_what_every_path_integrates(two_link):
+    """viscous/coulomb are the work matrix's rows: a change in place reaches the fused step too."""
+    model = two_link(damping=(1.0, 0.3), friction=(3.0, 1.0), vertical_axes=False)
+    plant = Plant(model, saturate=False)
+    plant.viscous[:] = [4.0, 2.0]
+    plant.coulomb[:] = [0.5, 0.25]
+    q, v, tau = np.array([0.3, -0.2]), np.array([0.5, -1.0]), np.array([1.0, -0.5])
+    qa, va = plant.advance(0.0, q, v, tau, 1e-3)
+    qb, vb = rk4_second_order(lambda t, qq, vv: plant.acceleration(t, qq, vv, tau), 0.0, q, v, 1e-3)
+    np.testing.assert_array_equal(qa, qb)
+    np.testing.assert_array_equal(va, vb)
+    assert not np.array_equal(va, Plant(model, saturate=False).advance(0.0, q, v, tau, 1e-3)[1])
