@@ -49,12 +49,16 @@ _REPORTS_KEPT = 32
 _REPORTS_LOCK = threading.Lock()
 
 
-def _digest(model, *parts) -> str:
+def _digest(model, *parts) -> str | None:
     """SHA-256 of the model and of the other inputs (strings, and arrays with shapes and dtypes).
 
-    The model enters as Pinocchio's serialization: every inertia, placement, joint and limit.
+    The model enters as Pinocchio's serialization: every inertia, placement, joint and limit. None
+    when Pinocchio cannot serialize the model (then the report is computed and not kept).
     """
-    h = hashlib.sha256(model.saveToString().encode())
+    try:
+        h = hashlib.sha256(model.saveToString().encode())
+    except (RuntimeError, TypeError, ValueError):
+        return None
     for part in parts:
         if isinstance(part, np.ndarray):
             a = np.ascontiguousarray(part)
@@ -281,7 +285,7 @@ def feasibility_report(
         model, robot.name, tuple(robot.joint_names), effort, velocity, phi0, P, lo, hi, ts, qd, dqd, ddqd
     )
     with _REPORTS_LOCK:
-        known = _REPORTS.get(key)
+        known = None if key is None else _REPORTS.get(key)
     if known is not None:
         return known
     tau = np.empty((ts.size, n))
@@ -322,10 +326,11 @@ def feasibility_report(
         value = getattr(report, f.name)
         if isinstance(value, np.ndarray):
             value.setflags(write=False)
-    with _REPORTS_LOCK:
-        _REPORTS[key] = report
-        while len(_REPORTS) > _REPORTS_KEPT:
-            _REPORTS.popitem(last=False)
+    if key is not None:
+        with _REPORTS_LOCK:
+            _REPORTS[key] = report
+            while len(_REPORTS) > _REPORTS_KEPT:
+                _REPORTS.popitem(last=False)
     return report
 
 
