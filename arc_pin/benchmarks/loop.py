@@ -7,7 +7,9 @@ Three goals of issue 11, none asserted in tests:
   records), a fresh controller per run (so the reference grid and the controller's cache are part
   of the time), against MuJoCo's bare RK4 ``mj_step`` of 1 ms of the same arm compiled from the same
   URDF (:class:`~arc_pin.simulation.plants.mujoco.MujocoPlant`'s model), the two timed alternately in
-  the same run; goal ≤ 2×. Skipped without mujoco.
+  the same run; goal ≤ 2×. Skipped without mujoco. Beside it, the period's Pinocchio floor: four
+  bare ``pin.aba`` calls, one regressor call and the controller's step with its sample cached (the
+  calls a period cannot avoid), as a ratio to the same ``mj_step``.
 * **online step** — :meth:`~arc_pin.control.controller.ARCController.step` of ASMC and DCARC on the
   Panda (``uncertain="links"``, p = 70) driven by a user's own loop with a plain Python callable
   trajectory and nothing precomputed (each step is at a new grid point, so the lazy cache fills
@@ -51,7 +53,7 @@ def _closed_loop(quick: bool) -> list[dict]:
     q0, dq0, _ = traj(0.0)
     mj = MujocoPlant(robot, physics_dt=1e-3)
     t_final, repeats, n_mj = (0.5, 3, 500) if quick else (2.0, 5, 2000)
-    loop_us, mj_us = [], []
+    loop_us, mj_us, floor_us = [], [], []
     for _ in range(repeats):  # alternate, so that machine load hits both alike
         ctrl = make_controller("DCARC", robot, traj, "payload", control_dt=1e-3, force=True)
         res = simulate(robot, ctrl, t_final, sensor=Sensor(153_600))
@@ -63,9 +65,11 @@ def _closed_loop(quick: bool) -> list[dict]:
         for _ in range(n_mj):
             mujoco.mj_step(model, data)
         mj_us.append((time.perf_counter() - t0) / n_mj * 1e6)
+        floor_us.append(_floor_us(robot, ctrl, (q0, dq0, traj(0.0)[2]), n_mj))
     lp, mp = float(np.median(loop_us)), float(np.median(mj_us))
     ratio = lp / mp
     verdict = f"goal <= {LOOP_GOAL:g}x: {_met(ratio <= LOOP_GOAL)}"
+    fl = float(np.median(floor_us))
     return [
         {
             "name": "mujoco mj_step rk4 dt=1ms (loop reference)",
@@ -85,7 +89,35 @@ def _closed_loop(quick: bool) -> list[dict]:
             "goal_met": bool(ratio <= LOOP_GOAL),
             "note": f"x mj_step, records, new controller ({verdict})",
         },
+        {
+            "name": "Pinocchio floor of that period",
+            "robot": "panda",
+            "us_p50": fl,
+            "us_p99": float(max(floor_us)),
+            "ratio": fl / mp,
+            "note": "x mj_step: 4 pin.aba + 1 regressor + the cached law step, what a period cannot avoid",
+        },
     ]
+
+
+def _floor_us(robot, ctrl, state, n: int) -> float:
+    """µs of what one period cannot do without, timed together.
+
+    Four ``pin.aba`` calls (one RK4 step), one regressor call (the desired sample of a grid point)
+    and the controller's step with its sample cached.
+    """
+    model, data = robot.model, robot.model.createData()
+    q, dq, ddq = state
+    tau = pin.computeGeneralizedGravity(model, data, q)
+    ctrl.reset(0.0, q, dq)
+    ctrl.step(0.0, q, dq)  # caches the sample at t = 0
+    t0 = time.perf_counter()
+    for _ in range(n):
+        for _ in range(4):
+            pin.aba(model, data, q, dq, tau)
+        pin.computeJointTorqueRegressor(model, data, q, dq, ddq)
+        ctrl.step(0.0, q, dq)
+    return (time.perf_counter() - t0) / n * 1e6
 
 
 def _online(quick: bool) -> list[dict]:
