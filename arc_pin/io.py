@@ -312,15 +312,25 @@ def publish_pair(base: str | os.PathLike, arrays: Mapping[str, np.ndarray], side
 
 
 def _clean_stale(folder: Path, name: str, keep: str) -> None:
-    """Remove ``name``'s archives other than ``keep`` and its temporaries (caller holds the lock)."""
+    """Remove ``name``'s archives other than ``keep`` and its temporaries (caller holds the lock).
+
+    One listing of ``folder``; the pattern is compiled only when a file other than ``keep``, the
+    record ``name.json`` and its lock carries the name (rarely: a rewrite or a dead writer), so a
+    sweep's store does not fill the ``re`` module's cache with one pattern per run.
+    """
+    own, prefixes = (keep, f"{name}.json", f".{name}.json.lock"), (name, f".{name}")
+    with os.scandir(folder) as entries:
+        others = [e.name for e in entries if e.name.startswith(prefixes) and e.name not in own]
+    if not others:
+        return
     pat = re.compile(
         rf"^(\.{re.escape(name)}\.[0-9a-f]{{16}}\.(npz|json)\.tmp|{re.escape(name)}(\.[0-9a-f]{{16}})?\.npz"
         rf"|\.{re.escape(name)}\.(npz|json)\.[^.]+\.tmp)$"
     )
-    for p in folder.iterdir():
-        if p.name != keep and pat.match(p.name):
+    for other in others:
+        if pat.match(other):
             with contextlib.suppress(FileNotFoundError):
-                p.unlink()
+                (folder / other).unlink()
 
 
 def read_pair(base: str | os.PathLike, *, max_bytes: int = MAX_BYTES) -> tuple[dict[str, np.ndarray], dict]:

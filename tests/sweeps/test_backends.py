@@ -68,3 +68,37 @@ def test_bad_backend_options(options, tmp_path):
 def test_labels():
     assert backend_name(3, None, None) == "3 local processes"
     assert "tcp://10.0.0.1:8786" in backend_name(None, None, "tcp://10.0.0.1:8786")
+
+
+def test_a_worker_holds_no_more_memory_after_more_runs(tmp_path, tiny_spec):
+    """A worker's memory does not grow with the sweep: after 12 runs it holds about what it held after 5.
+
+    ``compute`` (what a process or Dask worker runs for each run) in this process, under tracemalloc:
+    the memory still held once a run is stored may grow by bounded caches (the kept feasibility
+    reports, NumPy's small-buffer cache), not by the runs. Before the store's stale-file check stopped
+    compiling one regular expression per run, ``re``'s cache grew by 1.1 kB a run (up to 512).
+    """
+    import gc
+    import tracemalloc
+
+    from arc_pin.sweeps.backends import compute
+    from arc_pin.sweeps.spec import load_spec
+
+    runs = list(load_spec(tiny_spec(6)).runs())  # 2 controllers x 6 plants = 12 runs
+    assert len(runs) == 12
+    root = str(tmp_path / "store")
+    compute(runs[0].to_dict(), root)  # compile or load the compiled code first
+    tracemalloc.start()
+    try:
+        held = []
+        for i, run in enumerate(runs[1:], start=1):
+            compute(run.to_dict(), root)
+            if i in (4, 11):
+                gc.collect()
+                held.append(tracemalloc.get_traced_memory()[0])
+    finally:
+        tracemalloc.stop()
+    after_4, after_11 = held
+    # 7 more runs: 12.5 kB more measured (numpy's and the interpreter's small caches filling; they
+    # level off: 91 kB after 350 runs); keeping each run's stored arrays, 13 kB a run, gives 80 kB
+    assert after_11 <= after_4 + 48 * 1024, (after_4, after_11)
