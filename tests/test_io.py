@@ -56,3 +56,20 @@ def test_atomic_path_removes_temp_on_error(tmp_path):
             tmp.write_bytes(b"partial")
             raise RuntimeError("writer failed")
     assert os.listdir(tmp_path) == []
+
+
+def test_a_rewritten_pair_leaves_only_the_new_archive_and_its_lock(tmp_path):
+    """publish_pair twice, with a dead writer's temporary between: the old archive and the temporary go."""
+    from arc_pin.io import publish_pair, read_pair
+
+    publish_pair(tmp_path / "abc", {"x": np.zeros(3)}, {"a": 1})
+    publish_pair(tmp_path / "abd", {"x": np.zeros(2)}, {"a": 0})  # a neighbour with a common prefix
+    publish_pair(tmp_path / "abc", {"x": np.ones(3)}, {"a": 2})
+    (tmp_path / ".abc.0123456789abcdef.npz.tmp").write_text("dead writer")
+    publish_pair(tmp_path / "abc", {"x": np.ones(4)}, {"a": 3})
+    names = sorted(p.name for p in tmp_path.iterdir())
+    abc = [n for n in names if n.lstrip(".").startswith("abc")]
+    assert len(abc) == 3 and ".abc.json.lock" in abc and "abc.json" in abc, names
+    assert sum(n.startswith("abd.") and n.endswith(".npz") for n in names) == 1  # untouched
+    arrays, record = read_pair(tmp_path / "abc")
+    assert record["a"] == 3 and np.array_equal(arrays["x"], np.ones(4))
